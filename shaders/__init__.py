@@ -1,0 +1,1 @@
+"""GLSL sources, installed as the package `viewer.shaders` (see pyproject.toml)."""

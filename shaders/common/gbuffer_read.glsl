@@ -1,0 +1,21 @@
+// Read a Surface back from the G-buffer at a pixel.
+
+#include "gbuffer_samplers"
+
+bool gbuffer_is_background(ivec2 px) {
+    return texelFetch(gb_vdepth_tex, px, 0).r <= 0.0;
+}
+
+Surface gbuffer_surface(ivec2 px) {
+    Surface s;
+    vec4 albedo = texelFetch(gb_albedo_tex, px, 0);
+    s.base_color = srgb_decode(albedo.rgb);
+    s.occlusion = albedo.a;
+    s.alpha = 1.0;
+    vec2 m = texelFetch(gb_material_tex, px, 0).rg;
+    s.metallic = m.r;
+    s.roughness = m.g;
+    s.emissive = texelFetch(gb_emissive_tex, px, 0).rgb;
+    s.normal = decode_normal(texelFetch(gb_normal_tex, px, 0).rg);
+    return s;
+}

@@ -1,0 +1,55 @@
+// Punctual lights as KHR_lights_punctual defines them: inverse-square falloff windowed to reach
+// exactly zero at the light's range, and the spec's smooth cone for spot lights. The same
+// record is used by the light volumes (as instance attributes), the forward pass (SSBO) and
+// the tiled pass, so that every technique computes the same number.
+
+struct PunctualLight {
+    vec4 pos_range;     // xyz: camera-relative position, w: range
+    vec4 color_type;    // rgb: colour * intensity, w: 0 point, 1 spot
+    vec4 dir_scale;     // xyz: direction the light travels, w: spot angle scale
+    vec4 spot_offset;   // x: spot angle offset, y: minimum distance, zw: unused
+};
+
+uniform float u_hdr_clamp;
+
+float range_attenuation(float dist, float range, float min_dist) {
+    float r = dist / range;
+    float window = clamp(1.0 - r * r * r * r, 0.0, 1.0);
+    float d = max(dist, min_dist);
+    return window / (d * d);
+}
+
+vec3 light_radiance(PunctualLight light, vec3 P, out vec3 L) {
+    vec3 to_light = light.pos_range.xyz - P;
+    float dist = length(to_light);
+    L = dist > 0.0 ? to_light / dist : vec3(0.0, 1.0, 0.0);
+    float att = range_attenuation(dist, light.pos_range.w, light.spot_offset.y);
+    if (light.color_type.w > 0.5) {
+        float cd = dot(light.dir_scale.xyz, -L);
+        float cone = clamp(cd * light.dir_scale.w + light.spot_offset.x, 0.0, 1.0);
+        att *= cone * cone;
+    }
+    return light.color_type.rgb * att;
+}
+
+vec3 shade_punctual(PunctualLight light, Surface s, vec3 P, vec3 N, vec3 V) {
+    vec3 L;
+    vec3 radiance = light_radiance(light, P, L);
+    if (max(radiance.r, max(radiance.g, radiance.b)) <= 0.0) return vec3(0.0);
+    return finite_clamp(brdf_cos(s, N, V, L) * radiance, u_hdr_clamp);
+}
+
+// Directional lights and ambient, shaded in the screen pass (and by the forward pass).
+const int MAX_DIRECTIONAL = 8;
+uniform int u_dir_count;
+uniform vec3 u_dir_direction[MAX_DIRECTIONAL];  // the way the light travels
+uniform vec3 u_dir_radiance[MAX_DIRECTIONAL];   // colour * intensity
+uniform vec3 u_ambient;                          // colour * intensity
+
+vec3 shade_directional(Surface s, vec3 N, vec3 V) {
+    vec3 sum = vec3(0.0);
+    for (int i = 0; i < u_dir_count; ++i) {
+        sum += brdf_cos(s, N, V, -u_dir_direction[i]) * u_dir_radiance[i];
+    }
+    return sum;
+}

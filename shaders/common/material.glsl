@@ -1,0 +1,59 @@
+// glTF metallic-roughness material: factors times textures, normal mapping and alpha.
+// Shared by the G-buffer pass and the forward pass, so that both see the same surface.
+
+uniform vec4 u_base_color;
+uniform float u_metallic;
+uniform float u_roughness;
+uniform vec3 u_emissive;           // factor * emissive strength
+uniform float u_normal_scale;
+uniform float u_occlusion_strength;
+uniform float u_alpha_cutoff;
+uniform int u_alpha_mode;          // 0 opaque, 1 mask, 2 blend
+uniform bool u_use_normal_map;
+uniform bool u_double_sided;
+
+uniform sampler2D u_base_color_tex;   // sRGB texture: decoded by the sampler
+uniform sampler2D u_mr_tex;           // g: roughness, b: metallic
+uniform sampler2D u_normal_tex;
+uniform sampler2D u_occlusion_tex;    // r
+uniform sampler2D u_emissive_tex;     // sRGB
+
+in vec3 v_position;   // camera-relative world position
+in vec3 v_normal;
+in vec2 v_uv;
+in vec4 v_tangent;
+
+Surface sample_material() {
+    Surface s;
+    vec4 base = u_base_color * texture(u_base_color_tex, v_uv);
+    s.base_color = base.rgb;
+    s.alpha = base.a;
+    vec4 mr = texture(u_mr_tex, v_uv);
+    s.roughness = clamp(u_roughness * mr.g, 0.0, 1.0);
+    s.metallic = clamp(u_metallic * mr.b, 0.0, 1.0);
+    s.occlusion = 1.0 + u_occlusion_strength * (texture(u_occlusion_tex, v_uv).r - 1.0);
+    s.emissive = u_emissive * texture(u_emissive_tex, v_uv).rgb;
+
+    vec3 N = normalize(v_normal);
+    vec3 T = v_tangent.xyz - N * dot(N, v_tangent.xyz);
+    T = dot(T, T) > 1e-20 ? normalize(T) : vec3(1.0, 0.0, 0.0);
+    vec3 B = cross(N, T) * (v_tangent.w < 0.0 ? -1.0 : 1.0);
+    if (u_double_sided && !gl_FrontFacing) {
+        N = -N; T = -T; B = -B;
+    }
+    if (u_use_normal_map) {
+        vec3 tn = texture(u_normal_tex, v_uv).xyz * 2.0 - 1.0;
+        tn.xy *= u_normal_scale;
+        vec3 n = T * tn.x + B * tn.y + N * tn.z;
+        N = dot(n, n) > 1e-20 ? normalize(n) : N;
+    }
+    // Non-finite input (a NaN normal that slipped through) must not reach the lighting.
+    if (any(isnan(N)) || any(isinf(N))) N = vec3(0.0, 1.0, 0.0);
+    s.normal = N;
+    return s;
+}
+
+// Alpha MASK discards below the cutoff, as glTF specifies.
+bool alpha_discarded(float alpha) {
+    return u_alpha_mode == 1 && alpha < u_alpha_cutoff;
+}

@@ -1,0 +1,53 @@
+#version 430 core
+// Debug views of single targets, as display-ready colours. The gbuffer overlay draws this
+// shader once per tile with a different mode.
+
+#include "common/color.glsl"
+#include "common/gbuffer.glsl"
+#include "common/camera.glsl"
+#include "gbuffer_samplers"
+
+uniform int u_mode;
+uniform ivec2 u_src_size;     // size of the source targets
+uniform ivec4 u_tile;         // xy: tile origin, zw: tile size, in pixels of the output
+uniform sampler2D u_final;    // the tone-mapped image (mode FINAL)
+uniform sampler2D u_count;    // light volumes per pixel (mode LIGHTS)
+uniform vec3 u_bounds_min;    // scene bounds, camera-relative
+uniform vec3 u_bounds_size;
+uniform float u_exposure;
+uniform int u_tonemap;
+uniform float u_heat_max;
+
+out vec4 out_color;
+
+void main() {
+    vec2 local = (gl_FragCoord.xy - vec2(u_tile.xy)) / vec2(u_tile.zw);
+    ivec2 px = clamp(ivec2(local * vec2(u_src_size)), ivec2(0), u_src_size - 1);
+    float vdepth = texelFetch(gb_vdepth_tex, px, 0).r;
+    bool bg = vdepth <= 0.0;
+    vec3 c = vec3(0.0);
+    if (u_mode == MODE_FINAL) {
+        c = texelFetch(u_final, px, 0).rgb;
+    } else if (u_mode == MODE_ALBEDO) {
+        c = bg ? vec3(0.0) : texelFetch(gb_albedo_tex, px, 0).rgb;
+    } else if (u_mode == MODE_NORMAL) {
+        c = bg ? vec3(0.0) : decode_normal(texelFetch(gb_normal_tex, px, 0).rg) * 0.5 + 0.5;
+    } else if (u_mode == MODE_DEPTH) {
+        c = vec3(bg ? 1.0 : clamp((vdepth - u_near) / (u_far - u_near), 0.0, 1.0));
+    } else if (u_mode == MODE_POSITION) {
+        // Rebuilt from depth exactly as lighting does it (u_viewport = source size), shown
+        // within the scene's bounds.
+        vec3 p = reconstruct_position(vec2(px) + 0.5, vdepth);
+        c = bg ? vec3(0.0) : clamp((p - u_bounds_min) / u_bounds_size, 0.0, 1.0);
+    } else if (u_mode == MODE_METALLIC) {
+        c = bg ? vec3(0.0) : vec3(texelFetch(gb_material_tex, px, 0).r);
+    } else if (u_mode == MODE_ROUGHNESS) {
+        c = bg ? vec3(0.0) : vec3(texelFetch(gb_material_tex, px, 0).g);
+    } else if (u_mode == MODE_EMISSIVE) {
+        c = bg ? vec3(0.0) : srgb_encode(tonemap(texelFetch(gb_emissive_tex, px, 0).rgb * u_exposure, u_tonemap));
+    } else if (u_mode == MODE_LIGHTS) {
+        float n = texelFetch(u_count, px, 0).r;
+        c = n > 0.0 ? heat(n / u_heat_max) : vec3(0.0);
+    }
+    out_color = vec4(c, 1.0);
+}

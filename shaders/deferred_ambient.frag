@@ -1,0 +1,34 @@
+#version 430 core
+// The screen-filling lighting pass: ambient, directional lights and emission for every
+// covered pixel, the background colour elsewhere. Point and spot lights are added on top by
+// the light-volume pass.
+
+#include "common/color.glsl"
+#include "common/brdf.glsl"
+#include "common/gbuffer.glsl"
+#include "common/camera.glsl"
+#include "common/lights.glsl"
+#include "common/gbuffer_read.glsl"
+
+uniform vec3 u_background;
+uniform bool u_use_ambient;
+uniform bool u_use_directional;
+
+out vec4 out_color;
+
+void main() {
+    ivec2 px = ivec2(gl_FragCoord.xy);
+    float vdepth = texelFetch(gb_vdepth_tex, px, 0).r;
+    if (vdepth <= 0.0) {
+        out_color = vec4(finite_clamp(u_background, u_hdr_clamp), 1.0);
+        return;
+    }
+    Surface s = gbuffer_surface(px);
+    vec3 P = reconstruct_position(gl_FragCoord.xy, vdepth);
+    vec3 V = normalize(-P);
+    vec3 N = s.normal;
+    vec3 color = s.emissive;
+    if (u_use_ambient) color += ambient_light(s, N, V, u_ambient, 1.0);
+    if (u_use_directional) color += shade_directional(s, N, V);
+    out_color = vec4(finite_clamp(color, u_hdr_clamp), 1.0);
+}

@@ -1,0 +1,24 @@
+#version 430 core
+// The geometry pass: one draw per mesh writes every G-buffer target at once (MRT).
+
+#include "common/color.glsl"
+#include "common/brdf.glsl"
+#include "common/gbuffer.glsl"
+#include "common/material.glsl"
+#include "gbuffer_outputs"
+
+uniform vec3 u_cam_forward;  // world-space view direction
+
+void main() {
+    Surface s = sample_material();
+    if (alpha_discarded(s.alpha)) discard;
+    gb_albedo = vec4(srgb_encode(s.base_color), s.occlusion);
+    gb_normal = encode_normal(s.normal);
+    gb_material = vec2(s.metallic, s.roughness);
+    gb_emissive = vec4(finite_clamp(s.emissive, 65504.0), 1.0);
+    // Linear view depth, strictly positive for geometry (0 marks the background).
+    gb_vdepth = max(dot(v_position, u_cam_forward), 1e-30);
+#ifdef GB_HAS_POSITION
+    gb_position = vec4(v_position, 1.0);
+#endif
+}

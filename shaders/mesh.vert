@@ -1,0 +1,25 @@
+#version 430 core
+// Geometry for the G-buffer and forward passes, in camera-relative world space.
+
+layout(location = 0) in vec3 in_position;
+layout(location = 1) in vec3 in_normal;
+layout(location = 2) in vec2 in_uv;
+layout(location = 3) in vec4 in_tangent;
+
+uniform mat4 u_model;          // mesh -> camera-relative world
+uniform mat3 u_normal_matrix;  // inverse transpose of u_model's 3x3
+uniform mat4 u_view_proj;      // camera-relative world -> clip
+
+out vec3 v_position;
+out vec3 v_normal;
+out vec2 v_uv;
+out vec4 v_tangent;
+
+void main() {
+    vec4 world = u_model * vec4(in_position, 1.0);
+    v_position = world.xyz;
+    v_normal = u_normal_matrix * in_normal;
+    v_tangent = vec4(mat3(u_model) * in_tangent.xyz, in_tangent.w);
+    v_uv = in_uv;
+    gl_Position = u_view_proj * world;
+}

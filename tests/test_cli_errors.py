@@ -1,0 +1,114 @@
+"""Bad input: one line naming the file (or the key) and the problem, exit code 2, no traceback."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+
+import pytest
+
+from viewer.cli import main
+
+
+def run_cli(capsys, *argv) -> tuple[int, str, str]:
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def assert_one_line_error(code, err, *needles):
+    assert code == 2
+    lines = [l for l in err.splitlines() if l.strip()]
+    assert len(lines) == 1, err
+    assert lines[0].startswith("viewer: error: ")
+    assert "Traceback" not in err
+    for n in needles:
+        assert n in lines[0], (n, lines[0])
+
+
+@pytest.fixture
+def bad_files(tmp_path):
+    files = {
+        "random.glb": os.urandom(300),
+        "truncated.glb": b"glTF" + (2).to_bytes(4, "little") + (5000).to_bytes(4, "little") + b"\0" * 100,
+        "broken.gltf": b'{"asset": {"version": "2.0"}, "meshes": [',
+        "not_gltf.gltf": b'{"hello": 1}',
+        "latin1.obj": "v 0 0 0 # caf\xe9\n".encode("latin-1"),
+        "bad_index.obj": b"v 0 0 0\nv 1 0 0\nf 1 2 3\n",
+        "scene.fbx": b"whatever",
+    }
+    for name, data in files.items():
+        (tmp_path / name).write_bytes(data)
+    (tmp_path / "folder.glb").mkdir()
+    return tmp_path
+
+
+@pytest.mark.parametrize("name,needle", [
+    ("random.glb", "not a GLB file"),
+    ("truncated.glb", "truncated"),
+    ("broken.gltf", "not valid glTF JSON"),
+    ("not_gltf.gltf", "no 'asset'"),
+    ("latin1.obj", "not UTF-8"),
+    ("bad_index.obj", "not a readable OBJ"),
+    ("scene.fbx", "unsupported file type '.fbx'"),
+    ("folder.glb", "is a folder"),
+    ("missing.glb", "no such file"),
+])
+def test_bad_scene_file(capsys, bad_files, name, needle):
+    path = str(bad_files / name)
+    code, _, err = run_cli(capsys, "info", path)
+    assert_one_line_error(code, err, path, needle)
+
+
+@pytest.mark.parametrize("argv,needle", [
+    (["--set", "render.exposure=abc"], "render.exposure"),
+    (["--set", "render.nothing=1"], "unknown setting 'render.nothing'"),
+    (["--set", "nogroup.x=1"], "unknown settings group"),
+    (["--set", "render.exposure"], "KEY=VALUE"),
+    (["--set", "render.exposure=-1"], "render.exposure"),
+    (["--set", "lighting.technique=raytraced"], "one of volumes, forward"),
+    (["--size", "0x10"], "bad size"),
+    (["--size", "banana"], "bad size"),
+    (["--size", "99999x10"], "bad size"),
+    (["--view", "xray"], "render.view"),
+    (["--look-from", "1,2"], "--look-from"),
+    (["--fov", "500"], "--fov"),
+])
+def test_bad_options(capsys, tmp_path, argv, needle):
+    code, _, err = run_cli(capsys, "render", "demo:cornell", "-o", str(tmp_path / "x.png"), *argv)
+    assert_one_line_error(code, err, needle)
+    assert not (tmp_path / "x.png").exists()
+
+
+def test_bad_demo_name_and_option(capsys, tmp_path):
+    code, _, err = run_cli(capsys, "info", "demo:nowhere")
+    assert_one_line_error(code, err, "demo:nowhere", "unknown demo")
+    code, _, err = run_cli(capsys, "info", "demo:cornell?lights=3")
+    assert_one_line_error(code, err, "unknown option 'lights'")
+
+
+def test_bad_settings_file(capsys, tmp_path):
+    f = tmp_path / "s.json"
+    f.write_text('{"render": {"exposure": "bright"}}')
+    code, _, err = run_cli(capsys, "plan", "demo:cornell", "--settings", str(f))
+    assert_one_line_error(code, err, str(f), "render.exposure")
+    f.write_text("{not json")
+    code, _, err = run_cli(capsys, "plan", "demo:cornell", "--settings", str(f))
+    assert_one_line_error(code, err, str(f), "JSON")
+
+
+def test_fifo_does_not_hang(capsys, tmp_path):
+    fifo = tmp_path / "pipe.obj"
+    os.mkfifo(fifo)
+    code, _, err = run_cli(capsys, "info", str(fifo))
+    assert_one_line_error(code, err, "not a regular file")
+
+
+def test_process_exit_code_and_stderr(tmp_path):
+    """The real process: exit status 2, one line on stderr, nothing else."""
+    proc = subprocess.run([sys.executable, "-m", "viewer", "render", str(tmp_path / "nope.glb"), "-o", str(tmp_path / "o.png")],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2
+    assert proc.stderr.strip().count("\n") == 0 and "no such file" in proc.stderr
+    assert proc.stdout == ""

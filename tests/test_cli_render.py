@@ -1,0 +1,90 @@
+"""`viewer render`, `info` and `plan` end to end, and the --gbuffer-out contract."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+from PIL import Image
+
+from viewer.cli import main
+from viewer.render.settings import VIEWS
+
+
+def test_render_every_view(tmp_path, capsys):
+    for view in VIEWS:
+        out = tmp_path / f"{view}.png"
+        assert main(["render", "demo:cornell", "-o", str(out), "--size", "64x48", "--view", view]) == 0
+        img = np.asarray(Image.open(out))
+        assert img.shape == (48, 64, 3)
+    capsys.readouterr()
+
+
+def test_render_stats_report_ms_and_memory(tmp_path, capsys):
+    assert main(["render", "demo:cornell", "-o", str(tmp_path / "a.png"), "--size", "80x60", "--stats"]) == 0
+    out = capsys.readouterr().out
+    assert "finish()-fenced" in out
+    for name in ("gbuffer", "screen_lighting", "light_volumes", "tonemap"):
+        assert f"  {name}" in out and " ms" in out
+    assert "B/px" in out and "MiB" in out
+    # 28 bytes per pixel at 80x60.
+    assert "28 B/px" in out
+
+
+def test_gbuffer_out_contract(tmp_path, capsys):
+    d = tmp_path / "gb"
+    assert main(["render", "demo:cornell", "-o", str(tmp_path / "a.png"), "--size", "64x48", "--gbuffer-out", str(d),
+                 "--look-from", "0.3,1.2,3.5", "--look-at", "0,1,0", "--fov", "40"]) == 0
+    cam = json.loads((d / "camera.json").read_text())
+    assert set(cam) == {"width", "height", "view", "projection", "near", "far"}
+    assert (cam["width"], cam["height"]) == (64, 48)
+    view, proj = np.array(cam["view"]), np.array(cam["projection"])
+    assert view.shape == proj.shape == (4, 4)
+    pos = np.load(d / "position.npy")
+    nrm = np.load(d / "normal.npy")
+    depth = np.load(d / "depth.npy")
+    albedo = np.load(d / "albedo.npy")
+    assert pos.dtype == nrm.dtype == depth.dtype == albedo.dtype == np.float32
+    assert pos.shape == (48, 64, 3) and depth.shape == (48, 64)
+    bg = ~np.isfinite(depth)
+    assert np.isposinf(depth[bg]).all() and np.isnan(pos[bg]).all() and np.isnan(nrm[bg]).all()
+    fg = ~bg
+    assert fg.sum() > 1000
+    assert np.allclose(np.linalg.norm(nrm[fg], axis=-1), 1.0, atol=1e-4)
+    # The matrices reproduce depth and pixel positions: project the world positions.
+    p = np.concatenate([pos[fg], np.ones((fg.sum(), 1))], axis=1).astype(np.float64)
+    v = p @ view.T
+    assert np.allclose(-v[:, 2], depth[fg], rtol=1e-4)
+    clip = v @ proj.T
+    ndc = clip[:, :2] / clip[:, 3:]
+    ys, xs = np.nonzero(fg)
+    px = (ndc[:, 0] + 1) / 2 * 64
+    py = (1 - (ndc[:, 1] + 1) / 2) * 48  # row 0 = top
+    assert np.allclose(px, xs + 0.5, atol=1e-3) and np.allclose(py, ys + 0.5, atol=1e-3)
+    assert near_ok(cam)
+    settings = json.loads((d / "settings.json").read_text())
+    assert settings["render"]["view"] == "final"
+    # Cornell's left wall is red in linear base colour.
+    assert np.nanmax(albedo[..., 0]) > 0.6
+    capsys.readouterr()
+
+
+def near_ok(cam) -> bool:
+    return 0 < cam["near"] < cam["far"]
+
+
+def test_info_reports_content(capsys):
+    assert main(["info", "demo:spheres"]) == 0
+    out = capsys.readouterr().out
+    assert "materials: 26" in out and "lights: 4" in out and "bounds:" in out
+
+
+def test_plan_json(capsys):
+    assert main(["plan", "demo:cornell", "--view", "albedo", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    runs = {p["name"] for p in data["passes"] if p["runs"]}
+    assert runs == {"gbuffer", "debug_view"}
+    assert data["total_bytes"] > 0
+    for p in data["passes"]:
+        assert set(p) >= {"name", "runs", "reason", "reads", "writes", "bytes"}
+        assert (p["reason"] is None) == p["runs"]

@@ -1,0 +1,65 @@
+"""The frame plan: passes run only when enabled, needed by the scene and consumed by the view."""
+
+from __future__ import annotations
+
+import copy
+
+from conftest import scene
+from viewer.render.framegraph import DISABLED, NOT_CONSUMED, NOT_NEEDED
+from viewer.render.pipeline import plan
+from viewer.render.settings import Settings
+
+
+def runs(p):
+    return {s.name for s in p.running}
+
+
+def test_final_view_runs_the_deferred_chain():
+    p = plan(scene("demo:cornell"), Settings())
+    assert runs(p) == {"gbuffer", "screen_lighting", "light_volumes", "tonemap"}
+    assert p.step("forward").reason == DISABLED
+    assert p.step("light_count").reason == NOT_CONSUMED
+
+
+def test_albedo_view_needs_only_the_gbuffer():
+    s = Settings()
+    s.render.view = "albedo"
+    p = plan(scene("demo:atrium"), s)
+    assert runs(p) == {"gbuffer", "debug_view"}
+    assert p.step("light_volumes").reason == NOT_CONSUMED
+    assert set(p.targets) >= {"albedo", "debug"} and "hdr" not in p.targets
+
+
+def test_no_punctual_lights_skips_volumes():
+    sc = copy.copy(scene("demo:cornell"))
+    sc.lights = []
+    p = plan(sc, Settings())
+    assert p.step("light_volumes").reason == NOT_NEEDED
+    assert "screen_lighting" in runs(p)
+
+
+def test_forward_technique_skips_the_gbuffer():
+    s = Settings()
+    s.lighting.technique = "forward"
+    p = plan(scene("demo:cornell"), s)
+    assert runs(p) == {"forward", "tonemap"}
+    assert p.step("gbuffer").reason == NOT_CONSUMED
+    assert p.step("screen_lighting").reason == DISABLED
+
+
+def test_prune_off_forces_unneeded_passes():
+    sc = copy.copy(scene("demo:cornell"))
+    sc.lights = []
+    s = Settings()
+    s.plan.prune = False
+    p = plan(sc, s)
+    assert {"light_volumes", "light_count"} <= runs(p)
+
+
+def test_memory_is_counted_only_for_running_targets():
+    s = Settings()
+    full = plan(scene("demo:cornell"), s, (100, 100))
+    s.render.view = "depth"
+    small = plan(scene("demo:cornell"), s, (100, 100))
+    assert small.total_bytes < full.total_bytes
+    assert full.total_bytes == sum(d.bytes_at((100, 100)) for d in full.targets.values())

@@ -1,0 +1,243 @@
+"""`viewer view | render | plan | info | bench`.
+
+Every user error becomes one line `viewer: error: ...` on stderr and exit code 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from viewer.errors import ViewerError
+
+DEFAULT_SCENE = "demo:atrium"
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, but a usage error is one line and exit code 2."""
+
+    def error(self, message: str):
+        raise ViewerError(f"{self.prog}: {message} (see --help)")
+
+
+def parse_size(text: str) -> tuple[int, int]:
+    m = re.fullmatch(r"\s*(\d+)\s*[xX]\s*(\d+)\s*", text or "")
+    if not m:
+        raise ViewerError(f"bad size '{text}': expected WxH, e.g. 1280x720")
+    from viewer.render.renderer import check_size
+
+    return check_size((int(m.group(1)), int(m.group(2))))
+
+
+def parse_vec3(text: str, what: str) -> tuple[float, float, float]:
+    try:
+        values = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        values = ()
+    if len(values) != 3 or not all(np.isfinite(values)):
+        raise ViewerError(f"bad {what} '{text}': expected three numbers X,Y,Z")
+    return values
+
+
+def build_settings(args):
+    from viewer.render.settings import Settings, apply_override, set_value
+
+    settings = Settings.load(args.settings) if getattr(args, "settings", None) else Settings()
+    for text in getattr(args, "set", None) or []:
+        apply_override(settings, text)
+    if getattr(args, "view", None):
+        set_value(settings, "render.view", args.view, "--view")
+    return settings
+
+
+def build_camera(args, scene, size):
+    """The scene's camera, or one from --look-from/--look-at/--fov with near/far fitted to the scene."""
+    from viewer.scene.model import Camera
+
+    base = scene.default_camera(size[0] / size[1])
+    if not (args.look_from or args.look_at or args.fov):
+        return base
+    eye = parse_vec3(args.look_from, "--look-from") if args.look_from else tuple(base.position)
+    target = parse_vec3(args.look_at, "--look-at") if args.look_at else tuple(base.target)
+    if np.allclose(eye, target):
+        raise ViewerError("--look-from and --look-at are the same point")
+    fov = float(args.fov) if args.fov else base.fov_y
+    if not 0.1 <= fov <= 170.0:
+        raise ViewerError(f"bad --fov {fov:g}: expected degrees in [0.1, 170]")
+    near, far = fit_clip_planes(eye, scene.bounds())
+    return Camera(eye, target, (0.0, 1.0, 0.0), fov, near, far)
+
+
+def fit_clip_planes(eye, bounds) -> tuple[float, float]:
+    """Near and far planes that enclose the scene's bounds from `eye`."""
+    lo, hi = (np.asarray(b, dtype=np.float64) for b in bounds)
+    eye = np.asarray(eye, dtype=np.float64)
+    corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+    far = float(np.linalg.norm(corners - eye, axis=1).max()) * 1.05
+    nearest = float(np.linalg.norm(np.clip(eye, lo, hi) - eye))
+    far = max(far, 1e-6)
+    return max(nearest * 0.9, far * 1e-4), far
+
+
+# ---- commands ---------------------------------------------------------------------------
+
+
+def cmd_render(args) -> int:
+    from viewer.render.context import create_headless_context
+    from viewer.render.export import write_gbuffer
+    from viewer.render.renderer import Renderer
+    from viewer.scene import load_scene
+
+    size = parse_size(args.size)
+    settings = build_settings(args)
+    out = Path(args.output)
+    if out.suffix.lower() != ".png":
+        raise ViewerError("the output must be a .png file", str(out))
+    scene = load_scene(args.scene)
+    for w in scene.warnings:
+        print(f"viewer: warning: {scene.name}: {w}", file=sys.stderr)
+    camera = build_camera(args, scene, size)
+    ctx = create_headless_context()
+    renderer = Renderer(ctx, size)
+    try:
+        frame = renderer.render(scene, camera, settings, time=args.time)
+        try:
+            frame.save_png(out)
+        except OSError as exc:
+            raise ViewerError(f"cannot write the image ({exc.strerror})", str(out)) from None
+        print(f"wrote {out} ({size[0]}x{size[1]}, view {settings.render.view})")
+        if args.stats:
+            print_stats(renderer, frame, settings)
+        if args.gbuffer_out:
+            gframe = frame
+            if not frame.plan.step("gbuffer").runs:
+                gsettings = settings.copy()
+                gsettings.render.view = "albedo"
+                gsettings.lighting.technique = "volumes"
+                gframe = renderer.render(scene, camera, gsettings, time=args.time)
+            files = write_gbuffer(gframe, args.gbuffer_out)
+            print(f"wrote {len(files)} files to {args.gbuffer_out}")
+    finally:
+        renderer.release()
+        ctx.release()
+    return 0
+
+
+def print_stats(renderer, frame, settings) -> None:
+    from viewer.render import gbuffer
+
+    print(f"timing: {renderer.timer.label}")
+    for name, ms in frame.timings.items():
+        print(f"  {name:<18} {ms:8.2f} ms")
+    print(f"  {'total':<18} {frame.total_ms:8.2f} ms")
+    w, h = frame.size
+    print(f"G-buffer at {w}x{h}:")
+    for row in gbuffer.layout_table(settings, frame.size):
+        print(f"  {row['target']:<10} {row['format']:<8} {row['bytes_per_pixel']:2d} B/px  {row['bytes'] / 2**20:8.2f} MiB  {row['channels']}")
+    total = renderer.gbuffer_bytes(settings)
+    print(f"  {'total':<10} {'':<8} {gbuffer.bytes_per_pixel(settings):2d} B/px  {total / 2**20:8.2f} MiB")
+    print(f"all targets of this frame's plan: {frame.plan.total_bytes / 2**20:.2f} MiB")
+    print("stats: " + ", ".join(f"{k}={v}" for k, v in frame.stats.items()))
+
+
+def cmd_info(args) -> int:
+    from viewer.scene import load_scene
+
+    scene = load_scene(args.scene)
+    lo, hi = scene.bounds()
+    used = {scene.meshes[i.mesh].material for i in scene.instances}
+    print(f"scene: {scene.name}")
+    print(f"meshes: {len(scene.meshes)}  instances: {len(scene.instances)}  triangles: {scene.triangle_count}")
+    print(f"materials: {len(scene.materials)} ({len(used)} used)")
+    for i, m in enumerate(scene.materials):
+        tex = [n for n, t in (("base", m.base_color_texture), ("mr", m.metallic_roughness_texture), ("normal", m.normal_texture),
+                              ("occlusion", m.occlusion_texture), ("emissive", m.emissive_texture)) if t is not None]
+        print(f"  [{i}] {m.name}: base {tuple(round(c, 3) for c in m.base_color)} metallic {m.metallic:g} roughness {m.roughness:g}"
+              f" alpha {m.alpha_mode}{' double-sided' if m.double_sided else ''}{' emissive' if m.is_emissive else ''}"
+              + (f" textures: {', '.join(tex)}" if tex else ""))
+    textures = scene.textures()
+    print(f"textures: {len(textures)}" + "".join(f"\n  {t.name}: {t.size[0]}x{t.size[1]}" for t in textures))
+    print(f"lights: {len(scene.lights)}")
+    for light in scene.lights:
+        extra = f" range {light.range:g}" if light.type != "directional" else ""
+        print(f"  {light.type} '{light.name}': intensity {light.intensity:g} colour {tuple(round(c, 3) for c in light.color)}{extra}")
+    print(f"bounds: min {tuple(round(float(v), 6) for v in lo)} max {tuple(round(float(v), 6) for v in hi)}")
+    if scene.repairs:
+        print("repaired at load: " + ", ".join(f"{k}: {v}" for k, v in scene.repairs.items()))
+    for w in scene.warnings:
+        print(f"warning: {w}")
+    return 0
+
+
+def cmd_plan(args) -> int:
+    from viewer.render.framegraph import format_plan
+    from viewer.render.pipeline import plan
+    from viewer.scene import load_scene
+
+    settings = build_settings(args)
+    scene = load_scene(args.scene)
+    p = plan(scene, settings, parse_size(args.size))
+    print(json.dumps(p.to_dict(), indent=2) if args.json else format_plan(p))
+    return 0
+
+
+# ---- argument parsing -------------------------------------------------------------------
+
+
+def _common(p: argparse.ArgumentParser, scene=True) -> None:
+    if scene:
+        p.add_argument("scene", nargs="?", default=DEFAULT_SCENE, help="a .gltf/.glb/.obj path or demo:NAME (default demo:atrium)")
+    p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a setting, e.g. render.exposure=1.5")
+    p.add_argument("--settings", metavar="FILE", help="a JSON settings file")
+    p.add_argument("--view", help="debug view to show (see `viewer render --help`)")
+    p.add_argument("--size", default="1280x720", help="WxH in pixels (default 1280x720)")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from viewer.render.settings import VIEWS
+
+    parser = _Parser(prog="viewer", description="A deferred-shading viewer for glTF 2.0 and OBJ scenes.")
+    sub = parser.add_subparsers(dest="command", parser_class=_Parser)
+
+    r = sub.add_parser("render", help="render one frame headless to a PNG")
+    _common(r)
+    r.add_argument("-o", "--output", required=True, help="the PNG to write")
+    r.add_argument("--look-from", metavar="X,Y,Z")
+    r.add_argument("--look-at", metavar="X,Y,Z")
+    r.add_argument("--fov", type=float, metavar="DEG", help="vertical field of view in degrees")
+    r.add_argument("--time", type=float, default=0.0, help="animation time in seconds")
+    r.add_argument("--gbuffer-out", metavar="DIR", help="also write the decoded G-buffer as .npy files")
+    r.add_argument("--stats", action="store_true", help="print ms per pass and the G-buffer's memory")
+    r.epilog = "views: " + ", ".join(VIEWS)
+    r.set_defaults(func=cmd_render)
+
+    i = sub.add_parser("info", help="print what a scene holds")
+    i.add_argument("scene", help="a .gltf/.glb/.obj path or demo:NAME")
+    i.set_defaults(func=cmd_info)
+
+    p = sub.add_parser("plan", help="say which passes run for a scene and why the others do not")
+    _common(p)
+    p.add_argument("--json", action="store_true", help="print the plan as JSON")
+    p.set_defaults(func=cmd_plan)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    try:
+        parser = build_parser()
+        args = parser.parse_args(argv)
+        if args.command is None:
+            parser.print_help()
+            return 0
+        return int(args.func(args) or 0)
+    except ViewerError as exc:
+        print(f"viewer: error: {exc}", file=sys.stderr)
+        return exc.exit_code
+    except KeyboardInterrupt:
+        return 130

@@ -1,0 +1,124 @@
+"""The ray-cast G-buffer: an oracle for the rasterised one, built without any renderer code.
+
+One ray per pixel centre from the camera, intersected with the scene's triangles in world
+space by Embree (through trimesh). Camera rays are built here from the camera's field of view
+and basis, not from the renderer's matrices. Back faces of single-sided materials are skipped,
+as back-face culling skips them in GL; double-sided back faces get their normal flipped.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import trimesh
+
+from viewer.scene.model import Camera, Scene
+
+
+@dataclass
+class WorldMesh:
+    """Every instance of a scene baked into one world-space triangle soup."""
+
+    mesh: trimesh.Trimesh
+    corner_normals: np.ndarray  # (F, 3, 3) world-space vertex normals per triangle corner
+    double_sided: np.ndarray  # (F,) bool
+    material: np.ndarray  # (F,) material index
+
+    @classmethod
+    def of(cls, scene: Scene) -> "WorldMesh":
+        verts, faces, normals, sided, mats = [], [], [], [], []
+        base = 0
+        for inst in scene.instances:
+            m = scene.meshes[inst.mesh]
+            if m.triangle_count == 0:
+                continue
+            M = np.asarray(inst.matrix, dtype=np.float64)
+            p = m.positions.astype(np.float64) @ M[:3, :3].T + M[:3, 3]
+            nm = np.linalg.inv(M[:3, :3]).T
+            n = m.normals.astype(np.float64) @ nm.T
+            n /= np.linalg.norm(n, axis=1, keepdims=True)
+            f = m.indices.astype(np.int64)
+            if np.linalg.det(M[:3, :3]) < 0:
+                f = f[:, ::-1]
+            verts.append(p)
+            faces.append(f + base)
+            normals.append(n[f])
+            mat = scene.materials[m.material]
+            sided.append(np.full(len(f), mat.double_sided))
+            mats.append(np.full(len(f), m.material))
+            base += len(p)
+        mesh = trimesh.Trimesh(np.concatenate(verts), np.concatenate(faces), process=False)
+        return cls(mesh, np.concatenate(normals), np.concatenate(sided), np.concatenate(mats))
+
+
+def camera_rays(camera: Camera, size: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
+    """(origin (3,), unit directions (H, W, 3)) through pixel centres, row 0 = top."""
+    w, h = size
+    eye = np.asarray(camera.position, dtype=np.float64)
+    forward = np.asarray(camera.target, dtype=np.float64) - eye
+    forward /= np.linalg.norm(forward)
+    right = np.cross(forward, np.asarray(camera.up, dtype=np.float64))
+    right /= np.linalg.norm(right)
+    up = np.cross(right, forward)
+    tan_y = np.tan(np.radians(camera.fov_y) / 2.0)
+    tan_x = tan_y * w / h
+    sx = ((np.arange(w) + 0.5) / w * 2.0 - 1.0) * tan_x
+    sy = (1.0 - (np.arange(h) + 0.5) / h * 2.0) * tan_y  # row 0 at the top
+    gx, gy = np.meshgrid(sx, sy)
+    d = forward + gx[..., None] * right + gy[..., None] * up
+    return eye, d / np.linalg.norm(d, axis=-1, keepdims=True)
+
+
+def raycast_gbuffer(scene: Scene, camera: Camera, size: tuple[int, int], world: WorldMesh | None = None) -> dict:
+    """position (H,W,3, NaN bg), normal (H,W,3, NaN bg), depth (H,W, +inf bg), hit (H,W) bool,
+    triangle (H,W) int (-1 bg). Hits closer than the near plane or beyond far are discarded,
+    as clipping discards them."""
+    world = world or WorldMesh.of(scene)
+    w, h = size
+    eye, dirs = camera_rays(camera, size)
+    forward = _forward(camera)
+    d = dirs.reshape(-1, 3)
+    origins = np.broadcast_to(eye, d.shape).copy()
+    intersector = trimesh.ray.ray_pyembree.RayMeshIntersector(world.mesh) if trimesh.ray.has_embree else world.mesh.ray
+    tri, ray, loc = intersector.intersects_id(origins, d, multiple_hits=True, return_locations=True, max_hits=16)
+    n = len(d)
+    best = np.full(n, np.inf)
+    best_tri = np.full(n, -1, dtype=np.int64)
+    best_loc = np.full((n, 3), np.nan)
+    if len(tri):
+        face_n = world.mesh.face_normals[tri]
+        front = np.sum(face_n * d[ray], axis=1) < 0.0
+        keep = front | world.double_sided[tri]
+        view_depth = (loc - eye) @ forward
+        keep &= (view_depth >= camera.near) & (view_depth <= camera.far)
+        tri, ray, loc, view_depth = tri[keep], ray[keep], loc[keep], view_depth[keep]
+        order = np.lexsort((view_depth, ray))  # per ray, nearest first
+        tri, ray, loc, view_depth = tri[order], ray[order], loc[order], view_depth[order]
+        first = np.concatenate([[True], ray[1:] != ray[:-1]]) if len(ray) else np.zeros(0, bool)
+        best[ray[first]] = view_depth[first]
+        best_tri[ray[first]] = tri[first]
+        best_loc[ray[first]] = loc[first]
+    hit = best_tri >= 0
+    normal = np.full((n, 3), np.nan)
+    if hit.any():
+        t = best_tri[hit]
+        corners = world.mesh.vertices[world.mesh.faces[t]]
+        bary = trimesh.triangles.points_to_barycentric(corners, best_loc[hit])
+        nn = np.einsum("fc,fcd->fd", bary, world.corner_normals[t])
+        nn /= np.linalg.norm(nn, axis=1, keepdims=True)
+        back = np.sum(world.mesh.face_normals[t] * d[hit], axis=1) > 0.0
+        nn[back] *= -1.0
+        normal[hit] = nn
+    return {
+        "position": best_loc.reshape(h, w, 3),
+        "normal": normal.reshape(h, w, 3),
+        "depth": best.reshape(h, w),
+        "hit": hit.reshape(h, w),
+        "triangle": best_tri.reshape(h, w),
+    }
+
+
+def _forward(camera: Camera) -> np.ndarray:
+    f = np.asarray(camera.target, dtype=np.float64) - np.asarray(camera.position, dtype=np.float64)
+    return f / np.linalg.norm(f)

@@ -1,0 +1,80 @@
+"""The camera of one frame, built in float64 on the CPU for camera-relative rendering.
+
+Shaders see world axes with the origin at the camera: every model matrix and light position
+has the camera position subtracted in float64 before it becomes float32.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from viewer.scene import transforms
+from viewer.scene.model import Camera
+
+
+@dataclass
+class FrameCamera:
+    camera: Camera
+    size: tuple[int, int]
+    position: np.ndarray  # (3,) world
+    view: np.ndarray  # world -> view
+    projection: np.ndarray  # view -> clip
+    view_rot: np.ndarray  # (3, 3)
+    view_proj_rel: np.ndarray  # camera-relative world -> clip
+
+    @classmethod
+    def build(cls, camera: Camera, size: tuple[int, int]) -> "FrameCamera":
+        w, h = size
+        view = camera.view_matrix()
+        proj = camera.projection_matrix(w / h)
+        rot = np.eye(4)
+        rot[:3, :3] = view[:3, :3]
+        return cls(camera, size, np.asarray(camera.position, dtype=np.float64), view, proj, view[:3, :3].copy(), proj @ rot)
+
+    @property
+    def forward(self) -> np.ndarray:
+        return -self.view_rot[2]
+
+    @property
+    def near(self) -> float:
+        return float(self.camera.near)
+
+    @property
+    def far(self) -> float:
+        return float(self.camera.far)
+
+    @property
+    def proj_params(self) -> tuple[float, float, float, float]:
+        p = self.projection
+        return float(p[0, 0]), float(p[1, 1]), float(p[0, 2]), float(p[1, 2])
+
+    def relative(self, model: np.ndarray) -> np.ndarray:
+        """mesh -> camera-relative world, computed in float64."""
+        return transforms.translation(-self.position) @ model
+
+    def uniforms(self) -> dict:
+        """The values common/camera.glsl declares."""
+        return {
+            "u_view_rot": transforms.gl_bytes(self.view_rot),
+            "u_proj": self.proj_params,
+            "u_viewport": tuple(float(v) for v in self.size),
+            "u_near": self.near,
+            "u_far": self.far,
+            "u_cam_forward": tuple(self.forward),
+        }
+
+    def pixel_rays(self) -> np.ndarray:
+        """(H, W, 3) view-space rays through pixel centres with z = -1, row 0 = top."""
+        w, h = self.size
+        p00, p11, p02, p12 = self.proj_params
+        xs = (np.arange(w) + 0.5) / w * 2.0 - 1.0
+        ys = (np.arange(h) + 0.5) / h * 2.0 - 1.0
+        ndc_x, ndc_y = np.meshgrid(xs, ys[::-1])
+        return np.stack([(ndc_x + p02) / p00, (ndc_y + p12) / p11, -np.ones_like(ndc_x)], axis=-1)
+
+    def world_rays(self) -> np.ndarray:
+        """(H, W, 3) unit world-space ray directions through pixel centres, row 0 = top."""
+        d = self.pixel_rays() @ self.view_rot  # view -> world is the transpose
+        return d / np.linalg.norm(d, axis=-1, keepdims=True)

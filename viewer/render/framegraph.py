@@ -1,0 +1,170 @@
+"""The frame graph: which passes run for a scene, settings and requested output, and why not.
+
+Each pass declares the targets it reads and writes for the current settings and says when it
+is disabled (by the settings) or not needed (by the scene). Planning starts from the target
+the requested view shows and walks the passes backwards: a pass runs only if something
+downstream reads what it writes. The result is a value, `Plan`: the ordered steps, each with
+its reason when skipped, the targets to allocate and their memory. Planning needs no GL.
+
+Compare Filament's FrameGraph (passes declare reads and writes, compile() culls the
+unreferenced ones), in a couple of hundred lines of Python.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from viewer.render.targets import TargetDesc
+
+DISABLED = "disabled"
+NOT_NEEDED = "not needed"
+NOT_CONSUMED = "not consumed"
+
+
+@dataclass(frozen=True)
+class SceneTraits:
+    """What a scene calls for, computed once per scene (and per time for animated lights)."""
+
+    point_lights: int = 0
+    spot_lights: int = 0
+    directional_lights: int = 0
+    emissive: bool = False
+    blended: bool = False
+    triangles: int = 0
+
+    @classmethod
+    def of(cls, scene) -> "SceneTraits":
+        used = {scene.meshes[i.mesh].material for i in scene.instances}
+        mats = [scene.materials[m] for m in used]
+        return cls(
+            point_lights=sum(1 for l in scene.lights if l.type == "point" and l.intensity > 0),
+            spot_lights=sum(1 for l in scene.lights if l.type == "spot" and l.intensity > 0),
+            directional_lights=sum(1 for l in scene.lights if l.type == "directional" and l.intensity > 0),
+            emissive=any(m.is_emissive for m in mats),
+            blended=any(m.alpha_mode == "BLEND" for m in mats),
+            triangles=scene.triangle_count,
+        )
+
+    @property
+    def punctual_lights(self) -> int:
+        return self.point_lights + self.spot_lights
+
+
+class Pass:
+    """A render pass: a name, reads and writes, the rules for when it runs, and `execute`.
+
+    Subclasses override `io`, and where it applies `disabled` and `not_needed`, which return
+    a short explanation or None. `execute(frame)` does the GL work; `release()` frees what
+    the pass created. Declarations need no GL, so a plan can be made without a context."""
+
+    name = "pass"
+    summary = ""
+
+    def io(self, settings) -> tuple[tuple[str, ...], tuple[str, ...]]:
+        return (), ()
+
+    def disabled(self, settings) -> str | None:
+        return None
+
+    def not_needed(self, traits: SceneTraits, settings) -> str | None:
+        return None
+
+    def execute(self, frame) -> None:
+        raise NotImplementedError
+
+    def release(self) -> None:
+        pass
+
+
+@dataclass
+class PlanStep:
+    name: str
+    runs: bool
+    reason: str | None  # None when it runs, else DISABLED / NOT_NEEDED / NOT_CONSUMED
+    detail: str  # a sentence saying why, for people
+    reads: tuple[str, ...]
+    writes: tuple[str, ...]
+    bytes: int = 0
+
+    def to_dict(self) -> dict:
+        return {"name": self.name, "runs": self.runs, "reason": self.reason, "detail": self.detail,
+                "reads": list(self.reads), "writes": list(self.writes), "bytes": self.bytes}
+
+
+@dataclass
+class Plan:
+    view: str
+    output: str  # the target the view shows
+    size: tuple[int, int]
+    steps: list[PlanStep]
+    targets: dict[str, TargetDesc] = field(default_factory=dict)
+
+    @property
+    def running(self) -> list[PlanStep]:
+        return [s for s in self.steps if s.runs]
+
+    @property
+    def skipped(self) -> list[PlanStep]:
+        return [s for s in self.steps if not s.runs]
+
+    @property
+    def total_bytes(self) -> int:
+        return sum(d.bytes_at(self.size) for d in self.targets.values())
+
+    def step(self, name: str) -> PlanStep:
+        return next(s for s in self.steps if s.name == name)
+
+    def to_dict(self) -> dict:
+        return {"view": self.view, "output": self.output, "size": list(self.size),
+                "passes": [s.to_dict() for s in self.steps], "total_bytes": self.total_bytes}
+
+
+def plan_frame(passes: list[Pass], traits: SceneTraits, settings, output: str, size: tuple[int, int],
+               descriptors: dict[str, TargetDesc]) -> Plan:
+    """Walk the passes back from `output`; see the module docstring."""
+    prune = settings.plan.prune
+    needed = {output}
+    decided: dict[str, PlanStep] = {}
+    for p in reversed(passes):
+        reads, writes = p.io(settings)
+        off = p.disabled(settings)
+        consumed = bool(set(writes) & needed) or (not prune and bool(writes))
+        unneeded = p.not_needed(traits, settings) if prune else None
+        if off:
+            step = PlanStep(p.name, False, DISABLED, off, reads, writes)
+        elif not consumed:
+            step = PlanStep(p.name, False, NOT_CONSUMED, _unconsumed_detail(writes, output), reads, writes)
+        elif unneeded:
+            step = PlanStep(p.name, False, NOT_NEEDED, unneeded, reads, writes)
+        else:
+            step = PlanStep(p.name, True, None, p.summary, reads, writes)
+            needed |= set(reads)
+        decided[p.name] = step
+    steps = [decided[p.name] for p in passes]
+    produced = {t for s in steps if s.runs for t in s.writes}
+    targets = {t: descriptors[t] for s in steps if s.runs for t in s.reads + s.writes if t in produced and t in descriptors}
+    for s in steps:
+        if s.runs:
+            s.bytes = int(sum(descriptors[t].bytes_at(size) for t in s.writes if t in descriptors))
+    return Plan(settings.render.view, output, size, steps, targets)
+
+
+def _unconsumed_detail(writes, output: str) -> str:
+    if not writes:
+        return "it has no work for this view"
+    return f"nothing on the way to '{output}' reads {', '.join(writes)}"
+
+
+def format_plan(plan: Plan) -> str:
+    """A table for `viewer plan` and `--stats`."""
+    rows = [("pass", "runs", "reason", "reads", "writes", "MiB")]
+    for s in plan.steps:
+        rows.append((s.name, "yes" if s.runs else "no", s.reason or "", ",".join(s.reads), ",".join(s.writes),
+                     f"{s.bytes / 2**20:.2f}" if s.runs else ""))
+    widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
+    lines = ["  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip() for r in rows]
+    lines.insert(1, "  ".join("-" * w for w in widths))
+    for s in plan.skipped:
+        lines.append(f"  {s.name}: {s.reason}: {s.detail}")
+    lines.append(f"targets: {', '.join(plan.targets)}  total {plan.total_bytes / 2**20:.2f} MiB at {plan.size[0]}x{plan.size[1]}")
+    return "\n".join(lines)

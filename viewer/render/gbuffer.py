@@ -1,0 +1,87 @@
+"""The G-buffer layout, defined once.
+
+The geometry pass, every pass that reads the G-buffer, the debug views and the memory report
+all read this table. Shader output locations and sampler names are generated from it
+(`glsl_outputs`, `glsl_samplers`), so no attachment index is written by hand anywhere.
+
+Formats, and why (see `viewer bench precision` for the study behind the defaults):
+- albedo: RGBA8 holding sRGB-encoded base colour, so that 8 bits are spent where the eye sees
+  them, and the material's occlusion in alpha.
+- normal: octahedral RG16 unorm, 4 bytes for a unit vector with about 0.005 degrees of error.
+- material: RG16 unorm, metallic and roughness. 8 bits of roughness move a sharp highlight by
+  up to 4/255 against the forward reference; 16 bits keep it within 1/255.
+- emissive: RGBA16F, HDR emitted radiance.
+- vdepth: R32F positive linear view depth (0 marks the background). Positions are rebuilt from it,
+  which keeps full float precision at any near/far ratio; the 24-bit depth buffer only tests.
+- position: optional RGBA32F camera-relative position, for the precision study only.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from viewer.render.targets import TargetDesc
+
+
+@dataclass(frozen=True)
+class GBufferTarget:
+    name: str
+    desc: TargetDesc
+    glsl_type: str
+    channels: str
+    optional_setting: str | None = None  # settings key that switches an optional target on
+
+
+GBUFFER: tuple[GBufferTarget, ...] = (
+    GBufferTarget("albedo", TargetDesc(4, "f1"), "vec4", "rgb: base colour (sRGB-encoded), a: occlusion"),
+    GBufferTarget("normal", TargetDesc(2, "nu2"), "vec2", "rg: octahedral world-space shading normal"),
+    GBufferTarget("material", TargetDesc(2, "nu2"), "vec2", "r: metallic, g: roughness"),
+    GBufferTarget("emissive", TargetDesc(4, "f2"), "vec4", "rgb: emitted radiance (linear HDR)"),
+    GBufferTarget("vdepth", TargetDesc(1, "f4"), "float", "r: linear view depth in world units, 0 = background"),
+    GBufferTarget("position", TargetDesc(4, "f4"), "vec4", "xyz: camera-relative world position", "gbuffer.position_target"),
+)
+DEPTH = GBufferTarget("depth", TargetDesc(1, "f4", depth=True), "float", "24-bit hardware depth, for depth testing only")
+
+BY_NAME = {t.name: t for t in GBUFFER + (DEPTH,)}
+
+
+def active_targets(settings) -> list[GBufferTarget]:
+    """The colour targets the geometry pass writes with these settings, in location order."""
+    from viewer.render.settings import get_value
+
+    return [t for t in GBUFFER if t.optional_setting is None or get_value(settings, t.optional_setting)]
+
+
+def bytes_per_pixel(settings) -> int:
+    return sum(t.desc.bytes_per_pixel for t in active_targets(settings)) + DEPTH.desc.bytes_per_pixel
+
+
+def glsl_outputs(settings) -> str:
+    """`layout(location = N) out ...` for each active target, plus GB_HAS_<NAME> defines."""
+    lines = ["// Generated from viewer/render/gbuffer.py: do not edit."]
+    for location, t in enumerate(active_targets(settings)):
+        lines.append(f"#define GB_HAS_{t.name.upper()} 1")
+        lines.append(f"layout(location = {location}) out {t.glsl_type} gb_{t.name};")
+    return "\n".join(lines) + "\n"
+
+
+def glsl_samplers() -> str:
+    """`uniform sampler2D gb_<name>_tex;` for every colour target (readers bind what they use)."""
+    lines = ["// Generated from viewer/render/gbuffer.py: do not edit."]
+    lines += [f"uniform sampler2D gb_{t.name}_tex;  // {t.channels}" for t in GBUFFER]
+    return "\n".join(lines) + "\n"
+
+
+def layout_table(settings, size: tuple[int, int]) -> list[dict]:
+    """Rows for the memory report: name, format, bytes per pixel, bytes at `size`."""
+    w, h = size
+    rows = []
+    for t in active_targets(settings) + [DEPTH]:
+        rows.append({
+            "target": t.name,
+            "format": t.desc.format_name,
+            "bytes_per_pixel": t.desc.bytes_per_pixel,
+            "bytes": t.desc.bytes_at(size),
+            "channels": t.channels,
+        })
+    return rows

@@ -1,0 +1,1 @@
+"""One module per render pass; `viewer.render.pipeline` puts them in order."""

@@ -1,0 +1,98 @@
+"""What every pass's `execute` receives, and the small helpers passes share."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import moderngl
+import numpy as np
+
+from viewer.render import gbuffer
+from viewer.render.camera import FrameCamera
+from viewer.render.gpu_scene import GpuScene, set_uniforms
+from viewer.render.lights import LightArrays
+from viewer.render.shaders import ShaderLibrary
+from viewer.render.targets import TargetPool
+
+# Texture units 0-4 belong to materials; G-buffer reads start here.
+GBUFFER_UNIT0 = 8
+
+
+@dataclass
+class FrameContext:
+    ctx: moderngl.Context
+    shaders: ShaderLibrary
+    pool: TargetPool
+    gpu: GpuScene
+    camera: FrameCamera
+    settings: object
+    lights: LightArrays
+    light_records: np.ndarray  # (K, 16) float32, camera-relative, frustum-culled
+    matrices: list  # world matrix per scene instance at this time
+    time: float
+    size: tuple[int, int]
+    helpers: "PassHelpers"
+    stats: dict = field(default_factory=dict)
+
+    @property
+    def scene(self):
+        return self.gpu.scene
+
+
+class PassHelpers:
+    """GL objects shared by passes of one renderer: empty VAOs for full-screen draws and
+    fallback textures for optional inputs that no running pass produced."""
+
+    def __init__(self, ctx: moderngl.Context):
+        self.ctx = ctx
+        self._vaos: dict[int, moderngl.VertexArray] = {}
+        self.black = ctx.texture((1, 1), 4, np.zeros(4, np.float32).tobytes(), dtype="f4")
+        self.black.filter = (moderngl.NEAREST, moderngl.NEAREST)
+
+    def fullscreen(self, program: moderngl.Program) -> None:
+        vao = self._vaos.get(program.glo)
+        if vao is None:
+            vao = self._vaos[program.glo] = self.ctx.vertex_array(program, [])
+        vao.render(moderngl.TRIANGLES, vertices=3)
+
+    def release(self) -> None:
+        for vao in self._vaos.values():
+            vao.release()
+        self._vaos.clear()
+        self.black.release()
+
+
+def bind_gbuffer(frame: FrameContext, program: moderngl.Program, names=None) -> None:
+    """Bind G-buffer targets to the `gb_<name>_tex` samplers the program uses."""
+    for i, t in enumerate(gbuffer.GBUFFER):
+        sampler = f"gb_{t.name}_tex"
+        if sampler not in program or (names is not None and t.name not in names):
+            continue
+        tex = frame.pool.texture(t.name) if frame.pool.has(t.name) else frame.helpers.black
+        tex.use(GBUFFER_UNIT0 + i)
+        program[sampler].value = GBUFFER_UNIT0 + i
+
+
+def light_uniforms(frame: FrameContext) -> dict:
+    """Ambient, directional lights and the HDR clamp, for common/lights.glsl."""
+    s = frame.settings.lighting
+    scene = frame.scene
+    dirs = [l for l in scene.lights if l.type == "directional" and l.intensity > 0][:8]
+    scale = s.intensity_scale
+    direction = [tuple(np.asarray(l.direction, float) / max(np.linalg.norm(l.direction), 1e-30)) for l in dirs]
+    radiance = [tuple(np.asarray(l.color, float) * l.intensity * scale) for l in dirs]
+    pad = 8 - len(dirs)
+    return {
+        "u_dir_count": len(dirs),
+        "u_dir_direction": direction + [(0.0, -1.0, 0.0)] * pad,
+        "u_dir_radiance": radiance + [(0.0, 0.0, 0.0)] * pad,
+        "u_ambient": tuple(np.asarray(scene.ambient_color, float) * scene.ambient_intensity * scale),
+        "u_hdr_clamp": float(s.hdr_clamp),
+        "u_use_ambient": bool(s.ambient),
+        "u_use_directional": bool(s.directional),
+    }
+
+
+def apply(program: moderngl.Program, *dicts: dict) -> None:
+    for d in dicts:
+        set_uniforms(program, d)

@@ -1,0 +1,91 @@
+"""Debug views of single targets, and the overlay that tiles all of them beside the final image."""
+
+from __future__ import annotations
+
+import moderngl
+import numpy as np
+
+from viewer.render.framegraph import Pass
+from viewer.render.passes.base import FrameContext, apply, bind_gbuffer
+from viewer.render.passes.tonemap import TONEMAPS
+
+# View name -> (shader mode, targets it reads).
+DEBUG_VIEWS = {
+    "albedo": ("MODE_ALBEDO", ("albedo", "vdepth")),
+    "normal": ("MODE_NORMAL", ("normal", "vdepth")),
+    "depth": ("MODE_DEPTH", ("vdepth",)),
+    "position": ("MODE_POSITION", ("vdepth",)),
+    "metallic": ("MODE_METALLIC", ("material", "vdepth")),
+    "roughness": ("MODE_ROUGHNESS", ("material", "vdepth")),
+    "emissive": ("MODE_EMISSIVE", ("emissive", "vdepth")),
+    "lights": ("MODE_LIGHTS", ("light_count", "vdepth")),
+}
+MODES = ["MODE_FINAL"] + [m for m, _ in DEBUG_VIEWS.values()]
+MODE_DEFINES = {m: i for i, m in enumerate(MODES)}
+OVERLAY_TILES = ["final"] + list(DEBUG_VIEWS)  # 3 x 3, final top-left
+
+
+def _draw_tile(frame: FrameContext, program, mode: str, tile: tuple[int, int, int, int]) -> None:
+    x, y, w, h = tile
+    frame.ctx.viewport = tile
+    apply(program, {"u_mode": MODE_DEFINES[mode], "u_tile": (x, y, w, h)})
+    frame.helpers.fullscreen(program)
+
+
+def _prepare(frame: FrameContext, fbo) -> moderngl.Program:
+    program = frame.shaders.program("fullscreen.vert", "debug_view.frag", MODE_DEFINES)
+    fbo.use()
+    frame.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND | moderngl.CULL_FACE)
+    bind_gbuffer(frame, program)
+    final = frame.pool.texture("ldr") if frame.pool.has("ldr") else frame.helpers.black
+    count = frame.pool.texture("light_count") if frame.pool.has("light_count") else frame.helpers.black
+    final.use(0)
+    count.use(1)
+    lo, hi = frame.scene.bounds()
+    size = np.maximum(hi - lo, 1e-30)
+    r = frame.settings.render
+    apply(program, frame.camera.uniforms(), {
+        "u_final": 0, "u_count": 1, "u_src_size": frame.size,
+        "u_bounds_min": tuple(lo - frame.camera.position), "u_bounds_size": tuple(size),
+        "u_exposure": float(r.exposure), "u_tonemap": TONEMAPS[r.tonemap], "u_heat_max": float(frame.settings.debug.heat_max),
+    })
+    return program
+
+
+class DebugViewPass(Pass):
+    name = "debug_view"
+    summary = "show one target as colours"
+
+    def io(self, settings):
+        view = settings.render.view
+        return (DEBUG_VIEWS[view][1], ("debug",)) if view in DEBUG_VIEWS else ((), ())
+
+    def execute(self, frame: FrameContext) -> None:
+        fbo = frame.pool.framebuffer(("debug",))
+        program = _prepare(frame, fbo)
+        w, h = frame.size
+        _draw_tile(frame, program, DEBUG_VIEWS[frame.settings.render.view][0], (0, 0, w, h))
+
+
+class GBufferOverlayPass(Pass):
+    name = "gbuffer_overlay"
+    summary = "every target as a tile beside the final image"
+
+    def io(self, settings):
+        if settings.render.view != "gbuffer":
+            return (), ()
+        reads = {"ldr"} | {t for _, r in DEBUG_VIEWS.values() for t in r}
+        return tuple(sorted(reads)), ("overlay",)
+
+    def execute(self, frame: FrameContext) -> None:
+        fbo = frame.pool.framebuffer(("overlay",))
+        program = _prepare(frame, fbo)
+        fbo.clear(0.0, 0.0, 0.0, 1.0)
+        w, h = frame.size
+        tw, th = max(w // 3, 1), max(h // 3, 1)
+        for i, view in enumerate(OVERLAY_TILES):
+            col, row = i % 3, i // 3
+            mode = "MODE_FINAL" if view == "final" else DEBUG_VIEWS[view][0]
+            # Row 0 of the grid is the top of the image, which is the top of the GL viewport.
+            _draw_tile(frame, program, mode, (col * tw, h - (row + 1) * th, tw, th))
+        frame.ctx.viewport = (0, 0, w, h)

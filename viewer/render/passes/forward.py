@@ -1,0 +1,56 @@
+"""The forward renderer: every fragment shaded by every light in one pass.
+
+It is the oracle for the deferred path (same material code, BRDF and light records) and the
+classic baseline that deferred shading replaces.
+"""
+
+from __future__ import annotations
+
+import moderngl
+import numpy as np
+
+from viewer.render.framegraph import Pass
+from viewer.render.passes.base import FrameContext, apply, light_uniforms
+
+
+class ForwardPass(Pass):
+    name = "forward"
+    summary = "shade every fragment with every light (lighting.technique = forward)"
+
+    def __init__(self):
+        self.ssbo: moderngl.Buffer | None = None
+
+    def io(self, settings):
+        return (), ("hdr", "depth")
+
+    def disabled(self, settings):
+        t = settings.lighting.technique
+        return None if t == "forward" else f"lighting.technique = {t}"
+
+    def execute(self, frame: FrameContext) -> None:
+        program = frame.shaders.program("mesh.vert", "forward.frag")
+        records = frame.light_records if frame.settings.lighting.punctual else frame.light_records[:0]
+        data = np.ascontiguousarray(records if len(records) else np.zeros((1, 16), np.float32)).tobytes()
+        if self.ssbo is None or self.ssbo.size < len(data):
+            if self.ssbo is not None:
+                self.ssbo.release()
+            self.ssbo = frame.ctx.buffer(reserve=max(len(data), 4096))
+        self.ssbo.write(data)
+        self.ssbo.bind_to_storage_buffer(0)
+        fbo = frame.pool.framebuffer(("hdr",), "depth")
+        fbo.depth_mask = True
+        fbo.use()
+        bg = frame.settings.render.background
+        fbo.clear(float(bg[0]), float(bg[1]), float(bg[2]), 1.0, depth=1.0)
+        ctx = frame.ctx
+        ctx.disable(moderngl.BLEND)
+        ctx.enable(moderngl.DEPTH_TEST)
+        ctx.depth_func = "<"
+        apply(program, light_uniforms(frame), {"u_light_count": len(records)})
+        frame.stats["forward_draws"] = frame.gpu.draw(program, frame.camera, frame.settings, frame.matrices)
+        ctx.disable(moderngl.CULL_FACE | moderngl.DEPTH_TEST)
+
+    def release(self) -> None:
+        if self.ssbo is not None:
+            self.ssbo.release()
+            self.ssbo = None

@@ -1,0 +1,36 @@
+"""The G-buffer pass: every opaque and alpha-tested mesh once, all targets at once (MRT)."""
+
+from __future__ import annotations
+
+import moderngl
+
+from viewer.render import gbuffer
+from viewer.render.framegraph import Pass
+from viewer.render.passes.base import FrameContext, apply
+
+
+class GBufferPass(Pass):
+    name = "gbuffer"
+    summary = "rasterise the scene once into every G-buffer target"
+
+    def io(self, settings):
+        return (), tuple(t.name for t in gbuffer.active_targets(settings)) + ("depth",)
+
+    def not_needed(self, traits, settings):
+        return "the scene has no triangles" if traits.triangles == 0 else None
+
+    def execute(self, frame: FrameContext) -> None:
+        names = tuple(t.name for t in gbuffer.active_targets(frame.settings))
+        frame.shaders.register("gbuffer_outputs", gbuffer.glsl_outputs(frame.settings))
+        defines = {"GB_LAYOUT": len(names) + (10 if "position" in names else 0)}  # one program per layout
+        program = frame.shaders.program("mesh.vert", "gbuffer.frag", defines)
+        fbo = frame.pool.framebuffer(names, "depth")
+        fbo.use()
+        fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
+        ctx = frame.ctx
+        ctx.disable(moderngl.BLEND)
+        ctx.enable(moderngl.DEPTH_TEST)
+        ctx.depth_func = "<"
+        apply(program, {"u_cam_forward": tuple(frame.camera.forward)})
+        frame.stats["gbuffer_draws"] = frame.gpu.draw(program, frame.camera, frame.settings, frame.matrices)
+        ctx.disable(moderngl.CULL_FACE)

@@ -1,0 +1,154 @@
+"""Point and spot lights as light volumes, instanced: one draw call per volume shape.
+
+Each volume's back faces are drawn (front faces culled) with the depth test inverted
+(GEQUAL against the G-buffer depth) and depth clamping on. A back face passes where the
+visible surface lies in front of it, which holds whether the camera is outside or inside the
+volume, and depth clamping keeps back faces beyond the far plane (or volumes cut by the near
+plane) from being clipped away. The shader then evaluates the exact windowed falloff, which
+is zero outside the light's range, so the wasted pixels in front of the volume add nothing.
+"""
+
+from __future__ import annotations
+
+import moderngl
+import numpy as np
+
+from viewer.render import lights as light_data
+from viewer.render.framegraph import Pass
+from viewer.render.gpu_scene import buffer_layout
+from viewer.render.passes.base import FrameContext, apply, bind_gbuffer, light_uniforms
+from viewer.scene import transforms
+
+GL_DEPTH_CLAMP = 0x864F
+GBUFFER_READS = ("albedo", "normal", "material", "vdepth")
+INSTANCE_FORMAT = "4f 4f 4f 4f/i"
+INSTANCE_ATTRIBUTES = ("in_pos_range", "in_color_type", "in_dir_scale", "in_spot_offset")
+
+
+class VolumeMeshes:
+    """The unit sphere and cone, and per-program VAOs that pair them with an instance buffer."""
+
+    def __init__(self, ctx: moderngl.Context):
+        self.ctx = ctx
+        self.shapes = {}
+        for name, (v, f) in {"sphere": light_data.icosphere(1), "cone": light_data.cone(16)}.items():
+            self.shapes[name] = (ctx.buffer(v.tobytes()), ctx.buffer(f.tobytes()), int(f.size))
+        self.instances = {name: ctx.buffer(reserve=light_data.RECORD_FLOATS * 4 * 16) for name in self.shapes}
+        self._vaos: dict[tuple, moderngl.VertexArray] = {}
+
+    def draw(self, program: moderngl.Program, records: np.ndarray) -> int:
+        """Upload and draw: sphere volumes where the cone tangent (column 14) is 0, else cones."""
+        draws = 0
+        for name, mask in (("sphere", records[:, 14] <= 0.0), ("cone", records[:, 14] > 0.0)):
+            batch = np.ascontiguousarray(records[mask])
+            if len(batch) == 0:
+                continue
+            buf = self.instances[name]
+            if buf.size < batch.nbytes:
+                buf.orphan(max(batch.nbytes, buf.size * 2))
+                self._drop_vaos(name)
+            buf.write(batch.tobytes())
+            self._vao(program, name).render(moderngl.TRIANGLES, vertices=self.shapes[name][2], instances=len(batch))
+            draws += 1
+        return draws
+
+    def _vao(self, program, name) -> moderngl.VertexArray:
+        key = (program.glo, name)
+        if key not in self._vaos:
+            vbo, ibo, _ = self.shapes[name]
+            self._vaos[key] = self.ctx.vertex_array(
+                program, [(vbo, "3f", "in_position"),
+                          (self.instances[name], *buffer_layout(program, INSTANCE_FORMAT, INSTANCE_ATTRIBUTES))],
+                index_buffer=ibo, index_element_size=4)
+        return self._vaos[key]
+
+    def _drop_vaos(self, name: str) -> None:
+        for key in [k for k in self._vaos if k[1] == name]:
+            self._vaos.pop(key).release()
+
+    def release(self) -> None:
+        for vao in self._vaos.values():
+            vao.release()
+        self._vaos.clear()
+        for vbo, ibo, _ in self.shapes.values():
+            vbo.release()
+            ibo.release()
+        for b in self.instances.values():
+            b.release()
+
+
+def draw_volumes(frame: FrameContext, program: moderngl.Program, meshes: VolumeMeshes, fbo: moderngl.Framebuffer) -> int:
+    """The raster state that makes volumes correct from inside and across near/far."""
+    ctx = frame.ctx
+    fbo.depth_mask = False
+    fbo.use()
+    ctx.enable(moderngl.DEPTH_TEST | moderngl.CULL_FACE | moderngl.BLEND)
+    ctx.depth_func = ">="
+    ctx.cull_face = "front"
+    ctx.front_face = "ccw"
+    ctx.blend_func = moderngl.ONE, moderngl.ONE
+    ctx.blend_equation = moderngl.FUNC_ADD
+    ctx.enable_direct(GL_DEPTH_CLAMP)
+    try:
+        bind_gbuffer(frame, program)
+        apply(program, frame.camera.uniforms(), light_uniforms(frame),
+              {"u_view_proj": transforms.gl_bytes(frame.camera.view_proj_rel)})
+        return meshes.draw(program, frame.light_records)
+    finally:
+        ctx.disable_direct(GL_DEPTH_CLAMP)
+        ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE | moderngl.BLEND)
+        ctx.cull_face = "back"
+        ctx.depth_func = "<"
+
+
+class LightVolumePass(Pass):
+    name = "light_volumes"
+    summary = "point and spot lights as instanced volumes, blended additively"
+
+    def __init__(self):
+        self.meshes: VolumeMeshes | None = None
+
+    def io(self, settings):
+        return GBUFFER_READS + ("depth", "hdr"), ("hdr",)
+
+    def disabled(self, settings):
+        t = settings.lighting.technique
+        if t != "volumes":
+            return f"lighting.technique = {t}"
+        return None if settings.lighting.punctual else "lighting.punctual = false"
+
+    def not_needed(self, traits, settings):
+        return "the scene has no point or spot lights" if traits.punctual_lights == 0 else None
+
+    def execute(self, frame: FrameContext) -> None:
+        self.meshes = self.meshes or VolumeMeshes(frame.ctx)
+        program = frame.shaders.program("light_volume.vert", "light_volume.frag")
+        fbo = frame.pool.framebuffer(("hdr",), "depth")
+        frame.stats["light_volume_draws"] = draw_volumes(frame, program, self.meshes, fbo)
+        frame.stats["lights_drawn"] = len(frame.light_records)
+
+    def release(self) -> None:
+        if self.meshes:
+            self.meshes.release()
+            self.meshes = None
+
+
+class LightCountPass(LightVolumePass):
+    """The same volumes with the same raster state, counting instead of shading."""
+
+    name = "light_count"
+    summary = "count the light volumes that touch each pixel"
+
+    def io(self, settings):
+        return ("vdepth", "depth"), ("light_count",)
+
+    def disabled(self, settings):
+        return None
+
+    def execute(self, frame: FrameContext) -> None:
+        self.meshes = self.meshes or VolumeMeshes(frame.ctx)
+        program = frame.shaders.program("light_volume.vert", "light_volume.frag", {"COUNT_ONLY": 1})
+        clear = frame.pool.framebuffer(("light_count",))
+        clear.use()
+        clear.clear(0.0, 0.0, 0.0, 0.0)
+        draw_volumes(frame, program, self.meshes, frame.pool.framebuffer(("light_count",), "depth"))

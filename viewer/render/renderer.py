@@ -1,0 +1,169 @@
+"""The headless core: `Renderer(ctx, size).render(scene, camera, settings, time) -> Frame`.
+
+The CLI, the window and the tests all call this. It uploads a scene once, plans the frame
+(re-planning only when the scene, the settings or the size change), allocates the targets
+the plan needs, runs the passes in order with per-pass timing, and returns a Frame whose
+targets read back as numpy arrays (row 0 = top of the image).
+"""
+
+from __future__ import annotations
+
+import json
+
+import moderngl
+import numpy as np
+
+from viewer.errors import ViewerError
+from viewer.render import gbuffer, pipeline
+from viewer.render.camera import FrameCamera
+from viewer.render.framegraph import Plan, SceneTraits, plan_frame
+from viewer.render.gpu_scene import GpuScene
+from viewer.render.lights import LightArrays, visible
+from viewer.render.passes.base import FrameContext, PassHelpers
+from viewer.render.settings import Settings
+from viewer.render.shaders import ShaderLibrary
+from viewer.render.targets import TargetPool
+from viewer.render.timing import PassTimer
+from viewer.scene.model import Camera, Scene
+
+MAX_SIZE = 16384
+
+
+def check_size(size) -> tuple[int, int]:
+    w, h = (int(v) for v in size)
+    if not (1 <= w <= MAX_SIZE and 1 <= h <= MAX_SIZE):
+        raise ViewerError(f"bad size {w}x{h}: each side must be in 1..{MAX_SIZE}")
+    return w, h
+
+
+class Renderer:
+    def __init__(self, ctx: moderngl.Context, size: tuple[int, int] = (1280, 720), timing: str = "auto"):
+        self.ctx = ctx
+        self.size = check_size(size)
+        self.shaders = ShaderLibrary(ctx)
+        self.shaders.register("gbuffer_samplers", gbuffer.glsl_samplers())
+        self.pool = TargetPool(ctx)
+        self.pool.resize(self.size)
+        self.passes = pipeline.standard_passes()
+        self.helpers = PassHelpers(ctx)
+        self.timer = PassTimer(ctx, timing)
+        self._gpu: GpuScene | None = None
+        self._plan_key = None
+        self._plan: Plan | None = None
+        self.frame_index = 0
+
+    # ---- planning ---------------------------------------------------------------------
+    def plan(self, scene: Scene, settings: Settings) -> Plan:
+        key = (id(scene), json.dumps(settings.to_dict(), sort_keys=True), self.size)
+        if key != self._plan_key:
+            self._plan = plan_frame(self.passes, SceneTraits.of(scene), settings,
+                                    pipeline.view_output(settings.render.view), self.size, pipeline.TARGETS)
+            self._plan_key = key
+        return self._plan
+
+    def resize(self, size: tuple[int, int]) -> None:
+        size = check_size(size)
+        if size != self.size:
+            self.size = size
+            self.pool.resize(size)
+            self._plan_key = None
+
+    # ---- rendering --------------------------------------------------------------------
+    def render(self, scene: Scene, camera: Camera | None = None, settings: Settings | None = None, time: float = 0.0) -> "Frame":
+        settings = settings or Settings()
+        w, h = self.size
+        camera = camera or scene.default_camera(w / h)
+        gpu = self._upload(scene)
+        plan = self.plan(scene, settings)
+        self.pool.realize(plan.targets)
+        fcam = FrameCamera.build(camera, self.size)
+        lights = LightArrays.from_lights(scene.lights, settings.lighting.intensity_scale)
+        records = lights.records(fcam.position)
+        records = records[visible(records, fcam.view_proj_rel)]
+        frame = FrameContext(self.ctx, self.shaders, self.pool, gpu, fcam, settings, lights, records,
+                             [inst.matrix for inst in scene.instances], float(time), self.size, self.helpers)
+        self.timer.begin_frame()
+        self.ctx.viewport = (0, 0, w, h)
+        for step in plan.running:
+            p = next(p for p in self.passes if p.name == step.name)
+            with self.timer.measure(step.name):
+                p.execute(frame)
+        self.frame_index += 1
+        frame.stats["lights_visible"] = len(records)
+        frame.stats["lights_total"] = len(lights)
+        return Frame(self, plan, fcam, settings, dict(self.timer.ms), frame.stats, self.frame_index)
+
+    def _upload(self, scene: Scene) -> GpuScene:
+        if self._gpu is None or self._gpu.scene is not scene:
+            if self._gpu is not None:
+                self._gpu.release()
+            self._gpu = GpuScene(self.ctx, scene)
+            self._plan_key = None
+        return self._gpu
+
+    def gbuffer_bytes(self, settings: Settings) -> int:
+        return sum(r["bytes"] for r in gbuffer.layout_table(settings, self.size))
+
+    def release(self) -> None:
+        for p in self.passes:
+            p.release()
+        if self._gpu is not None:
+            self._gpu.release()
+            self._gpu = None
+        self.pool.release_all()
+        self.helpers.release()
+        self.timer.release()
+        self.shaders.release()
+
+
+class Frame:
+    """One rendered frame. Its targets can be read until the renderer draws the next frame."""
+
+    def __init__(self, renderer: Renderer, plan: Plan, camera: FrameCamera, settings: Settings,
+                 timings: dict, stats: dict, index: int):
+        self._renderer = renderer
+        self.plan = plan
+        self.camera = camera
+        self.settings = settings
+        self.timings = timings
+        self.stats = stats
+        self.index = index
+
+    @property
+    def size(self) -> tuple[int, int]:
+        return self.camera.size
+
+    @property
+    def total_ms(self) -> float:
+        return float(sum(self.timings.values()))
+
+    def _texture(self, name: str) -> moderngl.Texture:
+        if self._renderer.frame_index != self.index:
+            raise RuntimeError("this frame's targets were overwritten by a later render")
+        if not self._renderer.pool.has(name):
+            raise KeyError(f"target '{name}' was not produced by this frame's plan")
+        return self._renderer.pool.texture(name)
+
+    def target(self, name: str) -> np.ndarray:
+        """A target as stored: (H, W, C) (or (H, W) for one channel), row 0 = top."""
+        tex = self._texture(name)
+        desc = pipeline.TARGETS[name]
+        if desc.depth:
+            data = np.frombuffer(tex.read(alignment=1), dtype=np.float32)
+            comps, dtype = 1, np.float32
+        else:
+            dtype = {"f1": np.uint8, "nu2": np.uint16, "f2": np.float16, "f4": np.float32}[desc.dtype]
+            data = np.frombuffer(tex.read(alignment=1), dtype=dtype)
+            comps = desc.components
+        w, h = tex.size
+        arr = data.reshape(h, w, comps)[::-1]
+        return np.ascontiguousarray(arr[..., 0] if comps == 1 else arr)
+
+    def image(self) -> np.ndarray:
+        """The view's picture, (H, W, 3) uint8 sRGB."""
+        return self.target(self.plan.output)[..., :3]
+
+    def save_png(self, path) -> None:
+        from PIL import Image
+
+        Image.fromarray(self.image()).save(path)

@@ -1,0 +1,281 @@
+"""One typed settings tree, shared by the CLI (--set), JSON files, the panel and tests.
+
+Every leaf is a dataclass field whose metadata says what values it takes (choices, or a
+min/max range) and one line of help. `walk()` lists the leaves in order, which is what the
+panel is generated from, and `apply_override("ssao.samples=16")` parses a value by the
+field's type. Bad keys and values raise SettingsError with a one-line message.
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Iterator
+
+from viewer.errors import SettingsError
+
+
+def _opt(default, help: str, *, choices=None, lo=None, hi=None, log=False):
+    """A settings leaf: default, help text, allowed choices or [lo, hi] range."""
+    meta = {"help": help, "choices": tuple(choices) if choices else None, "min": lo, "max": hi, "log": log}
+    return field(default=default, metadata=meta)
+
+
+VIEWS = (
+    "final",
+    "albedo",
+    "normal",
+    "depth",
+    "position",
+    "metallic",
+    "roughness",
+    "emissive",
+    "lights",
+    "gbuffer",
+)
+
+
+@dataclass
+class RenderSettings:
+    view: str = _opt("final", "what the frame shows: the lit image or one debug view", choices=VIEWS)
+    exposure: float = _opt(1.0, "linear exposure multiplier before tone mapping", lo=1e-6, hi=1e6, log=True)
+    tonemap: str = _opt("aces", "tone-mapping operator", choices=("aces", "reinhard", "none"))
+    background: tuple = _opt((0.55, 0.70, 0.90), "linear HDR colour where no geometry is")
+
+
+@dataclass
+class LightingSettings:
+    technique: str = _opt("volumes", "how point and spot lights are shaded", choices=("volumes", "forward"))
+    ambient: bool = _opt(True, "ambient (hemispherical) light")
+    directional: bool = _opt(True, "directional lights in the screen pass")
+    punctual: bool = _opt(True, "point and spot lights")
+    intensity_scale: float = _opt(1.0, "multiplier on every light's intensity", lo=0.0, hi=1e6, log=True)
+    hdr_clamp: float = _opt(
+        60000.0, "largest HDR value a pass stores (fp16 holds 65504)", lo=1.0, hi=65504.0, log=True
+    )
+
+
+@dataclass
+class MaterialSettings:
+    textures: bool = _opt(True, "sample material textures (off: factors only)")
+    normal_maps: bool = _opt(True, "perturb shading normals with normal maps")
+    anisotropy: float = _opt(1.0, "anisotropic filtering (cheap on GPUs, doubles the G-buffer pass on llvmpipe)", lo=1.0, hi=16.0)
+
+
+@dataclass
+class GBufferSettings:
+    position_target: bool = _opt(False, "also write world position to an RGBA32F target (precision study)")
+
+
+@dataclass
+class DebugSettings:
+    heat_max: float = _opt(16.0, "light count shown as the hottest colour in the lights view", lo=1.0, hi=4096.0)
+
+
+@dataclass
+class PlanSettings:
+    prune: bool = _opt(True, "skip passes the scene does not need or the output does not consume")
+
+
+@dataclass
+class ProfileSettings:
+    fence: bool = _opt(True, "fence each pass with finish() so its wall time is its own (software GL)")
+
+
+@dataclass
+class Settings:
+    render: RenderSettings = field(default_factory=RenderSettings)
+    lighting: LightingSettings = field(default_factory=LightingSettings)
+    materials: MaterialSettings = field(default_factory=MaterialSettings)
+    gbuffer: GBufferSettings = field(default_factory=GBufferSettings)
+    debug: DebugSettings = field(default_factory=DebugSettings)
+    plan: PlanSettings = field(default_factory=PlanSettings)
+    profile: ProfileSettings = field(default_factory=ProfileSettings)
+
+    def copy(self) -> "Settings":
+        return copy.deepcopy(self)
+
+    # ---- dictionary / JSON form -------------------------------------------------------
+    def to_dict(self) -> dict:
+        return {g.name: _group_to_dict(getattr(self, g.name)) for g in dataclasses.fields(self)}
+
+    @classmethod
+    def from_dict(cls, data: dict, source: str = "settings") -> "Settings":
+        s = cls()
+        s.update(data, source)
+        return s
+
+    def update(self, data: dict, source: str = "settings") -> None:
+        if not isinstance(data, dict):
+            raise SettingsError("expected a JSON object of settings groups", source)
+        for group_name, values in data.items():
+            group = _group(self, group_name, source)
+            if not isinstance(values, dict):
+                raise SettingsError(f"'{group_name}' must be an object of settings", source)
+            for key, value in values.items():
+                set_value(self, f"{group_name}.{key}", value, source)
+
+    def save(self, path: str | Path) -> None:
+        Path(path).write_text(json.dumps(self.to_dict(), indent=2) + "\n")
+
+    @classmethod
+    def load(cls, path: str | Path) -> "Settings":
+        path = Path(path)
+        try:
+            data = json.loads(path.read_text(encoding="utf-8"))
+        except FileNotFoundError:
+            raise SettingsError("settings file not found", str(path)) from None
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+            raise SettingsError(f"not a readable JSON settings file ({exc.__class__.__name__})", str(path)) from None
+        return cls.from_dict(data, str(path))
+
+
+@dataclass(frozen=True)
+class Leaf:
+    """One setting: its dotted key, current value, type and metadata."""
+
+    key: str
+    value: Any
+    type: type
+    help: str
+    choices: tuple | None
+    min: float | None
+    max: float | None
+    log: bool
+
+
+def walk(settings: Settings) -> Iterator[Leaf]:
+    """Every leaf of the tree in declaration order (the panel is generated from this)."""
+    for g in dataclasses.fields(settings):
+        group = getattr(settings, g.name)
+        for f in dataclasses.fields(group):
+            m = f.metadata
+            value = getattr(group, f.name)
+            yield Leaf(f"{g.name}.{f.name}", value, type(f.default), m["help"], m["choices"], m["min"], m["max"], m["log"])
+
+
+def get_value(settings: Settings, key: str) -> Any:
+    group, name = _split(settings, key, "settings")
+    return getattr(group, name)
+
+
+def set_value(settings: Settings, key: str, value: Any, source: str = "--set") -> None:
+    """Set one leaf from a Python value (JSON/panel) after checking type and range."""
+    group, name = _split(settings, key, source)
+    f = next(f for f in dataclasses.fields(group) if f.name == name)
+    setattr(group, name, _validate(key, f, value, source))
+
+
+def apply_override(settings: Settings, text: str) -> None:
+    """Apply one `group.key=value` string, parsing value by the leaf's type."""
+    if "=" not in text:
+        raise SettingsError(f"expected KEY=VALUE, got '{text}'", "--set")
+    key, raw = (part.strip() for part in text.split("=", 1))
+    group, name = _split(settings, key, "--set")
+    f = next(f for f in dataclasses.fields(group) if f.name == name)
+    set_value(settings, key, _parse(key, f, raw), "--set")
+
+
+# ---- internals ------------------------------------------------------------------------
+
+
+def _group_to_dict(group) -> dict:
+    out = {}
+    for f in dataclasses.fields(group):
+        v = getattr(group, f.name)
+        out[f.name] = list(v) if isinstance(v, tuple) else v
+    return out
+
+
+def _group(settings: Settings, name: str, source: str):
+    names = [g.name for g in dataclasses.fields(settings)]
+    if name not in names:
+        raise SettingsError(f"unknown settings group '{name}' (groups: {', '.join(names)})", source)
+    return getattr(settings, name)
+
+
+def _split(settings: Settings, key: str, source: str):
+    if key.count(".") != 1:
+        raise SettingsError(f"setting '{key}' must look like group.name, e.g. render.exposure", source)
+    group_name, name = key.split(".")
+    group = _group(settings, group_name, source)
+    names = [f.name for f in dataclasses.fields(group)]
+    if name not in names:
+        raise SettingsError(f"unknown setting '{key}' (in {group_name}: {', '.join(names)})", source)
+    return group, name
+
+
+def _parse(key: str, f: dataclasses.Field, raw: str):
+    kind = type(f.default)
+    try:
+        if kind is bool:
+            low = raw.lower()
+            if low in ("1", "true", "on", "yes"):
+                return True
+            if low in ("0", "false", "off", "no"):
+                return False
+            raise ValueError
+        if kind is int:
+            return int(raw)
+        if kind is float:
+            return float(raw)
+        if kind is tuple:
+            return tuple(float(x) for x in raw.split(","))
+        return raw
+    except ValueError:
+        raise SettingsError(f"bad value '{raw}' for {key}: expected {_describe(f)}", "--set") from None
+
+
+def _validate(key: str, f: dataclasses.Field, value: Any, source: str):
+    kind = type(f.default)
+    m = f.metadata
+    bad = SettingsError(f"bad value {value!r} for {key}: expected {_describe(f)}", source)
+    if kind is bool:
+        if not isinstance(value, bool):
+            raise bad
+        return value
+    if kind in (int, float):
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise bad
+        if kind is int and not float(value).is_integer():
+            raise bad
+        value = kind(value)
+        if not math.isfinite(value):
+            raise bad
+        if (m["min"] is not None and value < m["min"]) or (m["max"] is not None and value > m["max"]):
+            raise bad
+        return value
+    if kind is tuple:
+        if not isinstance(value, (list, tuple)) or len(value) != len(f.default):
+            raise bad
+        try:
+            out = tuple(float(x) for x in value)
+        except (TypeError, ValueError):
+            raise bad from None
+        if not all(math.isfinite(x) for x in out):
+            raise bad
+        return out
+    if not isinstance(value, str):
+        raise bad
+    if m["choices"] and value not in m["choices"]:
+        raise bad
+    return value
+
+
+def _describe(f: dataclasses.Field) -> str:
+    m = f.metadata
+    kind = type(f.default)
+    if m["choices"]:
+        return "one of " + ", ".join(m["choices"])
+    if kind is bool:
+        return "true or false"
+    if kind in (int, float):
+        rng = f" in [{m['min']:g}, {m['max']:g}]" if m["min"] is not None and m["max"] is not None else ""
+        return ("an integer" if kind is int else "a number") + rng
+    if kind is tuple:
+        return f"{len(f.default)} comma-separated numbers"
+    return "text"

@@ -1,0 +1,322 @@
+"""Load a scene from `demo:NAME`, a .gltf/.glb file or an .obj (+ .mtl) file, through trimesh.
+
+Whatever the file holds becomes the project's own scene model (viewer.scene.model): meshes with
+complete vertex data, glTF metallic-roughness materials with their textures, and instances
+placed by the node hierarchy. Bad input raises SceneError naming the file and the problem.
+Nothing outside the scene's folder is read: `SceneFolderResolver` refuses it.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import logging
+import re
+from collections import Counter
+import struct
+from pathlib import Path
+
+import numpy as np
+import trimesh
+from PIL import Image
+
+from viewer.errors import SceneError
+from viewer.scene import transforms
+from viewer.scene.demos import load_demo
+from viewer.scene.geometry import build_mesh
+from viewer.scene.model import Instance, Material, Mesh, Scene, Texture
+
+SUPPORTED = (".gltf", ".glb", ".obj")
+IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg")
+
+log = logging.getLogger(__name__)
+
+
+def load_scene(spec: str) -> Scene:
+    """A scene from `demo:NAME[?options]` or a file path."""
+    if spec.startswith("demo:"):
+        return load_demo(spec)
+    path = Path(spec)
+    if not path.exists():
+        raise SceneError("no such file", spec)
+    if path.is_dir():
+        raise SceneError("is a folder, not a scene file", spec)
+    if not path.is_file():
+        raise SceneError("is not a regular file", spec)
+    suffix = path.suffix.lower()
+    if suffix not in SUPPORTED:
+        raise SceneError(f"unsupported file type '{suffix or '(none)'}' (supported: {', '.join(SUPPORTED)})", spec)
+    try:
+        with open(path, "rb") as fh:
+            fh.read(1)
+    except OSError as exc:
+        raise SceneError(f"cannot be read ({exc.strerror or exc.__class__.__name__})", spec) from None
+    return _load_file(path)
+
+
+class SceneFolderResolver(trimesh.resolvers.FilePathResolver):
+    """trimesh's file resolver, refusing any URI that leaves the scene's folder or the disk."""
+
+    def get(self, name: str):
+        _check_uri(name, self.file_path)
+        return super().get(name)
+
+
+def _check_uri(uri: str, source) -> None:
+    text = uri.strip()
+    if re.match(r"^[a-zA-Z][a-zA-Z0-9+.-]*:", text) and not text.startswith("data:"):
+        raise SceneError(f"refuses the external URI '{text[:60]}' (only files in the scene's folder and data: URIs)", str(source))
+    parts = Path(text.replace("\\", "/")).parts
+    if text.startswith(("/", "\\")) or ".." in parts:
+        raise SceneError(f"refuses the path '{text[:60]}' outside the scene's folder", str(source))
+
+
+def _load_file(path: Path) -> Scene:
+    warnings: list[str] = []
+    _precheck(path)
+    try:
+        loaded = _trimesh_load(path)
+    except SceneError:
+        raise
+    except Exception as exc:  # trimesh raises many kinds on corrupt input; all mean the same here
+        raise SceneError(f"is not a readable {path.suffix.lower()[1:].upper()} file ({_short(exc)})", str(path)) from None
+    scene = Scene(name=path.name, source=path, warnings=warnings)
+    repairs: Counter = Counter()
+    converted: dict[str, int] = {}
+    centers: dict[str, np.ndarray] = {}
+    materials: dict[int, int] = {}
+    textures: dict[int, Texture] = {}
+    bound_texture = _obj_texture_without_mtl(path, warnings) if path.suffix.lower() == ".obj" else None
+
+    for node in loaded.graph.nodes_geometry:
+        matrix, geom_name = loaded.graph[node]
+        geom = loaded.geometry[geom_name]
+        if not isinstance(geom, trimesh.Trimesh):
+            warnings.append(f"skipped '{geom_name}': {type(geom).__name__} primitives (points or lines) are not drawn")
+            continue
+        if geom_name not in converted:
+            mat_index = _material(geom, scene, materials, textures, bound_texture)
+            mesh = _mesh(geom_name, geom, mat_index, repairs)
+            if mesh is None:
+                warnings.append(f"skipped '{geom_name}': no valid triangles")
+                continue
+            mesh, center = _recentred(mesh)
+            scene.meshes.append(mesh)
+            converted[geom_name] = len(scene.meshes) - 1
+            centers[geom_name] = center
+        world = np.asarray(matrix, dtype=np.float64) @ transforms.translation(centers[geom_name])
+        scene.instances.append(Instance(converted[geom_name], world, str(node)))
+    scene.repairs.update({k: v for k, v in repairs.items() if v})
+    if not scene.instances:
+        warnings.append("the scene has no triangles to draw: only the background is rendered")
+    if not scene.materials:
+        scene.materials.append(Material())
+    scene.ambient_intensity = 0.3
+    scene.lights = _default_rig(scene)
+    return scene
+
+
+def _precheck(path: Path) -> None:
+    """Cheap structural checks that give a clearer message than trimesh's own failures."""
+    suffix = path.suffix.lower()
+    data = path.read_bytes()
+    if suffix == ".glb":
+        if len(data) < 20 or data[:4] != b"glTF":
+            raise SceneError("is not a GLB file (no 'glTF' header)", str(path))
+        version, length = struct.unpack_from("<II", data, 4)
+        if version != 2:
+            raise SceneError(f"is glTF version {version}; only glTF 2.0 is supported", str(path))
+        if length != len(data):
+            raise SceneError(f"is truncated or padded: the header says {length} bytes, the file has {len(data)}", str(path))
+    elif suffix in (".gltf", ".obj"):
+        try:
+            text = data.decode("utf-8")
+        except UnicodeDecodeError as exc:
+            raise SceneError(f"is not UTF-8 text (byte {exc.start})", str(path)) from None
+        if suffix == ".gltf":
+            try:
+                tree = json.loads(text)
+            except json.JSONDecodeError as exc:
+                raise SceneError(f"is not valid glTF JSON ({exc.msg} at line {exc.lineno} column {exc.colno})", str(path)) from None
+            if not isinstance(tree, dict) or not isinstance(tree.get("asset"), dict):
+                raise SceneError("is not glTF: the JSON has no 'asset' object", str(path))
+
+
+def _trimesh_load(path: Path):
+    resolver = SceneFolderResolver(str(path))
+    # trimesh logs every oddity it survives; keep the user's terminal to our own one-liners.
+    logging.getLogger("trimesh").setLevel(logging.ERROR)
+    if path.suffix.lower() == ".obj":
+        text = obj_absolute_indices(path.read_bytes().decode("utf-8"))
+        return trimesh.load(io.BytesIO(text.encode("utf-8")), file_type="obj", force="scene", process=False, resolver=resolver)
+    return trimesh.load(str(path), force="scene", process=False, resolver=resolver)
+
+
+def obj_absolute_indices(text: str) -> str:
+    """Rewrite an OBJ so that trimesh reads it right: vertex data first, then the faces with
+    negative (relative) indices made absolute.
+
+    trimesh resolves `f -4 -3 -2 -1` against the file's final vertex count instead of the
+    count at that line (trimesh issue #2364), and it finds vertex lines by "\\nv " so that a
+    tab after `v` hides the vertex. The Cornell box file has both and comes out scrambled.
+    The OBJ spec's meaning is kept exactly."""
+    counts = [0, 0, 0]  # v, vt, vn seen so far
+    data: dict[str, list[str]] = {"v": [], "vt": [], "vn": []}
+    rest = []
+    for line in text.splitlines():
+        keyword = line.split(None, 1)[0] if line.strip() else ""
+        if keyword in data:
+            data[keyword].append(" ".join(line.split()))  # trimesh only sees "v " with a space
+            counts[("v", "vt", "vn").index(keyword)] += 1
+            continue
+        if keyword == "f" and "-" in line:
+            corners = []
+            for corner in line.split()[1:]:
+                fields = corner.split("/")
+                for k, value in enumerate(fields[:3]):
+                    if value.startswith("-") and value[1:].isdigit():
+                        fields[k] = str(counts[k] + 1 + int(value))
+                corners.append("/".join(fields))
+            line = "f " + " ".join(corners)
+        rest.append(line)
+    head = [line for line in rest if line.split(None, 1)[:1] == ["mtllib"]]
+    body = [line for line in rest if line.split(None, 1)[:1] != ["mtllib"]]
+    return "\n".join(head + data["v"] + data["vt"] + data["vn"] + body) + "\n"
+
+
+def _short(exc: Exception) -> str:
+    text = str(exc).strip().splitlines()[0] if str(exc).strip() else exc.__class__.__name__
+    return text[:120]
+
+
+def _recentred(mesh: Mesh) -> tuple[Mesh, np.ndarray]:
+    """Store vertices relative to the mesh's centre so float32 keeps precision far from the origin."""
+    lo, hi = mesh.local_bounds()
+    center = (lo + hi) / 2.0
+    mesh.positions = (mesh.positions.astype(np.float64) - center).astype(np.float32)
+    return mesh, center
+
+
+def _mesh(name: str, geom: trimesh.Trimesh, material: int, repairs: Counter) -> Mesh | None:
+    if len(geom.faces) == 0:
+        return None
+    normals = geom._cache.cache.get("vertex_normals") if hasattr(geom._cache, "cache") else None
+    uv = getattr(geom.visual, "uv", None)
+    return build_mesh(name, geom.vertices, geom.faces, normals, uv, None, material, repairs)
+
+
+# ---- materials ------------------------------------------------------------------------------
+
+
+def _texture(image, textures: dict[int, Texture], name: str) -> Texture | None:
+    if image is None:
+        return None
+    key = id(image)
+    if key not in textures:
+        pixels = np.asarray(image.convert("RGBA"), dtype=np.uint8)
+        textures[key] = Texture(name, np.ascontiguousarray(pixels))
+    return textures[key]
+
+
+def _material(geom, scene: Scene, cache: dict[int, int], textures: dict[int, Texture], bound_texture) -> int:
+    src = getattr(geom.visual, "material", None)
+    key = id(src)
+    if key in cache:
+        return cache[key]
+    if isinstance(src, trimesh.visual.material.PBRMaterial):
+        mat = _from_pbr(src, textures)
+    elif isinstance(src, trimesh.visual.material.SimpleMaterial):
+        mat = _from_simple(src, textures, bound_texture)
+    else:
+        mat = Material(name="default", base_color=(0.8, 0.8, 0.8, 1.0), roughness=0.5)
+    scene.materials.append(mat)
+    cache[key] = len(scene.materials) - 1
+    return cache[key]
+
+
+def _from_pbr(m, textures) -> Material:
+    """trimesh's PBRMaterial -> Material, with glTF's defaults where a value is absent."""
+    base = m.baseColorFactor
+    base = tuple(float(c) / 255.0 for c in base) if base is not None else (1.0, 1.0, 1.0, 1.0)
+    emissive = m.emissiveFactor
+    emissive = tuple(float(c) for c in emissive) if emissive is not None else (0.0, 0.0, 0.0)
+    name = m.name or "material"
+    return Material(
+        name=name,
+        base_color=base,
+        base_color_texture=_texture(m.baseColorTexture, textures, f"{name}.baseColor"),
+        metallic=1.0 if m.metallicFactor is None else float(m.metallicFactor),
+        roughness=1.0 if m.roughnessFactor is None else float(m.roughnessFactor),
+        metallic_roughness_texture=_texture(m.metallicRoughnessTexture, textures, f"{name}.metallicRoughness"),
+        normal_texture=_texture(m.normalTexture, textures, f"{name}.normal"),
+        occlusion_texture=_texture(m.occlusionTexture, textures, f"{name}.occlusion"),
+        emissive=emissive if m.emissiveTexture is not None or any(emissive) else (0.0, 0.0, 0.0),
+        emissive_texture=_texture(m.emissiveTexture, textures, f"{name}.emissive"),
+        alpha_mode=(m.alphaMode or "OPAQUE").upper(),
+        alpha_cutoff=0.5 if m.alphaCutoff is None else float(m.alphaCutoff),
+        double_sided=bool(m.doubleSided),
+    )
+
+
+def _floats(values, n: int):
+    try:
+        out = tuple(float(v) for v in values)[:n]
+        return out if len(out) == n and all(np.isfinite(out)) else None
+    except (TypeError, ValueError):
+        return None
+
+
+def _from_simple(m, textures, bound_texture) -> Material:
+    """An OBJ/MTL material: Kd is the base colour, Ke the emission, Ns maps to roughness."""
+    kw = getattr(m, "kwargs", {}) or {}
+    kd = _floats(kw.get("kd", []), 3) or tuple(float(c) / 255.0 for c in m.diffuse[:3])
+    ke = _floats(kw.get("ke", []), 3) or (0.0, 0.0, 0.0)
+    ns = _floats([kw.get("ns", m.glossiness if m.glossiness is not None else 10.0)], 1) or (10.0,)
+    image = m.image
+    placeholder = image is not None and image.size == (2, 2)  # trimesh invents a 2x2 grey for OBJ without MTL
+    tex = bound_texture if (placeholder or image is None) and bound_texture is not None else (
+        None if placeholder else _texture(image, textures, f"{m.name}.map_Kd"))
+    return Material(
+        name=m.name or "obj",
+        base_color=(*kd, 1.0) if tex is None else (1.0, 1.0, 1.0, 1.0),
+        base_color_texture=tex,
+        metallic=0.0,
+        roughness=float(np.clip(np.sqrt(2.0 / (ns[0] + 2.0)), 0.05, 1.0)),
+        emissive=ke,
+        double_sided=False,
+    )
+
+
+def _obj_texture_without_mtl(path: Path, warnings: list[str]) -> Texture | None:
+    """An OBJ with UVs and no `mtllib` names no texture; bind `<name>.png` or
+    `<prefix>_texture.png` beside it, as the Spot model expects."""
+    try:
+        head = path.read_bytes()[:1 << 20].decode("utf-8", "replace")
+    except OSError:
+        return None
+    if re.search(r"^\s*mtllib\s", head, re.M) or not re.search(r"^\s*vt\s", head, re.M):
+        return None
+    stem = path.stem
+    prefix = stem.split("_")[0]
+    candidates = [path.with_name(stem + s) for s in IMAGE_SUFFIXES] + [path.with_name(f"{prefix}_texture{s}") for s in IMAGE_SUFFIXES]
+    for c in candidates:
+        if c.is_file():
+            try:
+                with Image.open(c) as im:
+                    pixels = np.asarray(im.convert("RGBA"), dtype=np.uint8)
+            except Exception:
+                warnings.append(f"{c.name}: unreadable texture, drawn untextured")
+                return None
+            warnings.append(f"no mtllib: bound {c.name} as the base colour texture")
+            return Texture(c.name, np.ascontiguousarray(pixels))
+    return None
+
+
+def _default_rig(scene: Scene):
+    """A file without lights gets a key light and a fill, so that it is visible."""
+    from viewer.scene.model import Light
+
+    return [
+        Light(type="directional", direction=(-0.45, -0.75, -0.5), color=(1.0, 0.97, 0.92), intensity=2.5, name="key"),
+        Light(type="directional", direction=(0.6, -0.2, 0.75), color=(0.6, 0.7, 1.0), intensity=0.6, name="fill"),
+    ]

@@ -1,0 +1,229 @@
+"""The scene model: plain data, no GL.
+
+Conventions follow glTF: right-handed, +Y up, metres, linear colour. Matrices are float64
+numpy arrays of shape (4, 4) in math order (as numpy.array(glm_matrix) gives them), so that
+M @ [x, y, z, 1] transforms a point. Textures keep row 0 as the top row of the image.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from viewer.scene import transforms
+
+ALPHA_MODES = ("OPAQUE", "MASK", "BLEND")
+LIGHT_TYPES = ("point", "spot", "directional")
+
+
+@dataclass(eq=False)
+class Texture:
+    """An 8-bit RGBA image. `srgb` is decided by the slot that samples it, not here."""
+
+    name: str
+    pixels: np.ndarray  # (H, W, 4) uint8, row 0 = top
+
+    @property
+    def size(self) -> tuple[int, int]:
+        return int(self.pixels.shape[1]), int(self.pixels.shape[0])
+
+
+@dataclass(eq=False)
+class Material:
+    """glTF metallic-roughness material. Texture channels follow the glTF spec:
+    metallic_roughness: G = roughness, B = metallic; occlusion: R."""
+
+    name: str = "default"
+    base_color: tuple = (1.0, 1.0, 1.0, 1.0)  # linear RGBA factor
+    base_color_texture: Texture | None = None  # sRGB
+    metallic: float = 0.0
+    roughness: float = 0.5
+    metallic_roughness_texture: Texture | None = None  # linear
+    normal_texture: Texture | None = None  # linear, tangent space
+    normal_scale: float = 1.0
+    occlusion_texture: Texture | None = None  # linear
+    occlusion_strength: float = 1.0
+    emissive: tuple = (0.0, 0.0, 0.0)  # linear RGB factor
+    emissive_texture: Texture | None = None  # sRGB
+    emissive_strength: float = 1.0  # KHR_materials_emissive_strength
+    alpha_mode: str = "OPAQUE"
+    alpha_cutoff: float = 0.5
+    double_sided: bool = False
+
+    @property
+    def is_emissive(self) -> bool:
+        return max(self.emissive) * self.emissive_strength > 0.0
+
+    def textures(self) -> list[Texture]:
+        slots = (
+            self.base_color_texture,
+            self.metallic_roughness_texture,
+            self.normal_texture,
+            self.occlusion_texture,
+            self.emissive_texture,
+        )
+        return [t for t in slots if t is not None]
+
+
+@dataclass(eq=False)
+class Mesh:
+    """One triangle list with one material. Vertex arrays are float32; positions are
+    local to the mesh (the loader recentres large coordinates into the instance matrix)."""
+
+    name: str
+    positions: np.ndarray  # (N, 3) float32
+    normals: np.ndarray  # (N, 3) float32, unit length
+    uvs: np.ndarray  # (N, 2) float32, v = 0 at the bottom of the image (OpenGL convention)
+    tangents: np.ndarray  # (N, 4) float32: xyz unit tangent, w = bitangent sign
+    indices: np.ndarray  # (M, 3) uint32
+    material: int = 0
+    has_uvs: bool = True
+
+    @property
+    def triangle_count(self) -> int:
+        return int(self.indices.shape[0])
+
+    def local_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        if len(self.positions) == 0:
+            z = np.zeros(3)
+            return z, z
+        p = self.positions.astype(np.float64)
+        return p.min(axis=0), p.max(axis=0)
+
+
+@dataclass(eq=False)
+class Instance:
+    """A mesh placed in the world by a node of the scene graph."""
+
+    mesh: int
+    matrix: np.ndarray  # (4, 4) float64, mesh-local -> world
+    node: str = ""
+
+
+@dataclass(eq=False)
+class Light:
+    """A KHR_lights_punctual light. Intensity is in the spec's units (candela for point and
+    spot, lux for directional) and is used directly as the radiometric scale."""
+
+    type: str
+    color: tuple = (1.0, 1.0, 1.0)
+    intensity: float = 1.0
+    position: tuple = (0.0, 0.0, 0.0)  # world, point and spot
+    direction: tuple = (0.0, 0.0, -1.0)  # world, the way the light travels (spot, directional)
+    range: float = float("inf")  # point and spot: distance where the light reaches exactly zero
+    inner_cone: float = 0.0  # radians, spot
+    outer_cone: float = np.pi / 4.0  # radians, spot
+    name: str = ""
+
+
+@dataclass
+class Camera:
+    """A perspective camera that looks from `position` at `target`."""
+
+    position: tuple = (0.0, 0.0, 5.0)
+    target: tuple = (0.0, 0.0, 0.0)
+    up: tuple = (0.0, 1.0, 0.0)
+    fov_y: float = 45.0  # degrees
+    near: float = 0.1
+    far: float = 100.0
+
+    def view_matrix(self) -> np.ndarray:
+        return transforms.look_at(self.position, self.target, self.up)
+
+    def projection_matrix(self, aspect: float) -> np.ndarray:
+        return transforms.perspective(self.fov_y, aspect, self.near, self.far)
+
+    @property
+    def forward(self) -> np.ndarray:
+        d = np.asarray(self.target, float) - np.asarray(self.position, float)
+        return d / max(np.linalg.norm(d), 1e-300)
+
+    @classmethod
+    def framing(
+        cls,
+        bounds: tuple[np.ndarray, np.ndarray],
+        direction=(0.6, 0.45, 1.0),
+        fov_y: float = 45.0,
+        aspect: float = 16 / 9,
+    ) -> "Camera":
+        """A camera that sees the whole bounding sphere of `bounds` from `direction`.
+        Near and far follow the scene's size, so tiny and huge scenes both work."""
+        lo, hi = (np.asarray(b, dtype=np.float64) for b in bounds)
+        center = (lo + hi) / 2.0
+        radius = max(float(np.linalg.norm(hi - lo)) / 2.0, 1e-9 * max(1.0, float(np.abs(center).max())), 1e-12)
+        d = np.asarray(direction, dtype=np.float64)
+        d = d / np.linalg.norm(d)
+        # Camera basis looking along -d; fit every corner of the box inside the frustum.
+        up = np.array([0.0, 1.0, 0.0]) if abs(d[1]) < 0.999 else np.array([0.0, 0.0, -1.0])
+        right = np.cross(up, d)
+        right /= np.linalg.norm(right)
+        true_up = np.cross(d, right)
+        tan_y = np.tan(np.radians(fov_y) / 2.0)
+        tan_x = tan_y * aspect
+        corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]) - center
+        cx, cy, cz = corners @ right, corners @ true_up, corners @ d
+        distance = float(np.max(np.maximum(np.abs(cx) / tan_x, np.abs(cy) / tan_y) + cz)) * 1.08
+        distance = max(distance, radius * 1e-3)
+        position = center + d * distance
+        near = max(distance - radius * 1.5, distance * 1e-3)
+        far = distance + radius * 2.0
+        return cls(tuple(position), tuple(center), tuple(true_up if abs(d[1]) >= 0.999 else (0.0, 1.0, 0.0)), fov_y, near, far)
+
+
+@dataclass(eq=False)
+class Scene:
+    name: str
+    meshes: list[Mesh] = field(default_factory=list)
+    materials: list[Material] = field(default_factory=list)
+    instances: list[Instance] = field(default_factory=list)
+    lights: list[Light] = field(default_factory=list)
+    ambient_color: tuple = (1.0, 1.0, 1.0)
+    ambient_intensity: float = 0.1
+    camera: Camera | None = None
+    source: Path | None = None
+    warnings: list[str] = field(default_factory=list)
+    repairs: dict = field(default_factory=dict)  # what the loader fixed, for `viewer info`
+
+    # ---- queries used by the frame plan and the CLI ----------------------------------------
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """World-space axis-aligned bounds of all instances (zeros for an empty scene)."""
+        lows, highs = [], []
+        for inst in self.instances:
+            mesh = self.meshes[inst.mesh]
+            if len(mesh.positions) == 0:
+                continue
+            lo, hi = mesh.local_bounds()
+            corners = np.array([[x, y, z, 1.0] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+            world = corners @ inst.matrix.T
+            lows.append(world[:, :3].min(axis=0))
+            highs.append(world[:, :3].max(axis=0))
+        if not lows:
+            z = np.zeros(3)
+            return z, z
+        return np.min(lows, axis=0), np.max(highs, axis=0)
+
+    @property
+    def radius(self) -> float:
+        lo, hi = self.bounds()
+        return float(np.linalg.norm(hi - lo)) / 2.0
+
+    @property
+    def triangle_count(self) -> int:
+        return sum(self.meshes[i.mesh].triangle_count for i in self.instances)
+
+    def lights_of(self, *types: str) -> list[Light]:
+        return [light for light in self.lights if light.type in types]
+
+    def default_camera(self, aspect: float = 16 / 9) -> Camera:
+        if self.camera is not None:
+            return self.camera
+        return Camera.framing(self.bounds(), aspect=aspect)
+
+    def textures(self) -> list[Texture]:
+        seen: dict[int, Texture] = {}
+        for m in self.materials:
+            for t in m.textures():
+                seen.setdefault(id(t), t)
+        return list(seen.values())

@@ -1,0 +1,77 @@
+"""4x4 transforms in float64, math order (M @ column vector), built with pyglm.
+
+OpenGL conventions: view space looks down -Z, clip depth in [-1, 1].
+"""
+
+from __future__ import annotations
+
+from pyglm import glm
+import numpy as np
+
+
+def _np(m) -> np.ndarray:
+    return np.array(m, dtype=np.float64)
+
+
+def look_at(eye, target, up=(0.0, 1.0, 0.0)) -> np.ndarray:
+    eye, target, up = (np.asarray(v, dtype=np.float64) for v in (eye, target, up))
+    forward = target - eye
+    if np.linalg.norm(forward) == 0.0:
+        forward = np.array([0.0, 0.0, -1.0])
+    # An up vector parallel to the view direction would make the basis degenerate.
+    if np.linalg.norm(np.cross(forward, up)) < 1e-12 * np.linalg.norm(forward) * max(np.linalg.norm(up), 1e-300):
+        up = np.array([0.0, 0.0, -1.0]) if abs(forward[1]) > abs(forward[2]) else np.array([0.0, 1.0, 0.0])
+    return _np(glm.lookAt(glm.dvec3(*eye), glm.dvec3(*(eye + forward)), glm.dvec3(*up)))
+
+
+def perspective(fov_y_deg: float, aspect: float, near: float, far: float) -> np.ndarray:
+    return _np(glm.perspective(np.radians(fov_y_deg), aspect, near, far))
+
+
+def translation(t) -> np.ndarray:
+    m = np.eye(4)
+    m[:3, 3] = t
+    return m
+
+
+def scaling(s) -> np.ndarray:
+    s = np.broadcast_to(np.asarray(s, dtype=np.float64), (3,))
+    return np.diag([s[0], s[1], s[2], 1.0])
+
+
+def rotation_axis_angle(axis, angle_rad: float) -> np.ndarray:
+    return _np(glm.rotate(glm.dmat4(1.0), float(angle_rad), glm.dvec3(*axis)))
+
+
+def rotation_quat(q_xyzw) -> np.ndarray:
+    """Rotation matrix from a glTF quaternion (x, y, z, w); normalised first."""
+    x, y, z, w = (float(v) for v in q_xyzw)
+    n = np.sqrt(x * x + y * y + z * z + w * w)
+    if n == 0.0 or not np.isfinite(n):
+        return np.eye(4)
+    return _np(glm.mat4_cast(glm.dquat(w / n, x / n, y / n, z / n)))
+
+
+def trs(t=(0.0, 0.0, 0.0), r_xyzw=(0.0, 0.0, 0.0, 1.0), s=(1.0, 1.0, 1.0)) -> np.ndarray:
+    """glTF node transform T * R * S."""
+    return translation(t) @ rotation_quat(r_xyzw) @ scaling(s)
+
+
+def normal_matrix(m: np.ndarray) -> np.ndarray:
+    """Inverse transpose of the upper 3x3, safe for singular matrices."""
+    a = m[:3, :3]
+    try:
+        inv = np.linalg.inv(a)
+    except np.linalg.LinAlgError:
+        inv = np.linalg.pinv(a)
+    return inv.T
+
+
+def transform_points(m: np.ndarray, p: np.ndarray) -> np.ndarray:
+    p = np.asarray(p, dtype=np.float64)
+    return p @ m[:3, :3].T + m[:3, 3]
+
+
+def gl_bytes(m: np.ndarray) -> bytes:
+    """Column-major float32 bytes, the layout a GLSL mat4/mat3 uniform expects."""
+    return np.ascontiguousarray(np.asarray(m, dtype=np.float32).T).tobytes()

@@ -85,3 +85,17 @@ def test_gbuffer_matches_raycast(make_renderer, spec, direction):
     assert e["depth_p99"] <= 1e-3, e
     assert e["coverage_disagree"] <= 0.01, e
     assert e["off_silhouette_disagree"] == 0, e
+
+
+def test_optional_position_target_agrees_with_reconstruction(make_renderer):
+    """The explicit RGBA32F position target (for the precision study) matches depth reconstruction."""
+    s = Settings()
+    s.render.view = "albedo"
+    s.gbuffer.position_target = True
+    frame = make_renderer(SIZE).render(scene("demo:cornell"), None, s)
+    stored = frame.target("position")[..., :3].astype(np.float64) + frame.camera.position
+    rebuilt = gbuffer_arrays(frame)["position"].astype(np.float64)
+    fg = np.isfinite(rebuilt[..., 0])
+    err = np.linalg.norm(stored[fg] - rebuilt[fg], axis=-1) / gbuffer_arrays(frame)["depth"][fg]
+    assert fg.sum() > 10000 and float(err.max()) < 1e-5
+    assert "position" in frame.plan.targets

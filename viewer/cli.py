@@ -57,7 +57,7 @@ def build_settings(args):
 
 def build_camera(args, scene, size):
     """The scene's camera, or one from --look-from/--look-at/--fov with near/far fitted to the scene."""
-    from viewer.scene.model import Camera
+    from viewer.scene.model import Camera, fit_clip_planes
 
     base = scene.default_camera(size[0] / size[1])
     if not (args.look_from or args.look_at or args.fov):
@@ -71,17 +71,6 @@ def build_camera(args, scene, size):
         raise ViewerError(f"bad --fov {fov:g}: expected degrees in [0.1, 170]")
     near, far = fit_clip_planes(eye, scene.bounds())
     return Camera(eye, target, (0.0, 1.0, 0.0), fov, near, far)
-
-
-def fit_clip_planes(eye, bounds) -> tuple[float, float]:
-    """Near and far planes that enclose the scene's bounds from `eye`."""
-    lo, hi = (np.asarray(b, dtype=np.float64) for b in bounds)
-    eye = np.asarray(eye, dtype=np.float64)
-    corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
-    far = float(np.linalg.norm(corners - eye, axis=1).max()) * 1.05
-    nearest = float(np.linalg.norm(np.clip(eye, lo, hi) - eye))
-    far = max(far, 1e-6)
-    return max(nearest * 0.9, far * 1e-4), far
 
 
 # ---- commands ---------------------------------------------------------------------------

@@ -172,6 +172,16 @@ class Camera:
         return cls(tuple(position), tuple(center), tuple(true_up if abs(d[1]) >= 0.999 else (0.0, 1.0, 0.0)), fov_y, near, far)
 
 
+def fit_clip_planes(eye, bounds) -> tuple[float, float]:
+    """Near and far planes that enclose the box `bounds` seen from `eye`."""
+    lo, hi = (np.asarray(b, dtype=np.float64) for b in bounds)
+    eye = np.asarray(eye, dtype=np.float64)
+    corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+    far = max(float(np.linalg.norm(corners - eye, axis=1).max()) * 1.05, 1e-6)
+    nearest = float(np.linalg.norm(np.clip(eye, lo, hi) - eye))
+    return max(nearest * 0.9, far * 1e-4), far
+
+
 @dataclass(eq=False)
 class Scene:
     name: str

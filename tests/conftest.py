@@ -72,3 +72,17 @@ def save_failure(name: str, **images: np.ndarray) -> Path:
 def diff_image(a: np.ndarray, b: np.ndarray, gain: float = 16.0) -> np.ndarray:
     d = np.abs(a.astype(np.int32) - b.astype(np.int32)).max(axis=-1)
     return np.clip(d * gain, 0, 255).astype(np.uint8)
+
+
+def imgui_click(center: tuple[float, float], step):
+    """Move the mouse to `center`, press and release the left button, one `step()` each,
+    through the same io events a window backend sends."""
+    from imgui_bundle import imgui
+
+    io = imgui.get_io()
+    io.add_mouse_pos_event(*center)
+    step()
+    io.add_mouse_button_event(0, True)
+    step()
+    io.add_mouse_button_event(0, False)
+    return step()

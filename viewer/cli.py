@@ -134,6 +134,32 @@ def print_stats(renderer, frame, settings) -> None:
     print("stats: " + ", ".join(f"{k}={v}" for k, v in frame.stats.items()))
 
 
+def cmd_view(args) -> int:
+    from viewer.app.settings_store import SettingsStore
+    from viewer.app.window import ViewerApp
+    from viewer.render.settings import apply_override, set_value
+
+    scripted = args.frames is not None
+    if scripted and args.frames < 1:
+        raise ViewerError(f"bad --frames {args.frames}: expected at least 1")
+    if args.screenshot and Path(args.screenshot).suffix.lower() != ".png":
+        raise ViewerError("the screenshot must be a .png file", args.screenshot)
+    store = SettingsStore()
+    # Scripted runs start from defaults so that their pictures do not depend on the user's file.
+    settings = build_settings(args) if (scripted or args.settings) else store.load()
+    if not scripted and not args.settings:
+        for text in args.set or []:
+            apply_override(settings, text)
+        if args.view:
+            set_value(settings, "render.view", args.view, "--view")
+    app = ViewerApp(args.scene, settings, parse_size(args.size), args.window, store=store, scripted=scripted)
+    try:
+        app.run(frames=args.frames, screenshot=args.screenshot)
+    finally:
+        app.close()
+    return 0
+
+
 def cmd_info(args) -> int:
     from viewer.scene import load_scene
 
@@ -205,6 +231,14 @@ def build_parser() -> argparse.ArgumentParser:
     r.epilog = "views: " + ", ".join(VIEWS)
     r.set_defaults(func=cmd_render)
 
+    v = sub.add_parser("view", help="open the interactive viewer (the default command)")
+    _common(v)
+    v.set_defaults(size="1280x800")
+    v.add_argument("--frames", type=int, help="run this many frames, then exit (for scripts and tests)")
+    v.add_argument("--screenshot", metavar="FILE", help="with --frames: save the window, panel included, as PNG")
+    v.add_argument("--window", default="pyglet", choices=("pyglet", "glfw"), help="moderngl-window backend")
+    v.set_defaults(func=cmd_view)
+
     i = sub.add_parser("info", help="print what a scene holds")
     i.add_argument("scene", help="a .gltf/.glb/.obj path or demo:NAME")
     i.set_defaults(func=cmd_info)
@@ -221,9 +255,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         parser = build_parser()
         args = parser.parse_args(argv)
-        if args.command is None:
-            parser.print_help()
-            return 0
+        if args.command is None:  # plain `viewer` opens the default scene
+            args = parser.parse_args(["view"])
         return int(args.func(args) or 0)
     except ViewerError as exc:
         print(f"viewer: error: {exc}", file=sys.stderr)

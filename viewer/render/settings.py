@@ -53,7 +53,7 @@ class LightingSettings:
     ambient: bool = _opt(True, "ambient (hemispherical) light")
     directional: bool = _opt(True, "directional lights in the screen pass")
     punctual: bool = _opt(True, "point and spot lights")
-    intensity_scale: float = _opt(1.0, "multiplier on every light's intensity", lo=0.0, hi=1e6, log=True)
+    intensity_scale: float = _opt(1.0, "multiplier on every light's intensity", lo=1e-6, hi=1e6, log=True)
     hdr_clamp: float = _opt(
         60000.0, "largest HDR value a pass stores (fp16 holds 65504)", lo=1.0, hi=65504.0, log=True
     )
@@ -64,6 +64,11 @@ class MaterialSettings:
     textures: bool = _opt(True, "sample material textures (off: factors only)")
     normal_maps: bool = _opt(True, "perturb shading normals with normal maps")
     anisotropy: float = _opt(1.0, "anisotropic filtering (cheap on GPUs, doubles the G-buffer pass on llvmpipe)", lo=1.0, hi=16.0)
+
+
+@dataclass
+class AnimationSettings:
+    speed: float = _opt(1.0, "animation time per second of wall time (Space pauses)", lo=0.0, hi=10.0)
 
 
 @dataclass
@@ -90,6 +95,7 @@ class ProfileSettings:
 class Settings:
     render: RenderSettings = field(default_factory=RenderSettings)
     lighting: LightingSettings = field(default_factory=LightingSettings)
+    animation: AnimationSettings = field(default_factory=AnimationSettings)
     materials: MaterialSettings = field(default_factory=MaterialSettings)
     gbuffer: GBufferSettings = field(default_factory=GBufferSettings)
     debug: DebugSettings = field(default_factory=DebugSettings)

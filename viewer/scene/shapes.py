@@ -36,13 +36,17 @@ def quad(corner, edge_u, edge_v, uv_scale: float = 1.0, subdiv: tuple = (1, 1)) 
     normal /= np.linalg.norm(normal)
     n = np.tile(normal, (len(p), 1))
     uv = np.stack([s * np.linalg.norm(eu), t * np.linalg.norm(ev)], axis=1) * uv_scale
-    f = []
-    for j in range(nv):
-        for i in range(nu):
-            a = j * (nu + 1) + i
-            b, c, d = a + 1, a + nu + 2, a + nu + 1
-            f += [(a, b, c), (a, c, d)]
-    return p, n, uv, np.array(f, dtype=np.int64)
+    return p, n, uv, grid_triangles(nu, nv)
+
+
+def grid_triangles(nu: int, nv: int, flip: bool = False) -> np.ndarray:
+    """Two triangles per cell of an (nu + 1) x (nv + 1) vertex grid stored row by row,
+    counter-clockwise when u runs right and v up (clockwise with `flip`)."""
+    j, i = np.meshgrid(np.arange(nv), np.arange(nu), indexing="ij")
+    a = (j * (nu + 1) + i).ravel()
+    b, c, d = a + 1, a + nu + 2, a + nu + 1
+    f = np.stack([np.stack([a, b, c], 1), np.stack([a, c, d], 1)], axis=1).reshape(-1, 3)
+    return f[:, ::-1].copy() if flip else f
 
 
 def box(size, center=(0.0, 0.0, 0.0), uv_scale: float = 1.0) -> Part:
@@ -179,13 +183,7 @@ def cloth(width: float, length: float, folds: int = 4, amplitude: float = 0.08, 
     y = -t * length * hem
     z = amplitude * np.sin(s * folds * 2 * np.pi) * (0.3 + 0.7 * t)
     p = np.stack([x, y, z], axis=-1).reshape(-1, 3)
-    f = []
-    for j in range(nv):
-        for i in range(nu):
-            a = j * (nu + 1) + i
-            b, c, d = a + 1, a + nu + 2, a + nu + 1
-            f += [(a, d, c), (a, c, b)]
-    f = np.array(f, dtype=np.int64)
+    f = grid_triangles(nu, nv, flip=True)
     from viewer.scene.geometry import vertex_normals
 
     n = vertex_normals(p, f)

@@ -1,0 +1,132 @@
+"""The panel, headless: an ImGui context with no window, driven by synthetic input events and
+drawn by the project's ImGui renderer into an offscreen framebuffer on the EGL context."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from imgui_bundle import imgui
+
+from conftest import imgui_click, scene
+from viewer.app.imgui_renderer import ImGuiRenderer
+from viewer.app.panel import Panel, PanelState
+from viewer.render.framegraph import DISABLED
+from viewer.render.settings import VIEWS, Settings
+
+SIZE = (900, 1400)
+
+
+class PanelDriver:
+    """Runs panel frames; clicks and types through io.add_*_event like a window would."""
+
+    def __init__(self, gl, renderer, sc):
+        self.ctx = imgui.create_context()
+        io = imgui.get_io()
+        io.set_ini_filename("")
+        io.display_size = imgui.ImVec2(*SIZE)
+        self.gl = gl
+        self.gui = ImGuiRenderer(gl)
+        self.fbo = gl.simple_framebuffer(SIZE, components=4)
+        self.panel = Panel()
+        self.renderer = renderer
+        self.scene = sc
+        self.settings = Settings()
+        self.actions = []
+        self.frame()
+
+    def frame(self):
+        io = imgui.get_io()
+        io.delta_time = 1 / 30
+        imgui.new_frame()
+        plan = self.renderer.plan(self.scene, self.settings)
+        state = PanelState(self.settings, self.scene, plan, {"gbuffer": 3.0, "tonemap": 1.0}, "test", [4.0, 5.0],
+                           error=getattr(self, "error", None))
+        self.actions.append(self.panel.draw(state))
+        imgui.render()
+        self.fbo.use()
+        self.fbo.clear(0, 0, 0, 1)
+        self.gui.render(imgui.get_draw_data(), self.fbo)
+        return self.actions[-1]
+
+    def click(self, key):
+        return imgui_click(self.panel.center(key), self.frame)
+
+    def type_text(self, text):
+        io = imgui.get_io()
+        for ch in text:
+            io.add_input_character(ord(ch))
+        self.frame()
+
+    def pixels(self):
+        return np.frombuffer(self.fbo.read(components=4), np.uint8).reshape(SIZE[1], SIZE[0], 4)
+
+    def close(self):
+        self.gui.release()
+        self.fbo.release()
+        imgui.destroy_context(self.ctx)
+
+
+@pytest.fixture
+def driver(gl, make_renderer):
+    d = PanelDriver(gl, make_renderer((64, 64)), scene("demo:cornell"))
+    d.frame()
+    yield d
+    d.close()
+
+
+def test_panel_draws_with_the_new_texture_api(driver):
+    """The font atlas went through want_create -> ok, and the panel's pixels are there."""
+    textures = list(imgui.get_platform_io().textures)
+    assert textures and all(t.status == imgui.ImTextureStatus.ok for t in textures)
+    assert all(t.get_tex_id() in driver.gui.textures for t in textures)
+    px = driver.pixels()
+    panel_region = px[:, :400, :3]
+    assert panel_region.std() > 10  # text and widgets, not a flat colour
+    assert driver.gl.error == "GL_NO_ERROR"
+
+
+def test_toggling_a_setting_changes_settings_and_plan(driver):
+    assert driver.renderer.plan(driver.scene, driver.settings).step("light_volumes").runs
+    actions = driver.click("lighting.punctual")
+    assert driver.settings.lighting.punctual is False
+    assert any(a.settings_changed for a in driver.actions[-3:])
+    step = driver.renderer.plan(driver.scene, driver.settings).step("light_volumes")
+    assert not step.runs and step.reason == DISABLED
+    driver.click("lighting.punctual")
+    assert driver.settings.lighting.punctual is True
+
+
+def test_view_selector_reaches_every_view(driver):
+    for view in VIEWS:
+        driver.click(f"view.{view}")
+        assert driver.settings.render.view == view
+        assert driver.renderer.plan(driver.scene, driver.settings).view == view
+
+
+def test_panel_takes_the_mouse_over_itself(driver):
+    io = imgui.get_io()
+    x, y = driver.panel.center("lighting.punctual")
+    io.add_mouse_pos_event(x, y)
+    driver.frame()
+    assert io.want_capture_mouse
+    io.add_mouse_pos_event(SIZE[0] - 5, SIZE[1] - 5)
+    driver.frame()
+    driver.frame()
+    assert not io.want_capture_mouse
+
+
+def test_open_field_and_button(driver):
+    driver.click("path")
+    driver.type_text("/no/such/scene.glb")
+    actions = driver.click("open")
+    asked = [a.open_path for a in driver.actions[-3:] if a.open_path]
+    assert asked == ["/no/such/scene.glb"]
+    # The app would show the error; the panel draws it in its own rectangle.
+    driver.error = "viewer: /no/such/scene.glb: no such file"
+    driver.frame()
+    assert "error" in driver.panel.rects
+
+
+def test_reset_button(driver):
+    driver.click("reset")
+    assert any(a.reset_settings for a in driver.actions[-3:])

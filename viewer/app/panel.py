@@ -1,0 +1,244 @@
+"""The ImGui panel: scene info, the view selector, every setting, live pass timings, the frame plan.
+
+The settings section is generated from the settings tree (`viewer.render.settings.walk`): a new
+setting shows up here with the right widget (checkbox, combo, slider, colour) and its help as a
+tooltip, without touching this file. The panel only reads state and returns what the user asked
+for (`PanelActions`); the app applies it. Every widget's rectangle is recorded in `rects`, keyed
+by setting or action name, so that tests can click it with synthetic mouse events.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from imgui_bundle import imgui
+
+from viewer.errors import SettingsError
+from viewer.render.settings import VIEWS, Settings, set_value, walk
+
+PANEL_WIDTH = 410
+ITEM_WIDTH = 200
+ERROR_COLOR = imgui.ImVec4(1.0, 0.35, 0.3, 1.0)
+DIM_COLOR = imgui.ImVec4(0.65, 0.65, 0.65, 1.0)
+OPEN_GROUPS = ("render", "lighting")
+
+
+@dataclass
+class PanelState:
+    """What the panel shows (read-only for the panel)."""
+
+    settings: Settings
+    scene: object
+    plan: object = None
+    timings: dict = field(default_factory=dict)
+    timing_label: str = ""
+    frame_ms_history: list = field(default_factory=list)
+    camera_mode: str = "orbit"
+    time: float = 0.0
+    playing: bool = True
+    error: str | None = None
+    fps: float = 0.0
+
+
+@dataclass
+class PanelActions:
+    """What the user asked for this frame."""
+
+    open_path: str | None = None
+    reset_settings: bool = False
+    frame_scene: bool = False
+    screenshot: bool = False
+    camera_mode: str | None = None
+    time: float | None = None
+    toggle_play: bool = False
+    settings_changed: bool = False
+
+
+class Panel:
+    def __init__(self):
+        self.rects: dict[str, tuple[float, float, float, float]] = {}
+        self.path_text = ""
+        self.settings_error: str | None = None
+        # Controls that are state, not settings, shown inside a settings group's header.
+        self._extras = {"animation": self._animation_controls}
+
+    def _record(self, key: str) -> None:
+        lo, hi = imgui.get_item_rect_min(), imgui.get_item_rect_max()
+        self.rects[key] = (lo.x, lo.y, hi.x, hi.y)
+
+    def center(self, key: str) -> tuple[float, float]:
+        x0, y0, x1, y1 = self.rects[key]
+        return (x0 + x1) / 2.0, (y0 + y1) / 2.0
+
+    # ---- the whole panel --------------------------------------------------------------------
+    def draw(self, state: PanelState) -> PanelActions:
+        actions = PanelActions()
+        imgui.set_next_window_pos(imgui.ImVec2(8, 8), imgui.Cond_.first_use_ever)
+        height = max(imgui.get_io().display_size.y - 16, 100)
+        imgui.set_next_window_size(imgui.ImVec2(PANEL_WIDTH, height), imgui.Cond_.first_use_ever)
+        imgui.begin("Deferred viewer")
+        imgui.push_item_width(ITEM_WIDTH)
+        if imgui.button("Reset settings"):
+            actions.reset_settings = True
+        self._record("reset")
+        imgui.same_line()
+        if imgui.button("Screenshot (F12)"):
+            actions.screenshot = True
+        self._record("screenshot")
+        self._scene_section(state, actions)
+        self._view_section(state, actions)
+        self._settings_section(state, actions)
+        self._timing_section(state)
+        self._plan_section(state)
+        imgui.pop_item_width()
+        imgui.end()
+        return actions
+
+    # ---- sections ---------------------------------------------------------------------------
+    def _scene_section(self, state: PanelState, actions: PanelActions) -> None:
+        sc = state.scene
+        imgui.set_next_item_open(True, imgui.Cond_.first_use_ever)
+        if not imgui.collapsing_header("Scene"):
+            return
+        imgui.text(f"{sc.name}")
+        imgui.text_colored(DIM_COLOR, f"{sc.triangle_count} triangles, {len(sc.meshes)} meshes, {len(sc.materials)} materials")
+        kinds = {t: sum(1 for l in sc.lights if l.type == t) for t in ("point", "spot", "directional")}
+        imgui.text_colored(DIM_COLOR, "lights: " + ", ".join(f"{n} {t}" for t, n in kinds.items() if n) if sc.lights else "no lights")
+        lo, hi = sc.bounds()
+        imgui.text_colored(DIM_COLOR, f"size {hi[0] - lo[0]:.3g} x {hi[1] - lo[1]:.3g} x {hi[2] - lo[2]:.3g}")
+        _, self.path_text = imgui.input_text("##path", self.path_text)
+        self._record("path")
+        imgui.same_line()
+        if imgui.button("Open") and self.path_text.strip():
+            actions.open_path = self.path_text.strip()
+        self._record("open")
+        if state.error:
+            imgui.push_text_wrap_pos(PANEL_WIDTH - 16)
+            imgui.text_colored(ERROR_COLOR, state.error)
+            imgui.pop_text_wrap_pos()
+            self._record("error")
+        imgui.text_colored(DIM_COLOR, "drop a .gltf/.glb/.obj on the window to open it")
+        if imgui.radio_button("orbit", state.camera_mode == "orbit"):
+            actions.camera_mode = "orbit"
+        self._record("camera.orbit")
+        imgui.same_line()
+        if imgui.radio_button("fly (WASD)", state.camera_mode == "fly"):
+            actions.camera_mode = "fly"
+        self._record("camera.fly")
+        imgui.same_line()
+        if imgui.button("Frame (F)"):
+            actions.frame_scene = True
+        self._record("frame")
+
+    def _view_section(self, state: PanelState, actions: PanelActions) -> None:
+        imgui.set_next_item_open(True, imgui.Cond_.first_use_ever)
+        if not imgui.collapsing_header("View"):
+            return
+        current = state.settings.render.view
+        for i, view in enumerate(VIEWS):
+            if i % 3:
+                imgui.same_line(12 + (i % 3) * 110)
+            label = "G-buffer overlay" if view == "gbuffer" else view
+            if imgui.radio_button(f"{label}##view", current == view):
+                self._set(state, "render.view", view, actions)
+            self._record(f"view.{view}")
+
+    def _settings_section(self, state: PanelState, actions: PanelActions) -> None:
+        group = None
+        open_group = False
+        for leaf in walk(state.settings):
+            g, name = leaf.key.split(".")
+            if leaf.key == "render.view":
+                continue
+            if g != group:
+                if open_group and group in self._extras:
+                    self._extras[group](state, actions)
+                group = g
+                if g in OPEN_GROUPS:
+                    imgui.set_next_item_open(True, imgui.Cond_.first_use_ever)
+                open_group = imgui.collapsing_header(g.capitalize())
+            if not open_group:
+                continue
+            label = f"{name}##{leaf.key}"
+            changed, value = self._widget(label, leaf)
+            self._record(leaf.key)
+            if imgui.is_item_hovered():
+                imgui.set_tooltip(f"{leaf.key}: {leaf.help}")
+            if changed:
+                self._set(state, leaf.key, value, actions)
+        if open_group and group in self._extras:
+            self._extras[group](state, actions)
+        if self.settings_error:
+            imgui.text_colored(ERROR_COLOR, self.settings_error)
+
+    @staticmethod
+    def _widget(label: str, leaf):
+        if leaf.type is bool:
+            return imgui.checkbox(label, leaf.value)
+        if leaf.choices:
+            changed, index = imgui.combo(label, leaf.choices.index(leaf.value), list(leaf.choices))
+            return changed, leaf.choices[index]
+        if leaf.type is tuple:
+            changed, color = imgui.color_edit3(label, list(leaf.value), imgui.ColorEditFlags_.hdr | imgui.ColorEditFlags_.float)
+            return changed, tuple(color)
+        if leaf.type is int:
+            return imgui.slider_int(label, leaf.value, int(leaf.min), int(leaf.max))
+        if leaf.type is float:
+            lo, hi = float(leaf.min), float(leaf.max)
+            flags = imgui.SliderFlags_.logarithmic if (leaf.log and lo > 0) else 0
+            changed, value = imgui.slider_float(label, float(leaf.value), lo, hi, "%.4g", flags)
+            return changed, float(np.clip(value, leaf.min, leaf.max))
+        imgui.text(f"{label.split('##')[0]}: {leaf.value}")
+        return False, leaf.value
+
+    def _animation_controls(self, state: PanelState, actions: PanelActions) -> None:
+        if imgui.button("Pause (Space)" if state.playing else "Play (Space)"):
+            actions.toggle_play = True
+        self._record("play")
+        changed, t = imgui.slider_float("time (s)", float(state.time), 0.0, max(10.0, float(state.time)), "%.2f")
+        self._record("time")
+        if changed:
+            actions.time = float(t)
+
+    def _timing_section(self, state: PanelState) -> None:
+        imgui.set_next_item_open(True, imgui.Cond_.first_use_ever)
+        if not imgui.collapsing_header("Timing"):
+            return
+        imgui.text_colored(DIM_COLOR, state.timing_label)
+        total = sum(state.timings.values())
+        for name, ms in state.timings.items():
+            imgui.progress_bar(ms / total if total > 0 else 0.0, imgui.ImVec2(-1, 0), f"{name}  {ms:.2f} ms")
+        hist = np.asarray(state.frame_ms_history[-120:] or [0.0], dtype=np.float32)
+        imgui.plot_lines("##frame_ms", hist, overlay_text=f"frame {hist[-1]:.1f} ms  ({state.fps:.1f} fps)",
+                         graph_size=imgui.ImVec2(-1, 50))
+        self._record("frame_plot")
+
+    def _plan_section(self, state: PanelState) -> None:
+        if state.plan is None or not imgui.collapsing_header("Frame plan"):
+            return
+        if imgui.begin_table("plan", 3, imgui.TableFlags_.row_bg | imgui.TableFlags_.borders_inner_v):
+            imgui.table_setup_column("pass")
+            imgui.table_setup_column("runs")
+            imgui.table_setup_column("reason")
+            imgui.table_headers_row()
+            for step in state.plan.steps:
+                imgui.table_next_row()
+                imgui.table_next_column()
+                imgui.text(step.name)
+                imgui.table_next_column()
+                imgui.text("yes" if step.runs else "no")
+                imgui.table_next_column()
+                imgui.text_colored(DIM_COLOR, step.reason or "")
+                if step.reason and imgui.is_item_hovered():
+                    imgui.set_tooltip(step.detail)
+            imgui.end_table()
+        imgui.text_colored(DIM_COLOR, f"targets {state.plan.total_bytes / 2**20:.1f} MiB")
+
+    def _set(self, state: PanelState, key: str, value, actions: PanelActions) -> None:
+        try:
+            set_value(state.settings, key, value, "panel")
+            self.settings_error = None
+            actions.settings_changed = True
+        except SettingsError as exc:
+            self.settings_error = str(exc)

@@ -1,0 +1,290 @@
+"""The interactive viewer: a moderngl-window window, input, the ImGui panel.
+
+The app is thin. It turns input into a camera (viewer.app.camera_control) and settings (the
+panel), calls the same `Renderer` that the CLI and the tests call, copies the frame's output to
+the window and draws the panel over it. No rendering logic lives here.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time as _time
+from datetime import datetime
+from pathlib import Path
+
+import numpy as np
+
+from viewer.errors import SceneError, ViewerError
+from viewer.render.renderer import Renderer
+from viewer.render.settings import Settings
+from viewer.scene import load_scene
+
+FLY_KEYS = "wasdqe"
+FIXED_DT = 1.0 / 60.0  # scripted runs (--frames) advance time by this per frame
+
+
+def has_display() -> bool:
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+
+
+def create_window(size: tuple[int, int], backend: str = "pyglet"):
+    """A resizable, HiDPI-aware GL 4.3 core window, or one-line ViewerError."""
+    import moderngl_window
+
+    if not has_display():
+        raise ViewerError("no display to open a window on (DISPLAY is not set); "
+                          "render headless instead: viewer render [SCENE] -o out.png")
+    try:
+        cls = moderngl_window.get_local_window_cls(backend)
+        wnd = cls(title="Deferred viewer", size=size, resizable=True, gl_version=(4, 3), vsync=False,
+                  samples=0, cursor=True, visible=True)
+        moderngl_window.activate_context(window=wnd)
+    except ViewerError:
+        raise
+    except Exception as exc:  # pyglet/glfw raise their own kinds when no display or GL is usable
+        text = " ".join(str(exc).split())[:160] or exc.__class__.__name__
+        raise ViewerError(f"cannot open a window ({text}); render headless instead: viewer render [SCENE] -o out.png") from None
+    return wnd
+
+
+class ViewerApp:
+    def __init__(self, scene_spec: str, settings: Settings, size=(1280, 800), backend: str = "pyglet",
+                 store=None, scripted: bool = False):
+        from imgui_bundle import imgui
+
+        from viewer.app.camera_control import CameraController
+        from viewer.app.imgui_input import ImGuiInput
+        from viewer.app.imgui_renderer import ImGuiRenderer
+        from viewer.app.panel import Panel
+
+        self.scene = load_scene(scene_spec)  # a bad scene at start is a one-line error, before any window
+        self._warn(self.scene)
+        self.settings = settings
+        self.store = store
+        self.scripted = scripted
+        self.wnd = create_window(size, backend)
+        self.ctx = self.wnd.ctx
+        self.imgui_ctx = imgui.create_context()
+        imgui.get_io().set_ini_filename("")  # window layout is not persisted; settings are
+        self.gui = ImGuiRenderer(self.ctx)
+        self.input = ImGuiInput(self.wnd.keys)
+        self.panel = Panel()
+        self.fb_size = tuple(self.wnd.buffer_size)
+        self.renderer = Renderer(self.ctx, self._render_size())
+        aspect = self.fb_size[0] / max(self.fb_size[1], 1)
+        self.controller = CameraController.from_camera(self.scene.default_camera(aspect), self.scene.bounds())
+        self.time = 0.0
+        self.playing = True
+        self.error: str | None = None
+        self.frame = None
+        self.frame_ms: list[float] = []
+        self._held: set[str] = set()
+        self._last = _time.perf_counter()
+        self._previous_view = "final"
+        self._connect()
+
+    # ---- wiring -------------------------------------------------------------------------
+    def _connect(self) -> None:
+        w = self.wnd
+        w.resize_func = self.on_resize
+        w.key_event_func = self.on_key
+        w.mouse_position_event_func = self.on_mouse_move
+        w.mouse_drag_event_func = self.on_mouse_drag
+        w.mouse_press_event_func = lambda x, y, b: self.on_mouse_button(x, y, b, True)
+        w.mouse_release_event_func = lambda x, y, b: self.on_mouse_button(x, y, b, False)
+        w.mouse_scroll_event_func = self.on_scroll
+        w.unicode_char_entered_func = self.input.char
+        w.files_dropped_event_func = self.on_files_dropped
+        w.iconify_func = lambda iconified: None
+
+    def _render_size(self) -> tuple[int, int]:
+        w, h = self.fb_size
+        return max(int(w), 1), max(int(h), 1)
+
+    @staticmethod
+    def _warn(scene) -> None:
+        for w in scene.warnings:
+            print(f"viewer: warning: {scene.name}: {w}", file=sys.stderr)
+
+    # ---- events -------------------------------------------------------------------------
+    def on_resize(self, width: int, height: int) -> None:
+        self.fb_size = tuple(self.wnd.buffer_size) if width > 0 and height > 0 else (0, 0)
+
+    def on_mouse_move(self, x, y, dx, dy) -> None:
+        self.input.mouse_position(x, y)
+
+    def on_mouse_button(self, x, y, button, down: bool) -> None:
+        self.input.mouse_position(x, y)
+        self.input.mouse_button(button, down)
+
+    def on_mouse_drag(self, x, y, dx, dy) -> None:
+        self.input.mouse_position(x, y)
+        if self.input.wants_mouse:
+            return
+        states = self.wnd.mouse_states
+        shift = self.wnd.modifiers.shift
+        if self.controller.mode == "orbit" and (states.middle or (states.left and shift)):
+            self.controller.pan(dx, dy, self.wnd.size[1])
+        elif states.left or states.right:
+            self.controller.rotate(dx, dy)
+
+    def on_scroll(self, dx, dy) -> None:
+        self.input.scroll(dx, dy)
+        if not self.input.wants_mouse:
+            self.controller.zoom(dy)
+
+    def on_key(self, key, action, modifiers) -> None:
+        keys = self.wnd.keys
+        down = action == keys.ACTION_PRESS
+        self.input.key(key, down, modifiers)
+        if self.input.wants_keyboard:
+            return
+        letter = next((c for c in FLY_KEYS if key == getattr(keys, c.upper())), None)
+        if letter:
+            (self._held.add if down else self._held.discard)(letter)
+        if not down:
+            return
+        if key == keys.ESCAPE:
+            self.wnd.close()
+        elif key == keys.SPACE:
+            self.playing = not self.playing
+        elif key == keys.F:
+            self.controller.frame_scene(self.fb_size[0] / max(self.fb_size[1], 1))
+        elif key == keys.F12:
+            self.save_screenshot()
+        elif key == keys.G:
+            self.toggle_overlay()
+        elif key == keys.C:
+            self.controller.mode = "fly" if self.controller.mode == "orbit" else "orbit"
+
+    def on_files_dropped(self, x, y, paths) -> None:
+        if paths:
+            self.open_scene(str(paths[0]))
+
+    # ---- actions ------------------------------------------------------------------------
+    def toggle_overlay(self) -> None:
+        view = self.settings.render.view
+        if view == "gbuffer":
+            self.settings.render.view = self._previous_view if self._previous_view != "gbuffer" else "final"
+        else:
+            self._previous_view = view
+            self.settings.render.view = "gbuffer"
+
+    def open_scene(self, spec: str) -> bool:
+        """Load another scene; on failure keep the current one and show the error in the panel."""
+        from viewer.app.camera_control import CameraController
+
+        try:
+            scene = load_scene(spec)
+        except SceneError as exc:
+            self.error = str(exc)
+            return False
+        self._warn(scene)
+        self.scene = scene
+        self.error = None
+        self.time = 0.0
+        aspect = self.fb_size[0] / max(self.fb_size[1], 1)
+        self.controller = CameraController.from_camera(scene.default_camera(aspect), scene.bounds())
+        return True
+
+    def save_screenshot(self, path: str | Path | None = None) -> Path:
+        """The window's framebuffer, panel included, as a PNG."""
+        from PIL import Image
+
+        path = Path(path or f"screenshot-{datetime.now():%Y%m%d-%H%M%S}.png")
+        w, h = self.wnd.buffer_size
+        # Reading the default framebuffer directly sets GL_INVALID_OPERATION on Mesa (moderngl
+        # selects a colour attachment as read buffer); blit it to an offscreen target first.
+        tmp = self.ctx.simple_framebuffer((w, h), components=4)
+        try:
+            self.ctx.copy_framebuffer(tmp, self.wnd.fbo)
+            data = tmp.read(components=3, alignment=1)
+        finally:
+            tmp.release()
+        Image.fromarray(np.frombuffer(data, np.uint8).reshape(h, w, 3)[::-1]).save(path)
+        print(f"screenshot: {path}")
+        return path
+
+    def apply(self, actions) -> None:
+        if actions.open_path:
+            self.open_scene(actions.open_path)
+        if actions.reset_settings:
+            self.settings = Settings()
+        if actions.frame_scene:
+            self.controller.frame_scene(self.fb_size[0] / max(self.fb_size[1], 1))
+        if actions.camera_mode:
+            self.controller.mode = actions.camera_mode
+        if actions.time is not None:
+            self.time = actions.time
+        if actions.toggle_play:
+            self.playing = not self.playing
+        if actions.screenshot:
+            self._want_screenshot = True
+
+    # ---- the frame ----------------------------------------------------------------------
+    def step(self) -> None:
+        """One frame: input state -> panel -> render -> panel on top. (Events are pumped by swap.)"""
+        from imgui_bundle import imgui
+
+        from viewer.app.panel import PanelState
+
+        now = _time.perf_counter()
+        dt = FIXED_DT if self.scripted else min(now - self._last, 0.25)
+        self._last = now
+        if self.playing:
+            self.time += dt * self.settings.animation.speed
+        if self.controller.mode == "fly" and self._held:
+            self.controller.fly_step(self._held, dt)
+
+        win_w, win_h = self.wnd.size
+        fb_w, fb_h = self.fb_size
+        if min(fb_w, fb_h, win_w, win_h) <= 0:  # minimised: nothing to draw
+            return
+        io = imgui.get_io()
+        io.display_size = imgui.ImVec2(win_w, win_h)
+        io.display_framebuffer_scale = imgui.ImVec2(fb_w / win_w, fb_h / win_h)
+        io.delta_time = max(dt, 1e-4)
+        self._want_screenshot = False
+        imgui.new_frame()
+        r = self.renderer
+        state = PanelState(self.settings, self.scene, self.frame.plan if self.frame else r.plan(self.scene, self.settings),
+                           self.frame.timings if self.frame else {}, r.timer.label, self.frame_ms, self.controller.mode,
+                           self.time, self.playing, self.error, 1000.0 / np.mean(self.frame_ms[-30:]) if self.frame_ms else 0.0)
+        self.apply(self.panel.draw(state))
+        imgui.render()
+
+        r.resize((fb_w, fb_h))
+        t0 = _time.perf_counter()
+        self.frame = r.render(self.scene, self.controller.camera(), self.settings, self.time)
+        self.frame_ms.append((_time.perf_counter() - t0) * 1e3)
+        del self.frame_ms[:-240]
+        self.ctx.copy_framebuffer(self.wnd.fbo, r.pool.framebuffer((self.frame.plan.output,)))
+        self.gui.render(imgui.get_draw_data(), self.wnd.fbo)
+        if self._want_screenshot:
+            self.save_screenshot()
+        if self.store is not None and not self.scripted:
+            self.store.save(self.settings)
+
+    def run(self, frames: int | None = None, screenshot: str | None = None) -> None:
+        n = 0
+        try:
+            while not self.wnd.is_closing:
+                self.step()
+                n += 1
+                if frames is not None and n >= frames:
+                    if screenshot:
+                        self.save_screenshot(screenshot)
+                    break
+                self.wnd.swap_buffers()
+        finally:
+            if self.store is not None and not self.scripted:
+                self.store.save(self.settings)
+
+    def close(self) -> None:
+        from imgui_bundle import imgui
+
+        self.renderer.release()
+        self.gui.release()
+        imgui.destroy_context(self.imgui_ctx)
+        self.wnd.destroy()

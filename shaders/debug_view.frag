@@ -12,6 +12,11 @@ uniform ivec2 u_src_size;     // size of the source targets
 uniform ivec4 u_tile;         // xy: tile origin, zw: tile size, in pixels of the output
 uniform sampler2D u_final;    // the tone-mapped image (mode FINAL)
 uniform sampler2D u_count;    // light volumes per pixel (mode LIGHTS)
+uniform sampler2D u_ao_raw;
+uniform sampler2D u_ao_blurred;
+uniform sampler2D u_ao_reference;
+uniform sampler2D u_ao_used;  // what lighting multiplies by: blurred or raw
+uniform float u_error_range;
 uniform vec3 u_bounds_min;    // scene bounds, camera-relative
 uniform vec3 u_bounds_size;
 uniform float u_exposure;
@@ -48,6 +53,16 @@ void main() {
     } else if (u_mode == MODE_LIGHTS) {
         float n = texelFetch(u_count, px, 0).r;
         c = n > 0.0 ? heat(n / u_heat_max) : vec3(0.0);
+    } else if (u_mode == MODE_AO || u_mode == MODE_AO_BLURRED || u_mode == MODE_AO_REFERENCE) {
+        vec2 uv = (vec2(px) + 0.5) / vec2(u_src_size);  // AO may be at half resolution
+        float ao = u_mode == MODE_AO ? texture(u_ao_raw, uv).r
+                 : u_mode == MODE_AO_BLURRED ? texture(u_ao_blurred, uv).r : texture(u_ao_reference, uv).r;
+        c = bg ? vec3(0.0) : vec3(clamp(ao, 0.0, 1.0));  // linear values as grey, as AO buffers are shown
+    } else if (u_mode == MODE_AO_ERROR) {
+        // Signed: red where screen-space AO is lighter (misses occlusion), blue where darker.
+        vec2 uv = (vec2(px) + 0.5) / vec2(u_src_size);
+        float e = clamp((texture(u_ao_used, uv).r - texture(u_ao_reference, uv).r) / u_error_range, -1.0, 1.0);
+        c = bg ? vec3(0.0) : (e > 0.0 ? mix(vec3(1.0), vec3(0.85, 0.1, 0.1), e) : mix(vec3(1.0), vec3(0.1, 0.25, 0.9), -e));
     }
     out_color = vec4(c, 1.0);
 }

@@ -13,6 +13,7 @@
 uniform vec3 u_background;
 uniform bool u_use_ambient;
 uniform bool u_use_directional;
+uniform bool u_ao_direct;  // look-dev: AO scales direct light too
 
 out vec4 out_color;
 
@@ -27,8 +28,9 @@ void main() {
     vec3 P = reconstruct_position(gl_FragCoord.xy, vdepth);
     vec3 V = normalize(-P);
     vec3 N = s.normal;
+    float ao = ambient_occlusion(gl_FragCoord.xy, u_viewport);
     vec3 color = s.emissive;
-    if (u_use_ambient) color += ambient_light(s, N, V, u_ambient, 1.0);
-    if (u_use_directional) color += shade_directional(s, N, V);
+    if (u_use_ambient) color += ambient_light(s, N, V, u_ambient, ao);
+    if (u_use_directional) color += shade_directional(s, N, V) * (u_ao_direct ? ao : 1.0);
     out_color = vec4(finite_clamp(color, u_hdr_clamp), 1.0);
 }

@@ -29,6 +29,7 @@ void main() {
     Surface s = gbuffer_surface(px);
     vec3 P = reconstruct_position(gl_FragCoord.xy, vdepth);
     vec3 V = normalize(-P);
-    out_color = vec4(shade_punctual(light, s, P, s.normal, V), 0.0);
+    // u_ao is white unless ssao.direct asks AO to scale direct light.
+    out_color = vec4(shade_punctual(light, s, P, s.normal, V) * ambient_occlusion(gl_FragCoord.xy, u_viewport), 0.0);
 #endif
 }

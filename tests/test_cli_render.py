@@ -62,6 +62,10 @@ def test_gbuffer_out_contract(tmp_path, capsys):
     py = (1 - (ndc[:, 1] + 1) / 2) * 48  # row 0 = top
     assert np.allclose(px, xs + 0.5, atol=1e-3) and np.allclose(py, ys + 0.5, atol=1e-3)
     assert near_ok(cam)
+    ao = np.load(d / "ao.npy")
+    assert ao.dtype == np.float32 and ao.shape == (48, 64)
+    assert np.isnan(ao[bg]).all() and (ao[fg] >= 0).all() and (ao[fg] <= 1).all()
+    assert ao[fg].min() < 0.95  # the box's corners are occluded
     settings = json.loads((d / "settings.json").read_text())
     assert settings["render"]["view"] == "final"
     # Cornell's left wall is red in linear base colour.
@@ -71,6 +75,25 @@ def test_gbuffer_out_contract(tmp_path, capsys):
 
 def near_ok(cam) -> bool:
     return 0 < cam["near"] < cam["far"]
+
+
+def test_gbuffer_out_ao_follows_the_settings(tmp_path, capsys):
+    d = tmp_path / "gb"
+    assert main(["render", "demo:cornell", "-o", str(tmp_path / "a.png"), "--size", "64x48", "--gbuffer-out", str(d),
+                 "--set", "ssao.enabled=false"]) == 0
+    ao = np.load(d / "ao.npy")
+    fg = np.isfinite(np.load(d / "depth.npy"))
+    assert (ao[fg] == 1.0).all()
+    capsys.readouterr()
+
+
+def test_reference_views_render(tmp_path, capsys):
+    for view in ("ao_reference", "ao_error"):
+        out = tmp_path / f"{view}.png"
+        assert main(["render", "demo:cornell", "-o", str(out), "--size", "48x32", "--view", view, "--ref-samples", "16"]) == 0
+        img = np.asarray(Image.open(out)).astype(int)
+        assert img.std() > 5
+    capsys.readouterr()
 
 
 def test_info_reports_content(capsys):

@@ -37,6 +37,7 @@ def random_lights(n: int, bounds, seed: int, spot_share: float = 0.5) -> list[Li
 def compare(make_renderer, sc, camera, name: str, size=SIZE) -> int:
     r = make_renderer(size)
     s = Settings()
+    s.ssao.enabled = False  # forward has no G-buffer to take AO from; both light the same way
     deferred = r.render(sc, camera, s).image()
     s.lighting.technique = "forward"
     forward = r.render(sc, camera, s).image()
@@ -99,6 +100,7 @@ def test_light_volume_pass_really_lights(make_renderer):
     base = scene("demo:cornell")
     r = make_renderer(SIZE)
     s = Settings()
+    s.ssao.enabled = False
     lit = r.render(base, None, s).image().astype(int)
     s.lighting.punctual = False
     unlit = r.render(base, None, s).image().astype(int)

@@ -16,7 +16,8 @@ def runs(p):
 
 def test_final_view_runs_the_deferred_chain():
     p = plan(scene("demo:cornell"), Settings())
-    assert runs(p) == {"gbuffer", "screen_lighting", "light_volumes", "tonemap"}
+    assert runs(p) == {"gbuffer", "ssao", "ssao_blur", "screen_lighting", "light_volumes", "tonemap"}
+    assert p.step("ao_reference").reason == NOT_CONSUMED
     assert p.step("forward").reason == DISABLED
     assert p.step("light_count").reason == NOT_CONSUMED
 
@@ -44,6 +45,7 @@ def test_forward_technique_skips_the_gbuffer():
     p = plan(scene("demo:cornell"), s)
     assert runs(p) == {"forward", "tonemap"}
     assert p.step("gbuffer").reason == NOT_CONSUMED
+    assert p.step("ssao").reason == DISABLED
     assert p.step("screen_lighting").reason == DISABLED
 
 
@@ -63,3 +65,22 @@ def test_memory_is_counted_only_for_running_targets():
     small = plan(scene("demo:cornell"), s, (100, 100))
     assert small.total_bytes < full.total_bytes
     assert full.total_bytes == sum(d.bytes_at((100, 100)) for d in full.targets.values())
+
+
+def test_ao_settings_shape_the_plan():
+    s = Settings()
+    s.ssao.blur = False
+    p = plan(scene("demo:cornell"), s)
+    assert "ssao" in runs(p) and p.step("ssao_blur").reason == DISABLED
+    assert "ao" in p.step("screen_lighting").reads
+    s.ssao.intensity = 0.0
+    p = plan(scene("demo:cornell"), s)
+    assert p.step("ssao").reason == NOT_NEEDED
+    s = Settings()
+    s.ssao.resolution = "half"
+    p = plan(scene("demo:cornell"), s, (200, 100))
+    assert p.targets["ao"].size_for((200, 100)) == (100, 50)
+    s.render.view = "ao_error"
+    assert plan(scene("demo:cornell"), s).step("ao_reference").reason == NOT_NEEDED  # no reference handed in
+    p = plan(scene("demo:cornell"), s, inputs=("ao_reference",))
+    assert {"ssao", "ssao_blur", "ao_reference", "debug_view"} <= runs(p)

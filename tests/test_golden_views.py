@@ -1,4 +1,4 @@
-"""Golden images: every view of demo:atrium at 192x108, compared with a stored PNG that a person
+"""Golden images: every view of demo:atrium at 192x108 (the reference AO views with 64 rays/px), compared with a stored PNG that a person
 looked at. Tolerance: at most 0.5 % of channel values differ by more than 2/255, and the
 mean absolute difference is at most 0.5/255. A failure writes the image, the golden and a
 diff (x16) to tests/_failures/. Regenerate with UPDATE_GOLDEN=1, then look at every PNG."""
@@ -43,7 +43,15 @@ def check_golden(name: str, image: np.ndarray) -> None:
 def test_view_matches_golden(make_renderer, view):
     s = Settings()
     s.render.view = view
-    frame = make_renderer(SIZE).render(scene("demo:atrium"), None, s)
+    sc = scene("demo:atrium")
+    inputs = {}
+    if view in ("ao_reference", "ao_error"):
+        from viewer.reference.ao import reference_ao
+        from viewer.render.passes.ssao import ssao_radius
+
+        cam = sc.default_camera(SIZE[0] / SIZE[1])
+        inputs["ao_reference"] = reference_ao(sc, cam, SIZE, ssao_radius(sc, s), 64, use_cache=False, progress=False).ao
+    frame = make_renderer(SIZE).render(sc, None, s, inputs=inputs)
     image = frame.image()
     assert image.std() > 3.0, "a view must show something"
     check_golden(f"atrium_{view}", image)

@@ -91,10 +91,11 @@ def cmd_render(args) -> int:
     for w in scene.warnings:
         print(f"viewer: warning: {scene.name}: {w}", file=sys.stderr)
     camera = build_camera(args, scene, size)
+    inputs = reference_inputs(scene, camera, size, settings, args.ref_samples)
     ctx = create_headless_context()
     renderer = Renderer(ctx, size)
     try:
-        frame = renderer.render(scene, camera, settings, time=args.time)
+        frame = renderer.render(scene, camera, settings, time=args.time, inputs=inputs)
         try:
             frame.save_png(out)
         except OSError as exc:
@@ -103,11 +104,15 @@ def cmd_render(args) -> int:
         if args.stats:
             print_stats(renderer, frame, settings)
         if args.gbuffer_out:
+            from viewer.render.passes.ssao import ao_output, ssao_active
+
             gframe = frame
-            if not frame.plan.step("gbuffer").runs:
+            wants_ao = ssao_active(settings) and ao_output(settings) not in frame.plan.targets
+            if not frame.plan.step("gbuffer").runs or wants_ao:
+                # Render the G-buffer (and the AO lighting uses) on their own, same camera and time.
                 gsettings = settings.copy()
-                gsettings.render.view = "albedo"
                 gsettings.lighting.technique = "volumes"
+                gsettings.render.view = ao_output(settings) if ssao_active(gsettings) else "albedo"
                 gframe = renderer.render(scene, camera, gsettings, time=args.time)
             files = write_gbuffer(gframe, args.gbuffer_out)
             print(f"wrote {len(files)} files to {args.gbuffer_out}")
@@ -115,6 +120,17 @@ def cmd_render(args) -> int:
         renderer.release()
         ctx.release()
     return 0
+
+
+def reference_inputs(scene, camera, size, settings, samples: int) -> dict:
+    """The ray-traced AO for the views that show it (the renderer takes it as an input)."""
+    if settings.render.view not in ("ao_reference", "ao_error"):
+        return {}
+    from viewer.reference.ao import reference_ao
+    from viewer.render.passes.ssao import ssao_radius
+
+    ref = reference_ao(scene, camera, size, ssao_radius(scene, settings), samples)
+    return {"ao_reference": ref.ao}
 
 
 def print_stats(renderer, frame, settings) -> None:
@@ -228,6 +244,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--time", type=float, default=0.0, help="animation time in seconds")
     r.add_argument("--gbuffer-out", metavar="DIR", help="also write the decoded G-buffer as .npy files")
     r.add_argument("--stats", action="store_true", help="print ms per pass and the G-buffer's memory")
+    r.add_argument("--ref-samples", type=int, default=256, help="rays per pixel of the reference AO (views ao_reference, ao_error)")
     r.epilog = "views: " + ", ".join(VIEWS)
     r.set_defaults(func=cmd_render)
 
@@ -247,7 +264,25 @@ def build_parser() -> argparse.ArgumentParser:
     _common(p)
     p.add_argument("--json", action="store_true", help="print the plan as JSON")
     p.set_defaults(func=cmd_plan)
+    b = sub.add_parser("bench", help="accuracy-against-time studies: tables, JSON and plots")
+    bsub = b.add_subparsers(dest="bench", parser_class=_Parser, required=True)
+    ao = bsub.add_parser("ao", help="SSAO methods x samples x blur against ray-traced AO")
+    ao.add_argument("scenes", nargs="*", help="scenes (default demo:atrium demo:cornell)")
+    ao.add_argument("--size", default="1280x720")
+    ao.add_argument("--samples", help="comma-separated sample counts (default 4,8,16,32,64)")
+    ao.add_argument("--frames", type=int, default=5, help="timed frames per row (median)")
+    ao.add_argument("--ref-samples", type=int, default=256, help="rays per pixel of the reference")
+    ao.add_argument("--resolutions", default="full", help="comma-separated: full, half")
+    ao.add_argument("--json", metavar="FILE")
+    ao.add_argument("--plot", metavar="FILE.png")
+    ao.set_defaults(func=lambda a: _bench("ao", a))
     return parser
+
+
+def _bench(name: str, args) -> int:
+    import importlib
+
+    return importlib.import_module(f"viewer.bench.{name}").main(args)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -18,3 +18,11 @@ vec3 view_ray(vec2 frag_xy) {
 vec3 reconstruct_position(vec2 frag_xy, float view_depth) {
     return transpose(u_view_rot) * (view_ray(frag_xy) * view_depth);
 }
+
+// Camera-relative world position -> (pixel x, pixel y, linear view depth) in the frame's pixels.
+vec3 project_to_pixel(vec3 rel) {
+    vec3 v = u_view_rot * rel;
+    float depth = -v.z;
+    vec2 ndc = vec2(u_proj.x * v.x + u_proj.z * v.z, u_proj.y * v.y + u_proj.w * v.z) / depth;
+    return vec3((ndc * 0.5 + 0.5) * u_viewport, depth);
+}

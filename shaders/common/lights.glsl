@@ -11,6 +11,13 @@ struct PunctualLight {
 };
 
 uniform float u_hdr_clamp;
+uniform sampler2D u_ao;        // the AO lighting uses (white when AO is off)
+uniform float u_ao_strength;   // ssao.intensity: 1 - strength x occlusion
+
+float ambient_occlusion(vec2 frag_xy, vec2 viewport) {
+    float ao = texture(u_ao, frag_xy / viewport).r;
+    return clamp(1.0 - u_ao_strength * (1.0 - ao), 0.0, 1.0);
+}
 
 float range_attenuation(float dist, float range, float min_dist) {
     float r = dist / range;

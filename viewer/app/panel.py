@@ -39,6 +39,7 @@ class PanelState:
     playing: bool = True
     error: str | None = None
     fps: float = 0.0
+    note: str = ""  # e.g. that the reference AO is being computed
 
 
 @dataclass
@@ -143,6 +144,8 @@ class Panel:
             if imgui.radio_button(f"{label}##view", current == view):
                 self._set(state, "render.view", view, actions)
             self._record(f"view.{view}")
+        if state.note:
+            imgui.text_colored(DIM_COLOR, state.note)
 
     def _settings_section(self, state: PanelState, actions: PanelActions) -> None:
         group = None

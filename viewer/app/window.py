@@ -80,6 +80,9 @@ class ViewerApp:
         self.frame = None
         self.frame_ms: list[float] = []
         self._held: set[str] = set()
+        from viewer.app.reference_worker import ReferenceWorker
+
+        self.reference = ReferenceWorker()
         self._last = _time.perf_counter()
         self._previous_view = "final"
         self._connect()
@@ -250,13 +253,19 @@ class ViewerApp:
         r = self.renderer
         state = PanelState(self.settings, self.scene, self.frame.plan if self.frame else r.plan(self.scene, self.settings),
                            self.frame.timings if self.frame else {}, r.timer.label, self.frame_ms, self.controller.mode,
-                           self.time, self.playing, self.error, 1000.0 / np.mean(self.frame_ms[-30:]) if self.frame_ms else 0.0)
+                           self.time, self.playing, self.error, 1000.0 / np.mean(self.frame_ms[-30:]) if self.frame_ms else 0.0,
+                           self.reference.status if self.settings.render.view in ("ao_reference", "ao_error") else "")
         self.apply(self.panel.draw(state))
         imgui.render()
 
         r.resize((fb_w, fb_h))
+        from viewer.render.passes.ssao import ssao_radius
+
+        camera = self.controller.camera()
+        inputs = self.reference.inputs(self.settings.render.view, self.scene, camera, (fb_w, fb_h),
+                                       ssao_radius(self.scene, self.settings))
         t0 = _time.perf_counter()
-        self.frame = r.render(self.scene, self.controller.camera(), self.settings, self.time)
+        self.frame = r.render(self.scene, camera, self.settings, self.time, inputs=inputs)
         self.frame_ms.append((_time.perf_counter() - t0) * 1e3)
         del self.frame_ms[:-240]
         self.ctx.copy_framebuffer(self.wnd.fbo, r.pool.framebuffer((self.frame.plan.output,)))

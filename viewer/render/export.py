@@ -7,6 +7,8 @@ Files (row 0 = top row of the image, pixel (x, y) centred at (x + 0.5, y + 0.5))
 - normal.npy: float32 (H, W, 3) world-space unit shading normal, NaN in the background.
 - depth.npy: float32 (H, W) positive linear view depth, +inf in the background.
 - albedo.npy: float32 (H, W, 3) linear base colour, NaN in the background.
+- ao.npy: float32 (H, W), the AO that lighting used (after blur, intensity applied), 1 =
+  unoccluded, NaN in the background; all 1 where SSAO is off.
 - settings.json: the full effective settings.
 Positions are rebuilt from the linear depth target in float64, exactly as lighting does.
 """
@@ -47,12 +49,31 @@ def gbuffer_arrays(frame) -> dict[str, np.ndarray]:
     for a in (position, normal, albedo):
         a[bg] = np.nan
     depth = np.where(bg, np.inf, vdepth)
+    ao = lit_ao(frame)
+    ao[bg] = np.nan
     return {
         "position": position.astype(np.float32),
         "normal": normal.astype(np.float32),
         "depth": depth.astype(np.float32),
         "albedo": albedo.astype(np.float32),
+        "ao": ao.astype(np.float32),
     }
+
+
+def lit_ao(frame) -> np.ndarray:
+    """The AO lighting multiplied by, at frame resolution: 1 - intensity x (1 - ao)."""
+    from viewer.render.passes.ssao import ao_output, ssao_active
+
+    w, h = frame.size
+    name = ao_output(frame.settings)
+    if not (ssao_active(frame.settings) and name in frame.plan.targets):
+        return np.ones((h, w))
+    ao = frame.target(name).astype(np.float64)
+    if ao.shape != (h, w):  # half resolution: nearest texel
+        ys = np.minimum((np.arange(h) + 0.5) * ao.shape[0] / h, ao.shape[0] - 1).astype(int)
+        xs = np.minimum((np.arange(w) + 0.5) * ao.shape[1] / w, ao.shape[1] - 1).astype(int)
+        ao = ao[ys][:, xs]
+    return np.clip(1.0 - frame.settings.ssao.intensity * (1.0 - ao), 0.0, 1.0)
 
 
 def camera_json(frame) -> dict:

@@ -31,9 +31,10 @@ class SceneTraits:
     emissive: bool = False
     blended: bool = False
     triangles: int = 0
+    inputs: frozenset = frozenset()  # names of arrays handed to render(..., inputs=...)
 
     @classmethod
-    def of(cls, scene) -> "SceneTraits":
+    def of(cls, scene, inputs=()) -> "SceneTraits":
         used = {scene.meshes[i.mesh].material for i in scene.instances}
         mats = [scene.materials[m] for m in used]
         return cls(
@@ -43,6 +44,7 @@ class SceneTraits:
             emissive=any(m.is_emissive for m in mats),
             blended=any(m.alpha_mode == "BLEND" for m in mats),
             triangles=scene.triangle_count,
+            inputs=frozenset(inputs),
         )
 
     @property

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 from viewer.render import gbuffer
 from viewer.render.framegraph import Pass, Plan, SceneTraits, plan_frame
 from viewer.render.passes.debug_views import DEBUG_VIEWS, DebugViewPass, GBufferOverlayPass
@@ -9,19 +11,32 @@ from viewer.render.passes.forward import ForwardPass
 from viewer.render.passes.geometry import GBufferPass
 from viewer.render.passes.light_volumes import LightCountPass, LightVolumePass
 from viewer.render.passes.screen_lighting import ScreenLightingPass
+from viewer.render.passes.ssao import ReferenceAOPass, SSAOBlurPass, SSAOPass
 from viewer.render.passes.tonemap import TonemapPass
 from viewer.render.targets import TargetDesc
 
-# Targets outside the G-buffer.
+# Every target a pass may name. AO targets follow ssao.resolution, see descriptors().
 TARGETS: dict[str, TargetDesc] = {
     **{t.name: t.desc for t in gbuffer.GBUFFER},
     "depth": gbuffer.DEPTH.desc,
     "hdr": TargetDesc(4, "f2"),  # linear HDR radiance
     "ldr": TargetDesc(4, "f1"),  # tone-mapped, sRGB-encoded
     "light_count": TargetDesc(1, "f2"),
+    "ao": TargetDesc(1, "f2"),
+    "ao_blur_tmp": TargetDesc(1, "f2"),
+    "ao_blurred": TargetDesc(1, "f2"),
+    "ao_reference": TargetDesc(1, "f4"),
     "debug": TargetDesc(4, "f1"),
     "overlay": TargetDesc(4, "f1"),
 }
+HALF_RES_WITH_SSAO = ("ao", "ao_blur_tmp", "ao_blurred")
+
+
+def descriptors(settings) -> dict[str, TargetDesc]:
+    """TARGETS with the resolution that the settings ask for."""
+    if settings.ssao.resolution != "half":
+        return TARGETS
+    return {**TARGETS, **{n: dataclasses.replace(TARGETS[n], scale=0.5) for n in HALF_RES_WITH_SSAO}}
 
 
 def view_output(view: str) -> str:
@@ -38,6 +53,9 @@ def view_output(view: str) -> str:
 def standard_passes() -> list[Pass]:
     return [
         GBufferPass(),
+        SSAOPass(),
+        SSAOBlurPass(),
+        ReferenceAOPass(),
         ScreenLightingPass(),
         LightVolumePass(),
         ForwardPass(),
@@ -48,7 +66,7 @@ def standard_passes() -> list[Pass]:
     ]
 
 
-def plan(scene, settings, size: tuple[int, int] = (1280, 720), passes: list[Pass] | None = None) -> Plan:
+def plan(scene, settings, size: tuple[int, int] = (1280, 720), passes: list[Pass] | None = None, inputs=()) -> Plan:
     """The frame plan for a scene, settings (whose render.view is the output) and size. No GL."""
-    return plan_frame(passes or standard_passes(), SceneTraits.of(scene), settings,
-                      view_output(settings.render.view), size, TARGETS)
+    return plan_frame(passes or standard_passes(), SceneTraits.of(scene, inputs), settings,
+                      view_output(settings.render.view), size, descriptors(settings))

@@ -53,11 +53,11 @@ class Renderer:
         self.frame_index = 0
 
     # ---- planning ---------------------------------------------------------------------
-    def plan(self, scene: Scene, settings: Settings) -> Plan:
-        key = (id(scene), json.dumps(settings.to_dict(), sort_keys=True), self.size)
+    def plan(self, scene: Scene, settings: Settings, inputs=()) -> Plan:
+        key = (id(scene), json.dumps(settings.to_dict(), sort_keys=True), self.size, frozenset(inputs))
         if key != self._plan_key:
-            self._plan = plan_frame(self.passes, SceneTraits.of(scene), settings,
-                                    pipeline.view_output(settings.render.view), self.size, pipeline.TARGETS)
+            self._plan = plan_frame(self.passes, SceneTraits.of(scene, inputs), settings,
+                                    pipeline.view_output(settings.render.view), self.size, pipeline.descriptors(settings))
             self._plan_key = key
         return self._plan
 
@@ -69,19 +69,22 @@ class Renderer:
             self._plan_key = None
 
     # ---- rendering --------------------------------------------------------------------
-    def render(self, scene: Scene, camera: Camera | None = None, settings: Settings | None = None, time: float = 0.0) -> "Frame":
+    def render(self, scene: Scene, camera: Camera | None = None, settings: Settings | None = None, time: float = 0.0,
+               inputs: dict | None = None) -> "Frame":
+        """`inputs` hands arrays the renderer cannot make itself, e.g. {"ao_reference": (H, W)}."""
         settings = settings or Settings()
+        inputs = inputs or {}
         w, h = self.size
         camera = camera or scene.default_camera(w / h)
         gpu = self._upload(scene)
-        plan = self.plan(scene, settings)
+        plan = self.plan(scene, settings, tuple(inputs))
         self.pool.realize(plan.targets)
         fcam = FrameCamera.build(camera, self.size)
         lights = LightArrays.from_lights(scene.lights, settings.lighting.intensity_scale)
         records = lights.records(fcam.position)
         records = records[visible(records, fcam.view_proj_rel)]
         frame = FrameContext(self.ctx, self.shaders, self.pool, gpu, fcam, settings, lights, records,
-                             [inst.matrix for inst in scene.instances], float(time), self.size, self.helpers)
+                             [inst.matrix for inst in scene.instances], float(time), self.size, self.helpers, inputs)
         self.timer.begin_frame()
         self.ctx.viewport = (0, 0, w, h)
         for step in plan.running:
@@ -147,7 +150,7 @@ class Frame:
     def target(self, name: str) -> np.ndarray:
         """A target as stored: (H, W, C) (or (H, W) for one channel), row 0 = top."""
         tex = self._texture(name)
-        desc = pipeline.TARGETS[name]
+        desc = pipeline.descriptors(self.settings)[name]
         if desc.depth:
             data = np.frombuffer(tex.read(alignment=1), dtype=np.float32)
             comps, dtype = 1, np.float32

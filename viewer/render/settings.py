@@ -35,6 +35,10 @@ VIEWS = (
     "roughness",
     "emissive",
     "lights",
+    "ao",
+    "ao_blurred",
+    "ao_reference",
+    "ao_error",
     "gbuffer",
 )
 
@@ -67,6 +71,20 @@ class MaterialSettings:
 
 
 @dataclass
+class SSAOSettings:
+    enabled: bool = _opt(True, "screen-space ambient occlusion")
+    method: str = _opt("gtao", "hemisphere: classic kernel of points; gtao: horizon-based (Jimenez et al. 2016)",
+                       choices=("hemisphere", "gtao"))
+    samples: int = _opt(16, "depth samples per pixel (gtao: slices x steps x 2 sides)", lo=1, hi=64)
+    radius: float = _opt(0.0, "world-space radius R; 0 = automatic, a fraction of the scene's size", lo=0.0, hi=1e9)
+    bias: float = _opt(0.02, "an occluder must rise this fraction of R above the tangent plane", lo=0.0, hi=0.5)
+    intensity: float = _opt(1.0, "1 - intensity x occlusion; 0 turns AO off", lo=0.0, hi=4.0)
+    blur: bool = _opt(True, "depth- and normal-aware 4x4 blur of the raw AO")
+    resolution: str = _opt("full", "AO target resolution", choices=("full", "half"))
+    direct: bool = _opt(False, "look-dev: AO also scales direct light, not only ambient")
+
+
+@dataclass
 class AnimationSettings:
     speed: float = _opt(1.0, "animation time per second of wall time (Space pauses)", lo=0.0, hi=10.0)
 
@@ -79,6 +97,7 @@ class GBufferSettings:
 @dataclass
 class DebugSettings:
     heat_max: float = _opt(16.0, "light count shown as the hottest colour in the lights view", lo=1.0, hi=4096.0)
+    error_range: float = _opt(0.25, "AO difference shown at full red or blue in the ao_error view", lo=1e-3, hi=1.0)
 
 
 @dataclass
@@ -96,6 +115,7 @@ class Settings:
     render: RenderSettings = field(default_factory=RenderSettings)
     lighting: LightingSettings = field(default_factory=LightingSettings)
     animation: AnimationSettings = field(default_factory=AnimationSettings)
+    ssao: SSAOSettings = field(default_factory=SSAOSettings)
     materials: MaterialSettings = field(default_factory=MaterialSettings)
     gbuffer: GBufferSettings = field(default_factory=GBufferSettings)
     debug: DebugSettings = field(default_factory=DebugSettings)

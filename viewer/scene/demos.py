@@ -97,10 +97,11 @@ def atrium(options: dict) -> Scene:
         zb = side * (half_z + gallery)
         # Back wall of the galleries, full height.
         wall_h = 11.0
+        # Faces the courtyard: -Z on the +Z side, +Z on the -Z side.
         if side > 0:
-            b.add(plaster, shapes.quad((-half_x, 0, zb), (2 * half_x, 0, 0), (0, wall_h, 0), 0.5, (4, 2)))
-        else:
             b.add(plaster, shapes.quad((half_x, 0, zb), (-2 * half_x, 0, 0), (0, wall_h, 0), 0.5, (4, 2)))
+        else:
+            b.add(plaster, shapes.quad((-half_x, 0, zb), (2 * half_x, 0, 0), (0, wall_h, 0), 0.5, (4, 2)))
         for level, (y0, col_h, arch_top) in enumerate(storeys):
             r = col_r * (1.0 if level == 0 else 0.8)
             for x in xs:
@@ -122,9 +123,9 @@ def atrium(options: dict) -> Scene:
             b.add(stone, shapes.box((2 * half_x, 0.3, gallery + 0.5), (0, 0, 0), 0.5), _at(0, slab_y - 0.15, side * (half_z + gallery / 2)))
         # A cornice on top of the upper arcade.
         b.add(stone, shapes.box((2 * half_x, 0.4, 0.9), (0, 0, 0), 0.5), _at(0, 11.0 + 0.2, zc))
-    # End walls close the courtyard.
-    b.add(plaster, shapes.quad((-half_x, 0, -half_z - gallery), (0, 0, 2 * (half_z + gallery)), (0, 11.4, 0), 0.5, (2, 2)))
-    b.add(plaster, shapes.quad((half_x, 0, half_z + gallery), (0, 0, -2 * (half_z + gallery)), (0, 11.4, 0), 0.5, (2, 2)))
+    # End walls close the courtyard, facing inwards.
+    b.add(plaster, shapes.quad((-half_x, 0, half_z + gallery), (0, 0, -2 * (half_z + gallery)), (0, 11.4, 0), 0.5, (2, 2)))
+    b.add(plaster, shapes.quad((half_x, 0, -half_z - gallery), (0, 0, 2 * (half_z + gallery)), (0, 11.4, 0), 0.5, (2, 2)))
 
     # Cloth: banners hanging in the upper arcade on the far side, drapes in the lower one.
     cloths = [red, blue, green]

@@ -32,6 +32,7 @@ class FrameContext:
     time: float
     size: tuple[int, int]
     helpers: "PassHelpers"
+    inputs: dict = field(default_factory=dict)
     stats: dict = field(default_factory=dict)
 
     @property
@@ -47,7 +48,9 @@ class PassHelpers:
         self.ctx = ctx
         self._vaos: dict[int, moderngl.VertexArray] = {}
         self.black = ctx.texture((1, 1), 4, np.zeros(4, np.float32).tobytes(), dtype="f4")
-        self.black.filter = (moderngl.NEAREST, moderngl.NEAREST)
+        self.white = ctx.texture((1, 1), 4, np.ones(4, np.float32).tobytes(), dtype="f4")
+        for t in (self.black, self.white):
+            t.filter = (moderngl.NEAREST, moderngl.NEAREST)
 
     def fullscreen(self, program: moderngl.Program) -> None:
         vao = self._vaos.get(program.glo)
@@ -60,6 +63,7 @@ class PassHelpers:
             vao.release()
         self._vaos.clear()
         self.black.release()
+        self.white.release()
 
 
 def bind_gbuffer(frame: FrameContext, program: moderngl.Program, names=None) -> None:
@@ -68,9 +72,28 @@ def bind_gbuffer(frame: FrameContext, program: moderngl.Program, names=None) -> 
         sampler = f"gb_{t.name}_tex"
         if sampler not in program or (names is not None and t.name not in names):
             continue
-        tex = frame.pool.texture(t.name) if frame.pool.has(t.name) else frame.helpers.black
+        tex = target_or(frame, t.name)
         tex.use(GBUFFER_UNIT0 + i)
         program[sampler].value = GBUFFER_UNIT0 + i
+
+
+def target_or(frame: FrameContext, name: str, fallback: str = "black") -> moderngl.Texture:
+    """A target of this frame, or a 1x1 stand-in when no running pass produced it."""
+    return frame.pool.texture(name) if frame.pool.has(name) else getattr(frame.helpers, fallback)
+
+
+AO_UNIT = 15
+
+
+def bind_ao(frame: FrameContext, program: moderngl.Program, applies: bool) -> None:
+    """The AO that lighting uses on `u_ao` (1 where AO is off or not computed), linear filtered so
+    that a half-resolution AO reads smoothly."""
+    from viewer.render.passes.ssao import ao_output, ssao_active
+
+    tex = target_or(frame, ao_output(frame.settings), "white") if (applies and ssao_active(frame.settings)) else frame.helpers.white
+    tex.filter = (moderngl.LINEAR, moderngl.LINEAR)
+    tex.use(AO_UNIT)
+    apply(program, {"u_ao": AO_UNIT, "u_ao_strength": float(frame.settings.ssao.intensity)})
 
 
 def light_uniforms(frame: FrameContext) -> dict:

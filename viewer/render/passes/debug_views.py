@@ -6,7 +6,7 @@ import moderngl
 import numpy as np
 
 from viewer.render.framegraph import Pass
-from viewer.render.passes.base import FrameContext, apply, bind_gbuffer
+from viewer.render.passes.base import FrameContext, apply, bind_gbuffer, target_or
 from viewer.render.passes.tonemap import TONEMAPS
 
 # View name -> (shader mode, targets it reads).
@@ -19,10 +19,15 @@ DEBUG_VIEWS = {
     "roughness": ("MODE_ROUGHNESS", ("material", "vdepth")),
     "emissive": ("MODE_EMISSIVE", ("emissive", "vdepth")),
     "lights": ("MODE_LIGHTS", ("light_count", "vdepth")),
+    "ao": ("MODE_AO", ("ao", "vdepth")),
+    "ao_blurred": ("MODE_AO_BLURRED", ("ao_blurred", "vdepth")),
+    "ao_reference": ("MODE_AO_REFERENCE", ("ao_reference", "vdepth")),
+    "ao_error": ("MODE_AO_ERROR", ("ao_reference", "vdepth")),  # + the AO lighting uses, see io()
 }
 MODES = ["MODE_FINAL"] + [m for m, _ in DEBUG_VIEWS.values()]
 MODE_DEFINES = {m: i for i, m in enumerate(MODES)}
-OVERLAY_TILES = ["final"] + list(DEBUG_VIEWS)  # 3 x 3, final top-left
+OVERLAY_TILES = ["final", "albedo", "normal", "depth", "position", "metallic", "roughness", "emissive", "lights",
+                 "ao_blurred"]  # final top-left, then every G-buffer target, light count and AO
 
 
 def _draw_tile(frame: FrameContext, program, mode: str, tile: tuple[int, int, int, int]) -> None:
@@ -37,15 +42,20 @@ def _prepare(frame: FrameContext, fbo) -> moderngl.Program:
     fbo.use()
     frame.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND | moderngl.CULL_FACE)
     bind_gbuffer(frame, program)
-    final = frame.pool.texture("ldr") if frame.pool.has("ldr") else frame.helpers.black
-    count = frame.pool.texture("light_count") if frame.pool.has("light_count") else frame.helpers.black
-    final.use(0)
-    count.use(1)
+    from viewer.render.passes.ssao import ao_output
+
+    target_or(frame, "ldr").use(0)
+    target_or(frame, "light_count").use(1)
+    for unit, name in ((2, "ao"), (3, "ao_blurred"), (4, "ao_reference"), (5, ao_output(frame.settings))):
+        tex = target_or(frame, name, "white")
+        tex.filter = (moderngl.LINEAR, moderngl.LINEAR)
+        tex.use(unit)
     lo, hi = frame.scene.bounds()
     size = np.maximum(hi - lo, 1e-30)
     r = frame.settings.render
     apply(program, frame.camera.uniforms(), {
-        "u_final": 0, "u_count": 1, "u_src_size": frame.size,
+        "u_final": 0, "u_count": 1, "u_ao_raw": 2, "u_ao_blurred": 3, "u_ao_reference": 4, "u_ao_used": 5,
+        "u_error_range": float(frame.settings.debug.error_range), "u_src_size": frame.size,
         "u_bounds_min": tuple(lo - frame.camera.position), "u_bounds_size": tuple(size),
         "u_exposure": float(r.exposure), "u_tonemap": TONEMAPS[r.tonemap], "u_heat_max": float(frame.settings.debug.heat_max),
     })
@@ -57,8 +67,13 @@ class DebugViewPass(Pass):
     summary = "show one target as colours"
 
     def io(self, settings):
+        from viewer.render.passes.ssao import ao_output
+
         view = settings.render.view
-        return (DEBUG_VIEWS[view][1], ("debug",)) if view in DEBUG_VIEWS else ((), ())
+        if view not in DEBUG_VIEWS:
+            return (), ()
+        reads = DEBUG_VIEWS[view][1] + ((ao_output(settings),) if view == "ao_error" else ())
+        return reads, ("debug",)
 
     def execute(self, frame: FrameContext) -> None:
         fbo = frame.pool.framebuffer(("debug",))
@@ -74,7 +89,7 @@ class GBufferOverlayPass(Pass):
     def io(self, settings):
         if settings.render.view != "gbuffer":
             return (), ()
-        reads = {"ldr"} | {t for _, r in DEBUG_VIEWS.values() for t in r}
+        reads = {"ldr"} | {t for v in OVERLAY_TILES[1:] for t in DEBUG_VIEWS[v][1]}
         return tuple(sorted(reads)), ("overlay",)
 
     def execute(self, frame: FrameContext) -> None:
@@ -82,9 +97,11 @@ class GBufferOverlayPass(Pass):
         program = _prepare(frame, fbo)
         fbo.clear(0.0, 0.0, 0.0, 1.0)
         w, h = frame.size
-        tw, th = max(w // 3, 1), max(h // 3, 1)
+        cols = 4
+        rows = -(-len(OVERLAY_TILES) // cols)
+        tw, th = max(w // cols, 1), max(h // rows, 1)
         for i, view in enumerate(OVERLAY_TILES):
-            col, row = i % 3, i // 3
+            col, row = i % cols, i // cols
             mode = "MODE_FINAL" if view == "final" else DEBUG_VIEWS[view][0]
             # Row 0 of the grid is the top of the image, which is the top of the GL viewport.
             _draw_tile(frame, program, mode, (col * tw, h - (row + 1) * th, tw, th))

@@ -16,7 +16,8 @@ import numpy as np
 from viewer.render import lights as light_data
 from viewer.render.framegraph import Pass
 from viewer.render.gpu_scene import buffer_layout
-from viewer.render.passes.base import FrameContext, apply, bind_gbuffer, light_uniforms
+from viewer.render.passes.base import FrameContext, apply, bind_ao, bind_gbuffer, light_uniforms
+from viewer.render.passes.ssao import ao_output, ssao_active
 from viewer.scene import transforms
 
 GL_DEPTH_CLAMP = 0x864F
@@ -91,6 +92,7 @@ def draw_volumes(frame: FrameContext, program: moderngl.Program, meshes: VolumeM
     ctx.enable_direct(GL_DEPTH_CLAMP)
     try:
         bind_gbuffer(frame, program)
+        bind_ao(frame, program, frame.settings.ssao.direct)
         apply(program, frame.camera.uniforms(), light_uniforms(frame),
               {"u_view_proj": transforms.gl_bytes(frame.camera.view_proj_rel)})
         return meshes.draw(program, frame.light_records)
@@ -109,7 +111,8 @@ class LightVolumePass(Pass):
         self.meshes: VolumeMeshes | None = None
 
     def io(self, settings):
-        return GBUFFER_READS + ("depth", "hdr"), ("hdr",)
+        ao = (ao_output(settings),) if (ssao_active(settings) and settings.ssao.direct) else ()
+        return GBUFFER_READS + ("depth", "hdr") + ao, ("hdr",)
 
     def disabled(self, settings):
         t = settings.lighting.technique

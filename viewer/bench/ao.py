@@ -1,0 +1,140 @@
+"""`viewer bench ao`: screen-space AO against the ray-traced reference, error against ms.
+
+For each scene, method (hemisphere, gtao), sample count and blur on/off: the AO passes' ms
+(median of fenced frames) and the error of the AO that lighting uses against the reference,
+on pixels both cover: MAE, RMSE, p95 of |error|, bias (mean signed error), and the MAE of the
+trivial answer AO = 1 on the same pixels.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from viewer.bench.common import markdown_table, median_ms, pareto, renderer_session, write_json
+from viewer.bench.views import ao_camera
+
+METHODS = ("hemisphere", "gtao")
+SAMPLES = (4, 8, 16, 32, 64)
+COLUMNS = [("scene", "scene", ""), ("method", "method", ""), ("samples", "samples", "d"), ("blur", "blur", ""),
+           ("ms", "ms", ".2f"), ("mae", "MAE", ".4f"), ("rmse", "RMSE", ".4f"), ("p95", "p95", ".3f"),
+           ("bias", "bias", "+.4f"), ("ratio", "MAE / trivial", ".2f"), ("pareto", "Pareto", "")]
+
+
+def ao_errors(ao: np.ndarray, ref: np.ndarray, covered: np.ndarray) -> dict:
+    m = covered & np.isfinite(ref) & np.isfinite(ao)
+    e = ao[m].astype(np.float64) - ref[m]
+    trivial = float(np.mean(1.0 - ref[m])) if m.any() else 0.0
+    mae = float(np.mean(np.abs(e))) if m.any() else 0.0
+    return {"mae": mae, "rmse": float(np.sqrt(np.mean(e * e))) if m.any() else 0.0,
+            "p95": float(np.percentile(np.abs(e), 95)) if m.any() else 0.0, "bias": float(np.mean(e)) if m.any() else 0.0,
+            "trivial_mae": trivial, "ratio": mae / trivial if trivial > 0 else float("inf"), "pixels": int(m.sum())}
+
+
+def upsample_nearest(a: np.ndarray, shape) -> np.ndarray:
+    ys = np.minimum(((np.arange(shape[0]) + 0.5) * a.shape[0] / shape[0]).astype(int), a.shape[0] - 1)
+    xs = np.minimum(((np.arange(shape[1]) + 0.5) * a.shape[1] / shape[1]).astype(int), a.shape[1] - 1)
+    return a[ys][:, xs]
+
+
+def ssao_frame(renderer, scene, camera, settings, frames: int):
+    """Median ms of the AO passes, and the AO that lighting used (row 0 = top)."""
+    from viewer.render.passes.ssao import ao_output
+
+    s = settings.copy()
+    s.render.view = "ao_blurred" if s.ssao.blur else "ao"
+    ms, frame = median_ms(renderer, scene, camera, s, ("ssao", "ssao_blur"), frames)
+    ao = frame.target(ao_output(s)).astype(np.float32)
+    covered = frame.target("vdepth") > 0
+    return ms, ao, covered
+
+
+def run(scene_specs, size=(1280, 720), methods=METHODS, samples=SAMPLES, blurs=(False, True), frames: int = 5,
+        ref_samples: int = 256, resolutions=("full",), log=print) -> list[dict]:
+    from viewer.reference.ao import reference_ao
+    from viewer.render.passes.ssao import ssao_radius
+    from viewer.render.settings import Settings
+    from viewer.scene import load_scene
+
+    rows = []
+    with renderer_session(size) as renderer:
+        for spec in scene_specs:
+            scene = load_scene(spec)
+            camera = ao_camera(scene, size[0] / size[1])
+            radius = ssao_radius(scene, Settings())
+            ref = reference_ao(scene, camera, size, radius, ref_samples)
+            log(f"{scene.name}: R = {radius:.4g}, reference {ref_samples} rays/px "
+                f"({'cached' if ref.cached else f'{ref.seconds:.1f} s'})")
+            scene_rows = []
+            for res in resolutions:
+                for method in methods:
+                    for n in samples:
+                        for blur in blurs:
+                            s = Settings()
+                            s.ssao.method, s.ssao.samples, s.ssao.blur, s.ssao.resolution = method, int(n), bool(blur), res
+                            ms, ao, covered = ssao_frame(renderer, scene, camera, s, frames)
+                            if ao.shape != ref.ao.shape:  # half resolution: compare at the frame's pixels
+                                ao = upsample_nearest(ao, ref.ao.shape)
+                            row = {"scene": scene.name, "method": method if res == "full" else f"{method} (half res)",
+                                   "samples": int(n), "blur": bool(blur), "ms": ms, "radius": radius,
+                                   "size": f"{size[0]}x{size[1]}", "resolution": res, **ao_errors(ao, ref.ao, covered)}
+                            scene_rows.append(row)
+            for row, front in zip(scene_rows, pareto([(r["ms"], r["mae"]) for r in scene_rows])):
+                row["pareto"] = "yes" if front else ""
+            rows += scene_rows
+    return rows
+
+
+def table(rows: list[dict]) -> str:
+    return markdown_table(rows, COLUMNS)
+
+
+def plot(rows: list[dict], path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    scenes = list(dict.fromkeys(r["scene"] for r in rows))
+    fig, axes = plt.subplots(1, len(scenes), figsize=(5.5 * len(scenes), 4.2), squeeze=False)
+    markers = {"hemisphere": "o", "gtao": "s", "hemisphere (half res)": "v", "gtao (half res)": "D"}
+    for ax, scene in zip(axes[0], scenes):
+        rs = [r for r in rows if r["scene"] == scene]
+        for method in dict.fromkeys(r["method"] for r in rs):
+            for blur, fill in ((False, "none"), (True, None)):
+                pts = sorted((r["ms"], r["mae"], r["samples"]) for r in rs if r["method"] == method and r["blur"] == blur)
+                if not pts:
+                    continue
+                xs, ys, ns = zip(*pts)
+                line = ax.plot(xs, ys, marker=markers.get(method, "o"), linestyle="-" if blur else ":",
+                               label=f"{method}{' + blur' if blur else ''}", mfc=fill)[0]
+                for x, y, n in pts:
+                    ax.annotate(str(n), (x, y), textcoords="offset points", xytext=(3, 3), fontsize=7, color=line.get_color())
+        front = sorted((r["ms"], r["mae"]) for r in rs if r["pareto"])
+        ax.plot(*zip(*front), color="black", linewidth=2.5, alpha=0.25, label="Pareto front")
+        ax.axhline(rs[0]["trivial_mae"], color="grey", linestyle="--", linewidth=1, label="AO = 1 (trivial)")
+        ax.set_xscale("log")
+        ax.set_xlabel("AO passes, ms (median, fenced)")
+        ax.set_ylabel("MAE against ray-traced AO")
+        ax.set_title(f"{scene} ({rs[0]['size']})")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def main(args) -> int:
+    from viewer.cli import parse_size
+
+    size = parse_size(args.size)
+    samples = tuple(int(v) for v in args.samples.split(",")) if args.samples else SAMPLES
+    rows = run(args.scenes or ["demo:atrium", "demo:cornell"], size, samples=samples, frames=args.frames,
+               ref_samples=args.ref_samples, resolutions=tuple(args.resolutions.split(",")))
+    print(table(rows))
+    if args.json:
+        write_json(args.json, rows)
+        print(f"wrote {args.json}")
+    if args.plot:
+        plot(rows, args.plot)
+        print(f"wrote {args.plot}")
+    return 0

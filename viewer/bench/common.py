@@ -1,0 +1,58 @@
+"""What every benchmark shares: a renderer session, fenced medians, Markdown tables, JSON, plots."""
+
+from __future__ import annotations
+
+import json
+from contextlib import contextmanager
+from pathlib import Path
+
+import numpy as np
+
+
+@contextmanager
+def renderer_session(size):
+    from viewer.render.context import create_headless_context
+    from viewer.render.renderer import Renderer
+
+    ctx = create_headless_context()
+    renderer = Renderer(ctx, size, timing="fence")
+    try:
+        yield renderer
+    finally:
+        renderer.release()
+        ctx.release()
+
+
+def median_ms(renderer, scene, camera, settings, passes, frames: int, warmup: int = 1, **kw) -> tuple[float, object]:
+    """Median over `frames` of the summed fenced ms of `passes` (all passes if None), and the
+    last frame."""
+    samples = []
+    frame = None
+    for i in range(warmup + frames):
+        frame = renderer.render(scene, camera, settings, **kw)
+        if i >= warmup:
+            t = frame.timings
+            samples.append(sum(t.get(p, 0.0) for p in passes) if passes else sum(t.values()))
+    return float(np.median(samples)), frame
+
+
+def markdown_table(rows: list[dict], columns: list[tuple[str, str, str]]) -> str:
+    """columns: (key, header, format)."""
+    head = "| " + " | ".join(h for _, h, _ in columns) + " |"
+    rule = "|" + "|".join("---" for _ in columns) + "|"
+    body = ["| " + " | ".join(format(r[k], f) if f and isinstance(r[k], (int, float)) else str(r[k]) for k, _, f in columns) + " |"
+            for r in rows]
+    return "\n".join([head, rule] + body)
+
+
+def write_json(path, rows: list[dict], **extra) -> None:
+    Path(path).write_text(json.dumps({"rows": rows, **extra}, indent=2) + "\n")
+
+
+def pareto(points: list[tuple[float, float]]) -> list[bool]:
+    """Which (cost, error) points no other point beats on both."""
+    flags = []
+    for i, (c, e) in enumerate(points):
+        dominated = any((c2 <= c and e2 <= e) and (c2 < c or e2 < e) for j, (c2, e2) in enumerate(points) if j != i)
+        flags.append(not dominated)
+    return flags

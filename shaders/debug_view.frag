@@ -12,6 +12,7 @@ uniform ivec2 u_src_size;     // size of the source targets
 uniform ivec4 u_tile;         // xy: tile origin, zw: tile size, in pixels of the output
 uniform sampler2D u_final;    // the tone-mapped image (mode FINAL)
 uniform sampler2D u_count;    // light volumes per pixel (mode LIGHTS)
+uniform sampler2D u_tiles;    // lights per 16 x 16 tile (mode TILES)
 uniform sampler2D u_ao_raw;
 uniform sampler2D u_ao_blurred;
 uniform sampler2D u_ao_reference;
@@ -53,6 +54,10 @@ void main() {
     } else if (u_mode == MODE_LIGHTS) {
         float n = texelFetch(u_count, px, 0).r;
         c = n > 0.0 ? heat(n / u_heat_max) : vec3(0.0);
+    } else if (u_mode == MODE_TILES) {
+        float n = texelFetch(u_tiles, px / 16, 0).r;
+        c = n > 0.0 ? heat(n / (4.0 * u_heat_max)) : vec3(0.0);
+        if (any(equal(px % 16, ivec2(0)))) c *= 0.6;  // tile borders
     } else if (u_mode == MODE_AO || u_mode == MODE_AO_BLURRED || u_mode == MODE_AO_REFERENCE) {
         vec2 uv = (vec2(px) + 0.5) / vec2(u_src_size);  // AO may be at half resolution
         float ao = u_mode == MODE_AO ? texture(u_ao_raw, uv).r

@@ -26,8 +26,9 @@ void main() {
     out_color = vec4(1.0, 0.0, 0.0, 0.0);
 #else
     PunctualLight light = PunctualLight(f_pos_range, f_color_type, f_dir_scale, f_spot_offset);
-    Surface s = gbuffer_surface(px);
     vec3 P = reconstruct_position(gl_FragCoord.xy, vdepth);
+    if (!light_reaches(light, P)) discard;  // covered on screen only: no G-buffer reads
+    Surface s = gbuffer_surface(px);
     vec3 V = normalize(-P);
     // u_ao is white unless ssao.direct asks AO to scale direct light.
     out_color = vec4(shade_punctual(light, s, P, s.normal, V) * ambient_occlusion(gl_FragCoord.xy, u_viewport), 0.0);

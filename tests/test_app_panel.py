@@ -130,3 +130,27 @@ def test_open_field_and_button(driver):
 def test_reset_button(driver):
     driver.click("reset")
     assert any(a.reset_settings for a in driver.actions[-3:])
+
+
+def test_light_count_slider(gl, make_renderer):
+    from viewer.scene import load_scene
+
+    d = PanelDriver(gl, make_renderer((64, 64)), load_scene("demo:spheres?lights=16"))
+    try:
+        d.frame()
+        from viewer.app.panel import ITEM_WIDTH
+
+        x0, y0, x1, y1 = d.panel.rects["light_count"]  # the rectangle includes the label on the right
+        imgui_click((x0 + 0.75 * ITEM_WIDTH, (y0 + y1) / 2), d.frame)
+        d.frame()
+        asked = [a.light_count for a in d.actions if a.light_count is not None]
+        assert asked and asked[-1] > 16
+        from viewer.scene.demos import set_light_count
+
+        set_light_count(d.scene, asked[-1])
+        assert len(d.scene.light_rig) == asked[-1] and d.scene.name == f"demo:spheres?lights={asked[-1]}"
+        assert d.renderer.plan(d.scene, d.settings).step("light_volumes").runs
+        set_light_count(d.scene, 0)
+        assert d.renderer.plan(d.scene, d.settings).step("light_volumes").reason == "not needed"
+    finally:
+        d.close()

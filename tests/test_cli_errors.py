@@ -67,7 +67,7 @@ def test_bad_scene_file(capsys, bad_files, name, needle):
     (["--set", "nogroup.x=1"], "unknown settings group"),
     (["--set", "render.exposure"], "KEY=VALUE"),
     (["--set", "render.exposure=-1"], "render.exposure"),
-    (["--set", "lighting.technique=raytraced"], "one of volumes, forward"),
+    (["--set", "lighting.technique=raytraced"], "one of volumes, tiled, forward"),
     (["--size", "0x10"], "bad size"),
     (["--size", "banana"], "bad size"),
     (["--size", "99999x10"], "bad size"),

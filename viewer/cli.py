@@ -276,6 +276,14 @@ def build_parser() -> argparse.ArgumentParser:
     ao.add_argument("--json", metavar="FILE")
     ao.add_argument("--plot", metavar="FILE.png")
     ao.set_defaults(func=lambda a: _bench("ao", a))
+    li = bsub.add_parser("lights", help="frame ms against light count for volumes, tiled and forward")
+    li.add_argument("scene", nargs="?", default="demo:atrium", help="a demo that takes ?lights=N (default demo:atrium)")
+    li.add_argument("--counts", default="1,16,64,256,1024,4096")
+    li.add_argument("--size", default="1280x720")
+    li.add_argument("--frames", type=int, default=5, help="timed frames per row (median)")
+    li.add_argument("--json", metavar="FILE")
+    li.add_argument("--plot", metavar="FILE.png")
+    li.set_defaults(func=lambda a: _bench("lights", a))
     return parser
 
 

@@ -3,12 +3,7 @@
 // record is used by the light volumes (as instance attributes), the forward pass (SSBO) and
 // the tiled pass, so that every technique computes the same number.
 
-struct PunctualLight {
-    vec4 pos_range;     // xyz: camera-relative position, w: range
-    vec4 color_type;    // rgb: colour * intensity, w: 0 point, 1 spot
-    vec4 dir_scale;     // xyz: direction the light travels, w: spot angle scale
-    vec4 spot_offset;   // x: spot angle offset, y: minimum distance, zw: unused
-};
+#include "common/light_record.glsl"
 
 uniform float u_hdr_clamp;
 uniform sampler2D u_ao;        // the AO lighting uses (white when AO is off)
@@ -37,6 +32,17 @@ vec3 light_radiance(PunctualLight light, vec3 P, out vec3 L) {
         att *= cone * cone;
     }
     return light.color_type.rgb * att;
+}
+
+// Whether the light can reach P at all (inside its range, and its cone for a spot): a cheap
+// test that lets the volume pass skip the G-buffer reads of pixels it only covers on screen.
+bool light_reaches(PunctualLight light, vec3 P) {
+    vec3 d = P - light.pos_range.xyz;
+    float r = light.pos_range.w;
+    if (dot(d, d) >= r * r) return false;
+    if (light.color_type.w < 0.5) return true;
+    float len = length(d);
+    return len == 0.0 || dot(light.dir_scale.xyz, d / len) * light.dir_scale.w + light.spot_offset.x > 0.0;
 }
 
 vec3 shade_punctual(PunctualLight light, Surface s, vec3 P, vec3 N, vec3 V) {

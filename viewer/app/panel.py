@@ -54,6 +54,7 @@ class PanelActions:
     time: float | None = None
     toggle_play: bool = False
     settings_changed: bool = False
+    light_count: int | None = None
 
 
 class Panel:
@@ -61,6 +62,8 @@ class Panel:
         self.rects: dict[str, tuple[float, float, float, float]] = {}
         self.path_text = ""
         self.settings_error: str | None = None
+        self._light_count: int | None = None
+        self._light_count_active = False
         # Controls that are state, not settings, shown inside a settings group's header.
         self._extras = {"animation": self._animation_controls}
 
@@ -108,6 +111,19 @@ class Panel:
         imgui.text_colored(DIM_COLOR, "lights: " + ", ".join(f"{n} {t}" for t, n in kinds.items() if n) if sc.lights else "no lights")
         lo, hi = sc.bounds()
         imgui.text_colored(DIM_COLOR, f"size {hi[0] - lo[0]:.3g} x {hi[1] - lo[1]:.3g} x {hi[2] - lo[2]:.3g}")
+        from viewer.scene.demos import takes_light_count
+
+        if takes_light_count(sc):
+            current = len(sc.light_rig) if sc.light_rig is not None else 0
+            if self._light_count is None or not self._light_count_active:
+                self._light_count = current
+            _, self._light_count = imgui.slider_int("lights (animated)", self._light_count, 0, 4096, "%d",
+                                                    imgui.SliderFlags_.logarithmic)
+            self._light_count_active = imgui.is_item_active()
+            self._record("light_count")
+            # Rebuild the rig once the slider is let go, not on every step of a drag.
+            if not self._light_count_active and self._light_count != current:
+                actions.light_count = int(self._light_count)
         _, self.path_text = imgui.input_text("##path", self.path_text)
         self._record("path")
         imgui.same_line()

@@ -212,6 +212,10 @@ class ViewerApp:
     def apply(self, actions) -> None:
         if actions.open_path:
             self.open_scene(actions.open_path)
+        if actions.light_count is not None:
+            from viewer.scene.demos import set_light_count
+
+            set_light_count(self.scene, actions.light_count)
         if actions.reset_settings:
             self.settings = Settings()
         if actions.frame_scene:

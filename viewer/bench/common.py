@@ -40,13 +40,27 @@ def markdown_table(rows: list[dict], columns: list[tuple[str, str, str]]) -> str
     """columns: (key, header, format)."""
     head = "| " + " | ".join(h for _, h, _ in columns) + " |"
     rule = "|" + "|".join("---" for _ in columns) + "|"
-    body = ["| " + " | ".join(format(r[k], f) if f and isinstance(r[k], (int, float)) else str(r[k]) for k, _, f in columns) + " |"
-            for r in rows]
+    def cell(v, f):
+        if isinstance(v, float) and not np.isfinite(v):
+            return "-"
+        return format(v, f) if f and isinstance(v, (int, float)) else str(v)
+
+    body = ["| " + " | ".join(cell(r[k], f) for k, _, f in columns) + " |" for r in rows]
     return "\n".join([head, rule] + body)
 
 
+def _finite(v):
+    if isinstance(v, float) and not np.isfinite(v):
+        return None  # JSON has no NaN
+    if isinstance(v, dict):
+        return {k: _finite(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_finite(x) for x in v]
+    return v
+
+
 def write_json(path, rows: list[dict], **extra) -> None:
-    Path(path).write_text(json.dumps({"rows": rows, **extra}, indent=2) + "\n")
+    Path(path).write_text(json.dumps(_finite({"rows": rows, **extra}), indent=2) + "\n")
 
 
 def pareto(points: list[tuple[float, float]]) -> list[bool]:

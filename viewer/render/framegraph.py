@@ -31,19 +31,24 @@ class SceneTraits:
     emissive: bool = False
     blended: bool = False
     triangles: int = 0
+    animated: bool = False
     inputs: frozenset = frozenset()  # names of arrays handed to render(..., inputs=...)
 
     @classmethod
     def of(cls, scene, inputs=()) -> "SceneTraits":
         used = {scene.meshes[i.mesh].material for i in scene.instances}
         mats = [scene.materials[m] for m in used]
+        rig = scene.light_rig
+        rig_spots = int(rig.is_spot.sum()) if rig is not None else 0
+        rig_points = len(rig) - rig_spots if rig is not None else 0
         return cls(
-            point_lights=sum(1 for l in scene.lights if l.type == "point" and l.intensity > 0),
-            spot_lights=sum(1 for l in scene.lights if l.type == "spot" and l.intensity > 0),
+            point_lights=rig_points + sum(1 for l in scene.lights if l.type == "point" and l.intensity > 0),
+            spot_lights=rig_spots + sum(1 for l in scene.lights if l.type == "spot" and l.intensity > 0),
             directional_lights=sum(1 for l in scene.lights if l.type == "directional" and l.intensity > 0),
             emissive=any(m.is_emissive for m in mats),
             blended=any(m.alpha_mode == "BLEND" for m in mats),
             triangles=scene.triangle_count,
+            animated=scene.animated,
             inputs=frozenset(inputs),
         )
 

@@ -40,23 +40,24 @@ class LightArrays:
     cos_outer: np.ndarray
 
     @classmethod
-    def from_lights(cls, lights: list[Light], intensity_scale: float = 1.0) -> "LightArrays":
-        punctual = [l for l in lights if l.type in ("point", "spot")]
-        k = len(punctual)
-        if k == 0:
-            z3 = np.zeros((0, 3))
-            z = np.zeros(0)
+    def from_columns(cls, c, intensity_scale: float = 1.0) -> "LightArrays":
+        """From viewer.scene.lightset.LightColumns (or anything with the same arrays)."""
+        if len(c) == 0:
+            z3, z = np.zeros((0, 3)), np.zeros(0)
             return cls(z3, z3, z, np.zeros(0, bool), z3, z, z)
-        pos = np.array([l.position for l in punctual], dtype=np.float64)
-        rad = np.array([l.color for l in punctual], dtype=np.float64) * np.array([l.intensity for l in punctual])[:, None] * intensity_scale
-        rng = np.array([l.range if l.range is not None else np.inf for l in punctual], dtype=np.float64)
-        d = np.array([l.direction for l in punctual], dtype=np.float64)
-        n = np.linalg.norm(d, axis=1, keepdims=True)
-        d = np.where(n > 0, d / np.where(n > 0, n, 1.0), [[0.0, 0.0, -1.0]])
-        outer = np.clip(np.array([l.outer_cone for l in punctual], dtype=np.float64), 1e-4, np.pi / 2)
-        inner = np.clip(np.array([l.inner_cone for l in punctual], dtype=np.float64), 0.0, outer)
-        return cls(pos, rad, effective_range(rad.max(axis=1), rng), np.array([l.type == "spot" for l in punctual]),
-                   d, np.cos(inner), np.cos(outer))
+        rad = c.color * (c.intensity * intensity_scale)[:, None]
+        n = np.linalg.norm(c.direction, axis=1, keepdims=True)
+        d = np.where(n > 0, c.direction / np.where(n > 0, n, 1.0), [[0.0, 0.0, -1.0]])
+        outer = np.clip(c.outer, 1e-4, np.pi / 2)
+        inner = np.clip(c.inner, 0.0, outer)
+        return cls(np.asarray(c.position, np.float64), rad, effective_range(rad.max(axis=1), np.asarray(c.range, np.float64)),
+                   np.asarray(c.is_spot, bool), d, np.cos(inner), np.cos(outer))
+
+    @classmethod
+    def from_lights(cls, lights, intensity_scale: float = 1.0) -> "LightArrays":
+        from viewer.scene.lightset import LightColumns
+
+        return cls.from_columns(LightColumns.from_lights(lights), intensity_scale)
 
     def __len__(self) -> int:
         return len(self.range)
@@ -79,6 +80,38 @@ class LightArrays:
         return out.astype(np.float32)
 
 
+class LightPacker:
+    """Records for the GPU, frame after frame, at the cost of the parts that move.
+
+    A block's constant columns (colour x intensity, range, cone terms) are packed once into a
+    template, keyed by the identity of the block's arrays and the intensity scale; each frame
+    only writes positions (camera-relative) and directions into a copy."""
+
+    def __init__(self):
+        self._templates: dict = {}
+
+    def records(self, parts, camera_position: np.ndarray, intensity_scale: float = 1.0) -> np.ndarray:
+        blocks = [self._block(p, camera_position, intensity_scale) for p in parts if len(p)]
+        if not blocks:
+            return np.zeros((0, RECORD_FLOATS), np.float32)
+        return blocks[0] if len(blocks) == 1 else np.concatenate(blocks)
+
+    def _block(self, c, camera_position, scale) -> np.ndarray:
+        key = (id(c.color), id(c.intensity), id(c.range), id(c.is_spot), id(c.outer), id(c.inner), len(c), float(scale))
+        entry = self._templates.get(key)
+        if entry is None or entry[0] is not c.color:
+            if len(self._templates) > 16:
+                self._templates.clear()
+            template = LightArrays.from_columns(c, scale).records(np.zeros(3))
+            entry = self._templates[key] = (c.color, template)  # holding c.color keeps its id unique
+        rec = entry[1].copy()
+        rec[:, 0:3] = np.asarray(c.position, np.float64) - camera_position
+        d = np.asarray(c.direction, np.float64)
+        n = np.linalg.norm(d, axis=1, keepdims=True)
+        rec[:, 8:11] = np.where(n > 0, d / np.where(n > 0, n, 1.0), [[0.0, 0.0, -1.0]])
+        return rec
+
+
 def frustum_planes(view_proj: np.ndarray) -> np.ndarray:
     """(6, 4) inward planes (a, b, c, d), normalised, from a clip matrix (Gribb & Hartmann)."""
     m = view_proj
@@ -86,16 +119,25 @@ def frustum_planes(view_proj: np.ndarray) -> np.ndarray:
     return planes / np.linalg.norm(planes[:, :3], axis=1, keepdims=True)
 
 
+def bounding_spheres(records: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """What each light can reach, as a sphere: the range sphere, or the sphere around the cone
+    of a spot narrower than 45 degrees (as light_bounds in shaders/common/light_record.glsl)."""
+    t = records[:, 14]
+    narrow = (t > 0) & (t <= 1)
+    r = np.where(narrow, records[:, 3] * (1 + t * t) * 0.5, records[:, 3])
+    centre = records[:, 0:3] + np.where(narrow[:, None], records[:, 8:11] * r[:, None], 0.0)
+    return centre, r
+
+
 def visible(records: np.ndarray, view_proj_rel: np.ndarray) -> np.ndarray:
     """Mask of lights whose bounding sphere touches the frustum (and that can emit at all)."""
     if len(records) == 0:
         return np.zeros(0, bool)
-    planes = frustum_planes(view_proj_rel)
-    centers = records[:, 0:3].astype(np.float64)
-    radius = records[:, 3].astype(np.float64)
-    dist = centers @ planes[:, :3].T + planes[:, 3]
-    inside = np.all(dist >= -radius[:, None], axis=1)
-    emits = (radius > 0) & np.any(records[:, 4:7] > 0, axis=1) & np.all(np.isfinite(records), axis=1)
+    planes = frustum_planes(view_proj_rel).astype(np.float32)
+    centre, radius = bounding_spheres(records)
+    dist = centre @ planes[:, :3].T + planes[:, 3]
+    inside = (dist >= -radius[:, None]).all(axis=1)
+    emits = (radius > 0) & (records[:, 4:7].max(axis=1) > 0) & np.isfinite(records).all(axis=1)
     return inside & emits
 
 

@@ -12,6 +12,7 @@ from viewer.render.passes.geometry import GBufferPass
 from viewer.render.passes.light_volumes import LightCountPass, LightVolumePass
 from viewer.render.passes.screen_lighting import ScreenLightingPass
 from viewer.render.passes.ssao import ReferenceAOPass, SSAOBlurPass, SSAOPass
+from viewer.render.passes.tiled import LightTilesPass, TileBins, TiledShadingPass
 from viewer.render.passes.tonemap import TonemapPass
 from viewer.render.targets import TargetDesc
 
@@ -22,6 +23,7 @@ TARGETS: dict[str, TargetDesc] = {
     "hdr": TargetDesc(4, "f2"),  # linear HDR radiance
     "ldr": TargetDesc(4, "f1"),  # tone-mapped, sRGB-encoded
     "light_count": TargetDesc(1, "f2"),
+    "tile_count": TargetDesc(1, "f4", tile=16),  # lights per 16 x 16 tile
     "ao": TargetDesc(1, "f2"),
     "ao_blur_tmp": TargetDesc(1, "f2"),
     "ao_blurred": TargetDesc(1, "f2"),
@@ -51,6 +53,7 @@ def view_output(view: str) -> str:
 
 
 def standard_passes() -> list[Pass]:
+    bins = TileBins()
     return [
         GBufferPass(),
         SSAOPass(),
@@ -58,6 +61,8 @@ def standard_passes() -> list[Pass]:
         ReferenceAOPass(),
         ScreenLightingPass(),
         LightVolumePass(),
+        LightTilesPass(bins),
+        TiledShadingPass(bins),
         ForwardPass(),
         TonemapPass(),
         LightCountPass(),

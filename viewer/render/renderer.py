@@ -9,6 +9,7 @@ targets read back as numpy arrays (row 0 = top of the image).
 from __future__ import annotations
 
 import json
+from time import perf_counter
 
 import moderngl
 import numpy as np
@@ -18,7 +19,7 @@ from viewer.render import gbuffer, pipeline
 from viewer.render.camera import FrameCamera
 from viewer.render.framegraph import Plan, SceneTraits, plan_frame
 from viewer.render.gpu_scene import GpuScene
-from viewer.render.lights import LightArrays, visible
+from viewer.render.lights import LightPacker, visible
 from viewer.render.passes.base import FrameContext, PassHelpers
 from viewer.render.settings import Settings
 from viewer.render.shaders import ShaderLibrary
@@ -47,6 +48,7 @@ class Renderer:
         self.passes = pipeline.standard_passes()
         self.helpers = PassHelpers(ctx)
         self.timer = PassTimer(ctx, timing)
+        self.packer = LightPacker()
         self._gpu: GpuScene | None = None
         self._plan_key = None
         self._plan: Plan | None = None
@@ -54,10 +56,12 @@ class Renderer:
 
     # ---- planning ---------------------------------------------------------------------
     def plan(self, scene: Scene, settings: Settings, inputs=()) -> Plan:
-        key = (id(scene), json.dumps(settings.to_dict(), sort_keys=True), self.size, frozenset(inputs))
+        """Re-planned only when what the scene calls for, the settings or the size change."""
+        traits = SceneTraits.of(scene, inputs)
+        key = (traits, json.dumps(settings.to_dict(), sort_keys=True), self.size)
         if key != self._plan_key:
-            self._plan = plan_frame(self.passes, SceneTraits.of(scene, inputs), settings,
-                                    pipeline.view_output(settings.render.view), self.size, pipeline.descriptors(settings))
+            self._plan = plan_frame(self.passes, traits, settings, pipeline.view_output(settings.render.view), self.size,
+                                    pipeline.descriptors(settings))
             self._plan_key = key
         return self._plan
 
@@ -80,11 +84,15 @@ class Renderer:
         plan = self.plan(scene, settings, tuple(inputs))
         self.pool.realize(plan.targets)
         fcam = FrameCamera.build(camera, self.size)
-        lights = LightArrays.from_lights(scene.lights, settings.lighting.intensity_scale)
-        records = lights.records(fcam.position)
-        records = records[visible(records, fcam.view_proj_rel)]
-        frame = FrameContext(self.ctx, self.shaders, self.pool, gpu, fcam, settings, lights, records,
-                             [inst.matrix for inst in scene.instances], float(time), self.size, self.helpers, inputs)
+        t0 = perf_counter()
+        # The light path, all vectorised: animate, pack, frustum-cull. Its Python cost is reported.
+        all_records = self.packer.records(scene.punctual_parts(time), fcam.position, settings.lighting.intensity_scale)
+        records = all_records[visible(all_records, fcam.view_proj_rel)]
+        light_ms = (perf_counter() - t0) * 1e3
+        frame = FrameContext(self.ctx, self.shaders, self.pool, gpu, fcam, settings, records,
+                             scene.instance_matrices(time), float(time), self.size, self.helpers, inputs,
+                             directional=scene.directional_at(time))
+        frame.stats["light_cpu_ms"] = light_ms
         self.timer.begin_frame()
         self.ctx.viewport = (0, 0, w, h)
         for step in plan.running:
@@ -93,7 +101,8 @@ class Renderer:
                 p.execute(frame)
         self.frame_index += 1
         frame.stats["lights_visible"] = len(records)
-        frame.stats["lights_total"] = len(lights)
+        frame.stats["lights_total"] = len(all_records)
+        frame.stats["light_cpu_ms"] += frame.stats.pop("light_upload_ms", 0.0)
         return Frame(self, plan, fcam, settings, dict(self.timer.ms), frame.stats, self.frame_index)
 
     def _upload(self, scene: Scene) -> GpuScene:

@@ -35,6 +35,7 @@ VIEWS = (
     "roughness",
     "emissive",
     "lights",
+    "tiles",
     "ao",
     "ao_blurred",
     "ao_reference",
@@ -53,7 +54,8 @@ class RenderSettings:
 
 @dataclass
 class LightingSettings:
-    technique: str = _opt("volumes", "how point and spot lights are shaded", choices=("volumes", "forward"))
+    technique: str = _opt("volumes", "how point and spot lights are shaded: light volumes, tiled (compute-binned), "
+                          "or forward (every light for every fragment)", choices=("volumes", "tiled", "forward"))
     ambient: bool = _opt(True, "ambient (hemispherical) light")
     directional: bool = _opt(True, "directional lights in the screen pass")
     punctual: bool = _opt(True, "point and spot lights")

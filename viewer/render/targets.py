@@ -24,6 +24,7 @@ class TargetDesc:
     scale: float = 1.0  # resolution relative to the frame
     internal_format: int | None = None
     bytes_override: int | None = None  # packed formats (e.g. RGB10A2 is 4 bytes for 4 channels)
+    tile: int = 0  # one texel per tile x tile pixels (rounded up), e.g. per-tile light counts
 
     @property
     def bytes_per_pixel(self) -> int:
@@ -41,6 +42,8 @@ class TargetDesc:
 
     def size_for(self, frame_size: tuple[int, int]) -> tuple[int, int]:
         w, h = frame_size
+        if self.tile:
+            return -(-w // self.tile), -(-h // self.tile)
         return max(1, int(round(w * self.scale))), max(1, int(round(h * self.scale)))
 
     def bytes_at(self, frame_size: tuple[int, int]) -> int:
@@ -103,7 +106,13 @@ class TargetPool:
 
     def _release(self, name: str) -> None:
         _, tex = self._textures.pop(name)
-        for key in [k for k in self._fbos if name in k[0] or k[1] == name]:
+        doomed = [k for k in self._fbos if name in k[0] or k[1] == name]
+        if doomed:
+            # moderngl re-binds the last framebuffer it used when it makes a new one; if that one
+            # was released, the re-bind of its dead name raises GL_INVALID_OPERATION. Park on the
+            # default framebuffer (name 0) first.
+            self.ctx.detect_framebuffer(0).use()
+        for key in doomed:
             self._fbos.pop(key).release()
         tex.release()
 

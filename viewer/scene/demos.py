@@ -162,7 +162,39 @@ def atrium(options: dict) -> Scene:
     scene = b.build()
     scene.ambient_color, scene.ambient_intensity = (0.55, 0.65, 0.85), 0.35
     scene.camera = Camera(position=(-10.5, 2.6, 3.2), target=(4.0, 3.4, -2.2), fov_y=60.0, near=0.1, far=60.0)
+    if "lights" in options:
+        set_light_count(scene, options["lights"])
     return scene
+
+
+# Where the many-light rigs move (a box) and their light ranges, sized so that at 1,024 lights
+# a visible surface point of the default view lies within range of 4 to 8 lights (5.0 for the
+# atrium, 6.0 for the spheres at 1280x720, measured by `viewer bench lights`).
+LIGHT_RIGS = {
+    "demo:atrium": ((-11.5, 0.2, -8.8), (11.5, 10.5, 8.8), (1.2, 3.0)),
+    "demo:spheres": ((-3.8, -2.5, -1.8), (3.8, 3.2, 2.5), (0.4, 1.2)),
+}
+MAX_LIGHTS = 65536
+
+
+def takes_light_count(scene: Scene) -> bool:
+    return scene.name.split("?")[0] in LIGHT_RIGS
+
+
+def set_light_count(scene: Scene, count: int, seed: int = 1) -> None:
+    """Replace the demo's point and spot lights by `count` procedural ones moving on paths
+    (in place: the meshes and their GPU copies stay)."""
+    from viewer.scene.lightset import ProceduralLights
+
+    base = scene.name.split("?")[0]
+    if base not in LIGHT_RIGS:
+        raise SceneError("this scene takes no light count", scene.name)
+    if not 0 <= count <= MAX_LIGHTS:
+        raise SceneError(f"bad light count {count}: expected 0 to {MAX_LIGHTS}", scene.name)
+    lo, hi, radius = LIGHT_RIGS[base]
+    scene.lights = [l for l in scene.lights if l.type == "directional"]
+    scene.light_rig = ProceduralLights.make(count, lo, hi, seed=seed, radius=radius) if count else None
+    scene.name = f"{base}?lights={count}"
 
 
 def _normal(v) -> np.ndarray:
@@ -225,11 +257,14 @@ def spheres(options: dict) -> Scene:
     scene = b.build()
     scene.ambient_color, scene.ambient_intensity = (0.6, 0.7, 0.9), 0.25
     scene.camera = Camera(position=(0.0, 0.0, 7.5), target=(0.0, 0.0, 0.0), fov_y=45.0, near=0.1, far=30.0)
+    if "lights" in options:
+        set_light_count(scene, options["lights"])
     return scene
 
 
 DEMOS = {"atrium": atrium, "cornell": cornell, "spheres": spheres}
-DEMO_OPTIONS: dict[str, dict] = {"atrium": {}, "cornell": {}, "spheres": {}}
+# demo:NAME?key=value options and how each value is parsed.
+DEMO_OPTIONS: dict[str, dict] = {"atrium": {"lights": int}, "cornell": {}, "spheres": {"lights": int}}
 
 
 def load_demo(spec: str) -> Scene:
@@ -247,4 +282,6 @@ def load_demo(spec: str) -> Scene:
             options[key] = allowed[key](value)
         except ValueError:
             raise SceneError(f"bad value '{value}' for option '{key}'", spec) from None
-    return DEMOS[name](options)
+    scene = DEMOS[name](options)
+    scene.source = None
+    return scene

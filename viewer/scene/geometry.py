@@ -86,8 +86,12 @@ def build_mesh(
     tangents=None,
     material: int = 0,
     repairs: Counter | None = None,
+    missing_normals: str = "smooth",
 ) -> Mesh:
-    """Validate and complete vertex data; record what was repaired in `repairs`."""
+    """Validate and complete vertex data; record what was repaired in `repairs`.
+
+    Missing normals are area-weighted vertex normals ("smooth", right for scanned OBJ meshes)
+    or face normals on unwelded vertices ("flat", which glTF 2.0 requires of a loader)."""
     repairs = repairs if repairs is not None else Counter()
     p = np.asarray(positions, dtype=np.float64).reshape(-1, 3)
     f = np.asarray(indices, dtype=np.int64).reshape(-1, 3)
@@ -118,6 +122,11 @@ def build_mesh(
         repairs["non-finite uvs zeroed"] += int(bad_uv.sum())
         uv[bad_uv] = 0.0
 
+    if (normals is None or len(normals) != nv) and missing_normals == "flat" and len(f):
+        p, uv = p[f].reshape(-1, 3), uv[f].reshape(-1, 2)
+        f = np.arange(len(p)).reshape(-1, 3)
+        nv = len(p)
+        tangents = None
     computed = vertex_normals(p, f) if len(f) else np.tile([0.0, 1.0, 0.0], (nv, 1))
     if normals is None or len(normals) != nv:
         if nv:

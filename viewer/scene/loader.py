@@ -21,8 +21,9 @@ import trimesh
 from PIL import Image
 
 from viewer.errors import SceneError
-from viewer.scene import transforms
+from viewer.scene import gltf_extras, transforms
 from viewer.scene.demos import load_demo
+from viewer.scene.gltf_json import GltfDocument
 from viewer.scene.geometry import build_mesh
 from viewer.scene.model import Instance, Material, Mesh, Scene, Texture
 
@@ -87,6 +88,7 @@ def _load_file(path: Path) -> Scene:
     materials: dict[int, int] = {}
     textures: dict[int, Texture] = {}
     bound_texture = _obj_texture_without_mtl(path, warnings) if path.suffix.lower() == ".obj" else None
+    gltf = _gltf_structure(path, warnings) if path.suffix.lower() in (".gltf", ".glb") else None
 
     for node in loaded.graph.nodes_geometry:
         matrix, geom_name = loaded.graph[node]
@@ -96,7 +98,7 @@ def _load_file(path: Path) -> Scene:
             continue
         if geom_name not in converted:
             mat_index = _material(geom, scene, materials, textures, bound_texture)
-            mesh = _mesh(geom_name, geom, mat_index, repairs)
+            mesh = _mesh(geom_name, geom, mat_index, repairs, "flat" if gltf is not None else "smooth")
             if mesh is None:
                 warnings.append(f"skipped '{geom_name}': no valid triangles")
                 continue
@@ -105,15 +107,33 @@ def _load_file(path: Path) -> Scene:
             converted[geom_name] = len(scene.meshes) - 1
             centers[geom_name] = center
         world = np.asarray(matrix, dtype=np.float64) @ transforms.translation(centers[geom_name])
-        scene.instances.append(Instance(converted[geom_name], world, str(node)))
+        inst = Instance(converted[geom_name], world, str(node))
+        if gltf is not None:
+            graph, names, rest = gltf
+            inst.gltf_node = gltf_extras.instance_nodes(loaded, names, str(node))
+            if inst.gltf_node is not None:
+                inst.offset = gltf_extras.rest_offset(rest[inst.gltf_node], world)
+        scene.instances.append(inst)
     scene.repairs.update({k: v for k, v in repairs.items() if v})
     if not scene.instances:
         warnings.append("the scene has no triangles to draw: only the background is rendered")
     if not scene.materials:
         scene.materials.append(Material())
     scene.ambient_intensity = 0.3
-    scene.lights = _default_rig(scene)
+    if gltf is not None:
+        graph, names, rest = gltf
+        scene.node_graph = graph
+        scene.lights = gltf_extras.lights(GltfDocument(path), rest)
+    if not scene.lights:
+        scene.lights = _default_rig(scene)
     return scene
+
+
+def _gltf_structure(path: Path, warnings: list[str]):
+    """The node tree, trimesh's names for it and the rest pose (None where it cannot be read)."""
+    doc = GltfDocument(path)
+    graph = gltf_extras.node_graph(doc, warnings)
+    return graph, gltf_extras.trimesh_node_names(doc), graph.world_rest()
 
 
 def _precheck(path: Path) -> None:
@@ -197,12 +217,12 @@ def _recentred(mesh: Mesh) -> tuple[Mesh, np.ndarray]:
     return mesh, center
 
 
-def _mesh(name: str, geom: trimesh.Trimesh, material: int, repairs: Counter) -> Mesh | None:
+def _mesh(name: str, geom: trimesh.Trimesh, material: int, repairs: Counter, missing_normals: str) -> Mesh | None:
     if len(geom.faces) == 0:
         return None
     normals = geom._cache.cache.get("vertex_normals") if hasattr(geom._cache, "cache") else None
     uv = getattr(geom.visual, "uv", None)
-    return build_mesh(name, geom.vertices, geom.faces, normals, uv, None, material, repairs)
+    return build_mesh(name, geom.vertices, geom.faces, normals, uv, None, material, repairs, missing_normals)
 
 
 # ---- materials ------------------------------------------------------------------------------

@@ -95,11 +95,14 @@ class Mesh:
 
 @dataclass(eq=False)
 class Instance:
-    """A mesh placed in the world by a node of the scene graph."""
+    """A mesh placed in the world by a node of the scene graph. An instance under an animated
+    glTF node is placed at time t by world(node, t) @ offset; `matrix` is its rest placement."""
 
     mesh: int
-    matrix: np.ndarray  # (4, 4) float64, mesh-local -> world
+    matrix: np.ndarray  # (4, 4) float64, mesh-local -> world, at rest
     node: str = ""
+    gltf_node: int | None = None
+    offset: np.ndarray | None = None  # (4, 4) from the glTF node's frame to the mesh
 
 
 @dataclass(eq=False)
@@ -116,6 +119,7 @@ class Light:
     inner_cone: float = 0.0  # radians, spot
     outer_cone: float = np.pi / 4.0  # radians, spot
     name: str = ""
+    node: int | None = None  # the glTF node that carries it (it follows that node's animation)
 
 
 @dataclass
@@ -195,6 +199,64 @@ class Scene:
     source: Path | None = None
     warnings: list[str] = field(default_factory=list)
     repairs: dict = field(default_factory=dict)  # what the loader fixed, for `viewer info`
+    node_graph: object | None = None  # viewer.scene.animation.NodeGraph for glTF files
+    light_rig: object | None = None  # viewer.scene.lightset.ProceduralLights, for many-light demos
+
+    # ---- the scene at time t ---------------------------------------------------------------
+    @property
+    def animated(self) -> bool:
+        """Whether anything moves: animated nodes or a procedural light rig."""
+        return bool(self.light_rig is not None or (self.node_graph is not None and self.node_graph.animated))
+
+    def _world(self, t: float):
+        g = self.node_graph
+        return g.world(t) if (g is not None and g.animated) else None
+
+    def instance_matrices(self, t: float = 0.0) -> list[np.ndarray]:
+        world = self._world(t)
+        if world is None:
+            return [i.matrix for i in self.instances]
+        return [world[i.gltf_node] @ i.offset if i.gltf_node is not None else i.matrix for i in self.instances]
+
+    def lights_at(self, t: float = 0.0) -> list["Light"]:
+        """The scene's own lights (not the procedural rig), moved by their nodes' animation."""
+        world = self._world(t)
+        if world is None or not any(l.node is not None for l in self.lights):
+            return self.lights
+        from dataclasses import replace
+
+        from viewer.scene.gltf_extras import placement
+
+        out = []
+        for light in self.lights:
+            if light.node is None:
+                out.append(light)
+                continue
+            pos, direction = placement(world[light.node])
+            out.append(replace(light, position=tuple(pos), direction=tuple(direction)))
+        return out
+
+    def punctual_parts(self, t: float = 0.0) -> list:
+        """The point and spot lights at time t as viewer.scene.lightset.LightColumns, one block
+        for the scene's own lights and one for the procedural rig. A block's constant columns
+        (colour, range, cones) are the same arrays every frame, so that consumers can cache."""
+        from viewer.scene.lightset import LightColumns
+
+        lights = self.lights_at(t)
+        key = (id(lights), len(lights))
+        cache = self.__dict__.get("_columns")
+        if cache is None or cache[0] != key:  # static lights: built once, not every frame
+            cache = self.__dict__["_columns"] = (key, LightColumns.from_lights(lights))
+        return [cache[1]] + ([self.light_rig.at(t)] if self.light_rig is not None else [])
+
+    def punctual_at(self, t: float = 0.0):
+        """Every point and spot light at time t as one viewer.scene.lightset.LightColumns."""
+        from viewer.scene.lightset import LightColumns
+
+        return LightColumns.concat(self.punctual_parts(t))
+
+    def directional_at(self, t: float = 0.0) -> list["Light"]:
+        return [l for l in self.lights_at(t) if l.type == "directional"]
 
     # ---- queries used by the frame plan and the CLI ----------------------------------------
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:

@@ -75,3 +75,15 @@ def transform_points(m: np.ndarray, p: np.ndarray) -> np.ndarray:
 def gl_bytes(m: np.ndarray) -> bytes:
     """Column-major float32 bytes, the layout a GLSL mat4/mat3 uniform expects."""
     return np.ascontiguousarray(np.asarray(m, dtype=np.float32).T).tobytes()
+
+
+def decompose(m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(translation, rotation quaternion (x, y, z, w), scale) of an affine matrix without shear."""
+    t = np.asarray(m[:3, 3], dtype=np.float64)
+    a = np.asarray(m[:3, :3], dtype=np.float64)
+    s = np.linalg.norm(a, axis=0)
+    if np.linalg.det(a) < 0:
+        s[0] = -s[0]
+    r = a / np.where(s == 0, 1.0, s)
+    q = glm.quat_cast(glm.dmat3(*[glm.dvec3(*r[:, i]) for i in range(3)]))
+    return t, np.array([q.x, q.y, q.z, q.w]), s

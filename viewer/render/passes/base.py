@@ -10,7 +10,6 @@ import numpy as np
 from viewer.render import gbuffer
 from viewer.render.camera import FrameCamera
 from viewer.render.gpu_scene import GpuScene, set_uniforms
-from viewer.render.lights import LightArrays
 from viewer.render.shaders import ShaderLibrary
 from viewer.render.targets import TargetPool
 
@@ -26,13 +25,13 @@ class FrameContext:
     gpu: GpuScene
     camera: FrameCamera
     settings: object
-    lights: LightArrays
     light_records: np.ndarray  # (K, 16) float32, camera-relative, frustum-culled
     matrices: list  # world matrix per scene instance at this time
     time: float
     size: tuple[int, int]
     helpers: "PassHelpers"
     inputs: dict = field(default_factory=dict)
+    directional: list = field(default_factory=list)  # directional lights at this time
     stats: dict = field(default_factory=dict)
 
     @property
@@ -100,7 +99,7 @@ def light_uniforms(frame: FrameContext) -> dict:
     """Ambient, directional lights and the HDR clamp, for common/lights.glsl."""
     s = frame.settings.lighting
     scene = frame.scene
-    dirs = [l for l in scene.lights if l.type == "directional" and l.intensity > 0][:8]
+    dirs = [l for l in frame.directional if l.intensity > 0][:8]
     scale = s.intensity_scale
     direction = [tuple(np.asarray(l.direction, float) / max(np.linalg.norm(l.direction), 1e-30)) for l in dirs]
     radiance = [tuple(np.asarray(l.color, float) * l.intensity * scale) for l in dirs]

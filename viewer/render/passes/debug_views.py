@@ -19,6 +19,7 @@ DEBUG_VIEWS = {
     "roughness": ("MODE_ROUGHNESS", ("material", "vdepth")),
     "emissive": ("MODE_EMISSIVE", ("emissive", "vdepth")),
     "lights": ("MODE_LIGHTS", ("light_count", "vdepth")),
+    "tiles": ("MODE_TILES", ("tile_count", "vdepth")),
     "ao": ("MODE_AO", ("ao", "vdepth")),
     "ao_blurred": ("MODE_AO_BLURRED", ("ao_blurred", "vdepth")),
     "ao_reference": ("MODE_AO_REFERENCE", ("ao_reference", "vdepth")),
@@ -46,6 +47,7 @@ def _prepare(frame: FrameContext, fbo) -> moderngl.Program:
 
     target_or(frame, "ldr").use(0)
     target_or(frame, "light_count").use(1)
+    target_or(frame, "tile_count").use(6)
     for unit, name in ((2, "ao"), (3, "ao_blurred"), (4, "ao_reference"), (5, ao_output(frame.settings))):
         tex = target_or(frame, name, "white")
         tex.filter = (moderngl.LINEAR, moderngl.LINEAR)
@@ -54,7 +56,7 @@ def _prepare(frame: FrameContext, fbo) -> moderngl.Program:
     size = np.maximum(hi - lo, 1e-30)
     r = frame.settings.render
     apply(program, frame.camera.uniforms(), {
-        "u_final": 0, "u_count": 1, "u_ao_raw": 2, "u_ao_blurred": 3, "u_ao_reference": 4, "u_ao_used": 5,
+        "u_final": 0, "u_count": 1, "u_tiles": 6, "u_ao_raw": 2, "u_ao_blurred": 3, "u_ao_reference": 4, "u_ao_used": 5,
         "u_error_range": float(frame.settings.debug.error_range), "u_src_size": frame.size,
         "u_bounds_min": tuple(lo - frame.camera.position), "u_bounds_size": tuple(size),
         "u_exposure": float(r.exposure), "u_tonemap": TONEMAPS[r.tonemap], "u_heat_max": float(frame.settings.debug.heat_max),

@@ -10,6 +10,8 @@ is zero outside the light's range, so the wasted pixels in front of the volume a
 
 from __future__ import annotations
 
+from time import perf_counter
+
 import moderngl
 import numpy as np
 
@@ -37,9 +39,10 @@ class VolumeMeshes:
         self.instances = {name: ctx.buffer(reserve=light_data.RECORD_FLOATS * 4 * 16) for name in self.shapes}
         self._vaos: dict[tuple, moderngl.VertexArray] = {}
 
-    def draw(self, program: moderngl.Program, records: np.ndarray) -> int:
+    def draw(self, program: moderngl.Program, records: np.ndarray, stats: dict | None = None) -> int:
         """Upload and draw: sphere volumes where the cone tangent (column 14) is 0, else cones."""
         draws = 0
+        t0 = perf_counter()
         for name, mask in (("sphere", records[:, 14] <= 0.0), ("cone", records[:, 14] > 0.0)):
             batch = np.ascontiguousarray(records[mask])
             if len(batch) == 0:
@@ -49,8 +52,11 @@ class VolumeMeshes:
                 buf.orphan(max(batch.nbytes, buf.size * 2))
                 self._drop_vaos(name)
             buf.write(batch.tobytes())
+            if stats is not None:
+                stats["light_upload_ms"] = stats.get("light_upload_ms", 0.0) + (perf_counter() - t0) * 1e3
             self._vao(program, name).render(moderngl.TRIANGLES, vertices=self.shapes[name][2], instances=len(batch))
             draws += 1
+            t0 = perf_counter()
         return draws
 
     def _vao(self, program, name) -> moderngl.VertexArray:
@@ -95,7 +101,7 @@ def draw_volumes(frame: FrameContext, program: moderngl.Program, meshes: VolumeM
         bind_ao(frame, program, frame.settings.ssao.direct)
         apply(program, frame.camera.uniforms(), light_uniforms(frame),
               {"u_view_proj": transforms.gl_bytes(frame.camera.view_proj_rel)})
-        return meshes.draw(program, frame.light_records)
+        return meshes.draw(program, frame.light_records, frame.stats)
     finally:
         ctx.disable_direct(GL_DEPTH_CLAMP)
         ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE | moderngl.BLEND)

@@ -1,0 +1,130 @@
+"""Tiled deferred shading (Olsson and Assarsson 2011): a compute pass bins lights per 16 x 16
+tile against the tile's depth bounds, then a screen pass shades each pixel from its tile's list.
+
+The two passes share the light and tile buffers (`TileBins`). `light_tiles` also writes the
+per-tile light count that the `tiles` debug view shows, so it can run for that view with any
+lighting technique.
+"""
+
+from __future__ import annotations
+
+import moderngl
+import numpy as np
+
+from viewer.render.framegraph import Pass
+from viewer.render.passes.base import FrameContext, apply, bind_ao, bind_gbuffer, light_uniforms
+from viewer.render.passes.ssao import ao_output, ssao_active
+
+TILE = 16
+TILE_CAPACITY = 1024  # lights one tile can list; the count view shows the true number
+MAX_LIGHTS = 65536  # lights one frame can bin (bitmask in shared memory: 8 KiB)
+DEFINES = {"TILE_CAPACITY": f"{TILE_CAPACITY}u", "MAX_LIGHTS": f"{MAX_LIGHTS}u"}
+GBUFFER_READS = ("albedo", "normal", "material", "vdepth")
+
+
+class TileBins:
+    """GPU buffers: the frame's light records and the per-tile lists and counts."""
+
+    def __init__(self):
+        self.lights = self.lists = self.counts = None
+        self.tiles = (0, 0)
+        self.light_count = 0
+
+    def _buffer(self, ctx, buf, size):
+        if buf is None or buf.size < size:
+            if buf is not None:
+                buf.release()
+            buf = ctx.buffer(reserve=max(size, 64))
+        return buf
+
+    def upload(self, frame: FrameContext) -> None:
+        records = frame.light_records[:MAX_LIGHTS]
+        frame.stats["lights_dropped"] = max(0, len(frame.light_records) - MAX_LIGHTS)
+        data = np.ascontiguousarray(records if len(records) else np.zeros((1, 16), np.float32)).tobytes()
+        tx, ty = -(-frame.size[0] // TILE), -(-frame.size[1] // TILE)
+        ctx = frame.ctx
+        self.lights = self._buffer(ctx, self.lights, len(data))
+        self.lights.write(data)
+        self.lists = self._buffer(ctx, self.lists, 2 * tx * ty * TILE_CAPACITY * 4)  # near and far halves
+        self.counts = self._buffer(ctx, self.counts, 3 * tx * ty * 4)  # near count, far count, split depth
+        self.tiles = (tx, ty)
+        self.light_count = len(records)
+
+    def bind(self) -> None:
+        self.lights.bind_to_storage_buffer(0)
+        self.lists.bind_to_storage_buffer(1)
+        self.counts.bind_to_storage_buffer(2)
+
+    def release(self) -> None:
+        for b in (self.lights, self.lists, self.counts):  # shared: the second release finds None
+            if b is not None:
+                b.release()
+        self.lights = self.lists = self.counts = None
+
+
+class LightTilesPass(Pass):
+    name = "light_tiles"
+    summary = "bin the lights into 16 x 16 tiles (compute shader)"
+
+    def __init__(self, bins: TileBins):
+        self.bins = bins
+
+    def io(self, settings):
+        return ("vdepth",), ("tile_lists", "tile_count")
+
+    def disabled(self, settings):
+        return None if settings.lighting.punctual else "lighting.punctual = false"
+
+    def not_needed(self, traits, settings):
+        return "the scene has no point or spot lights" if traits.punctual_lights == 0 else None
+
+    def release(self) -> None:
+        self.bins.release()
+
+    def execute(self, frame: FrameContext) -> None:
+        self.bins.upload(frame)
+        cs = frame.shaders.compute("light_tiles.comp", DEFINES)
+        bind_gbuffer(frame, cs)
+        self.bins.bind()
+        frame.pool.texture("tile_count").bind_to_image(0, read=False, write=True)
+        apply(cs, frame.camera.uniforms(), {"u_light_count": self.bins.light_count, "u_tiles_x": self.bins.tiles[0]})
+        cs.run(*self.bins.tiles)  # one work group per tile
+        frame.ctx.memory_barrier(moderngl.SHADER_STORAGE_BARRIER_BIT | moderngl.SHADER_IMAGE_ACCESS_BARRIER_BIT
+                                 | moderngl.TEXTURE_FETCH_BARRIER_BIT)
+
+
+class TiledShadingPass(Pass):
+    name = "tiled_lighting"
+    summary = "shade each pixel with its tile's lights, blended additively"
+
+    def __init__(self, bins: TileBins):
+        self.bins = bins
+
+    def io(self, settings):
+        ao = (ao_output(settings),) if (ssao_active(settings) and settings.ssao.direct) else ()
+        return GBUFFER_READS + ("tile_lists", "hdr") + ao, ("hdr",)
+
+    def disabled(self, settings):
+        t = settings.lighting.technique
+        if t != "tiled":
+            return f"lighting.technique = {t}"
+        return None if settings.lighting.punctual else "lighting.punctual = false"
+
+    def not_needed(self, traits, settings):
+        return "the scene has no point or spot lights" if traits.punctual_lights == 0 else None
+
+    def execute(self, frame: FrameContext) -> None:
+        program = frame.shaders.program("fullscreen.vert", "tiled_lighting.frag", DEFINES)
+        fbo = frame.pool.framebuffer(("hdr",))
+        fbo.use()
+        ctx = frame.ctx
+        ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
+        ctx.enable(moderngl.BLEND)
+        ctx.blend_func = moderngl.ONE, moderngl.ONE
+        ctx.blend_equation = moderngl.FUNC_ADD
+        bind_gbuffer(frame, program)
+        bind_ao(frame, program, frame.settings.ssao.direct)
+        self.bins.bind()
+        apply(program, frame.camera.uniforms(), light_uniforms(frame), {"u_tiles_x": self.bins.tiles[0]})
+        frame.helpers.fullscreen(program)
+        ctx.disable(moderngl.BLEND)

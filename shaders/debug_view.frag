@@ -18,6 +18,9 @@ uniform sampler2D u_ao_blurred;
 uniform sampler2D u_ao_reference;
 uniform sampler2D u_ao_used;  // what lighting multiplies by: blurred or raw
 uniform float u_error_range;
+uniform sampler2D u_bloom;    // the upsampled glow (half resolution)
+uniform sampler2D u_edges;    // the AA mask (edge_mask.frag)
+uniform float u_max_length;   // motion blur's longest blur, pixels
 uniform vec3 u_bounds_min;    // scene bounds, camera-relative
 uniform vec3 u_bounds_size;
 uniform float u_exposure;
@@ -54,6 +57,17 @@ void main() {
     } else if (u_mode == MODE_LIGHTS) {
         float n = texelFetch(u_count, px, 0).r;
         c = n > 0.0 ? heat(n / u_heat_max) : vec3(0.0);
+    } else if (u_mode == MODE_BLOOM) {
+        vec2 uv = (vec2(px) + 0.5) / vec2(u_src_size);
+        c = srgb_encode(tonemap(texture(u_bloom, uv).rgb, u_tonemap));
+    } else if (u_mode == MODE_AA_MASK) {
+        c = vec3(texelFetch(u_edges, px, 0).r);
+    } else if (u_mode == MODE_VELOCITY) {
+        // Direction as hue, length (up to motion_blur.max_length) as brightness.
+        vec2 v = texelFetch(gb_velocity_tex, px, 0).rg;
+        float len = clamp(length(v) / u_max_length, 0.0, 1.0);
+        float a = atan(v.y, v.x) / 6.28318530718 + 0.5;
+        c = bg ? vec3(0.0) : len * clamp(abs(fract(a + vec3(0.0, 2.0, 1.0) / 3.0) * 6.0 - 3.0) - 1.0, 0.0, 1.0);
     } else if (u_mode == MODE_TILES) {
         float n = texelFetch(u_tiles, px / 16, 0).r;
         c = n > 0.0 ? heat(n / (4.0 * u_heat_max)) : vec3(0.0);

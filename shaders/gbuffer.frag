@@ -8,6 +8,10 @@
 #include "gbuffer_outputs"
 
 uniform vec3 u_cam_forward;  // world-space view direction
+uniform vec2 u_viewport;
+
+in vec4 v_clip;
+in vec4 v_prev_clip;
 
 void main() {
     Surface s = sample_material();
@@ -18,6 +22,13 @@ void main() {
     gb_emissive = vec4(finite_clamp(s.emissive, 65504.0), 1.0);
     // Linear view depth, strictly positive for geometry (0 marks the background).
     gb_vdepth = max(dot(v_position, u_cam_forward), 1e-30);
+#ifdef GB_HAS_VELOCITY
+    // Where this point was on screen in the previous frame, as a pixel offset to now.
+    vec2 now = v_clip.xy / v_clip.w;
+    vec2 before = v_prev_clip.w > 1e-30 ? v_prev_clip.xy / v_prev_clip.w : now;
+    vec2 velocity = (now - before) * 0.5 * u_viewport;
+    gb_velocity = all(lessThan(abs(velocity), vec2(65504.0))) ? velocity : vec2(0.0);
+#endif
 #ifdef GB_HAS_POSITION
     gb_position = vec4(v_position, 1.0);
 #endif

@@ -9,11 +9,17 @@ layout(location = 3) in vec4 in_tangent;
 uniform mat4 u_model;          // mesh -> camera-relative world
 uniform mat3 u_normal_matrix;  // inverse transpose of u_model's 3x3
 uniform mat4 u_view_proj;      // camera-relative world -> clip
+// The previous frame, for the velocity target: the mesh's previous placement and the previous
+// camera, both relative to the current camera position.
+uniform mat4 u_prev_model;
+uniform mat4 u_prev_view_proj;
 
 out vec3 v_position;
 out vec3 v_normal;
 out vec2 v_uv;
 out vec4 v_tangent;
+out vec4 v_clip;
+out vec4 v_prev_clip;
 
 void main() {
     vec4 world = u_model * vec4(in_position, 1.0);
@@ -22,4 +28,6 @@ void main() {
     v_tangent = vec4(mat3(u_model) * in_tangent.xyz, in_tangent.w);
     v_uv = in_uv;
     gl_Position = u_view_proj * world;
+    v_clip = gl_Position;
+    v_prev_clip = u_prev_view_proj * (u_prev_model * vec4(in_position, 1.0));
 }

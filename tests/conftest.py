@@ -47,6 +47,19 @@ def make_renderer(gl):
         r.release()
 
 
+def lighting_settings():
+    """Settings that isolate lighting: no AO, glow, AA or motion blur (the forward reference has
+    no G-buffer for AO, and the post effects are measured on their own)."""
+    from viewer.render.settings import Settings
+
+    s = Settings()
+    s.ssao.enabled = False
+    s.bloom.enabled = False
+    s.aa.mode = "none"
+    s.motion_blur.enabled = False
+    return s
+
+
 _scenes: dict[str, object] = {}
 
 

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from conftest import diff_image, save_failure, scene
+from conftest import diff_image, lighting_settings, save_failure, scene
 from viewer.render.settings import Settings
 from viewer.scene.model import Camera, Light
 
@@ -36,8 +36,7 @@ def random_lights(n: int, bounds, seed: int, spot_share: float = 0.5) -> list[Li
 
 def compare(make_renderer, sc, camera, name: str, size=SIZE) -> int:
     r = make_renderer(size)
-    s = Settings()
-    s.ssao.enabled = False  # forward has no G-buffer to take AO from; both light the same way
+    s = lighting_settings()
     deferred = r.render(sc, camera, s).image()
     s.lighting.technique = "forward"
     forward = r.render(sc, camera, s).image()
@@ -99,8 +98,7 @@ def test_light_volume_pass_really_lights(make_renderer):
     """Guard against a trivially equal pair: the volumes add visible light."""
     base = scene("demo:cornell")
     r = make_renderer(SIZE)
-    s = Settings()
-    s.ssao.enabled = False
+    s = lighting_settings()
     lit = r.render(base, None, s).image().astype(int)
     s.lighting.punctual = False
     unlit = r.render(base, None, s).image().astype(int)

@@ -16,7 +16,10 @@ def runs(p):
 
 def test_final_view_runs_the_deferred_chain():
     p = plan(scene("demo:cornell"), Settings())
-    assert runs(p) == {"gbuffer", "ssao", "ssao_blur", "screen_lighting", "light_volumes", "tonemap"}
+    assert runs(p) == {"gbuffer", "ssao", "ssao_blur", "screen_lighting", "light_volumes", "bloom", "tonemap",
+                       "edge_mask", "antialias"}
+    assert p.step("motion_blur").reason == NOT_NEEDED  # nothing moves
+    assert "velocity" not in p.targets
     assert p.step("ao_reference").reason == NOT_CONSUMED
     assert p.step("forward").reason == DISABLED
     assert p.step("light_count").reason == NOT_CONSUMED
@@ -43,7 +46,9 @@ def test_forward_technique_skips_the_gbuffer():
     s = Settings()
     s.lighting.technique = "forward"
     p = plan(scene("demo:cornell"), s)
-    assert runs(p) == {"forward", "tonemap"}
+    s.aa.mode = "fxaa"
+    p = plan(scene("demo:cornell"), s)
+    assert runs(p) == {"forward", "bloom", "tonemap", "antialias"}
     assert p.step("gbuffer").reason == NOT_CONSUMED
     assert p.step("ssao").reason == DISABLED
     assert p.step("screen_lighting").reason == DISABLED

@@ -5,6 +5,7 @@ diff (x16) to tests/_failures/. Regenerate with UPDATE_GOLDEN=1, then look at ev
 
 from __future__ import annotations
 
+import copy
 import os
 from pathlib import Path
 
@@ -51,7 +52,14 @@ def test_view_matches_golden(make_renderer, view):
 
         cam = sc.default_camera(SIZE[0] / SIZE[1])
         inputs["ao_reference"] = reference_ao(sc, cam, SIZE, ssao_radius(sc, s), 64, use_cache=False, progress=False).ao
-    frame = make_renderer(SIZE).render(sc, None, s, inputs=inputs)
+    motion = {}
+    if view == "velocity":  # the camera slides 0.4 m to the right over the shutter
+        cam = sc.default_camera(SIZE[0] / SIZE[1])
+        prev = copy.copy(cam)
+        prev.position = tuple(np.add(cam.position, (0.0, 0.0, 0.4)))
+        prev.target = tuple(np.add(cam.target, (0.0, 0.0, 0.4)))
+        motion = {"shutter": 0.1, "previous_camera": prev}
+    frame = make_renderer(SIZE).render(sc, None, s, inputs=inputs, **motion)
     image = frame.image()
     assert image.std() > 3.0, "a view must show something"
     check_golden(f"atrium_{view}", image)

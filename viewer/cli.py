@@ -95,7 +95,9 @@ def cmd_render(args) -> int:
     ctx = create_headless_context()
     renderer = Renderer(ctx, size)
     try:
-        frame = renderer.render(scene, camera, settings, time=args.time, inputs=inputs)
+        if args.shutter is not None and not (np.isfinite(args.shutter) and args.shutter >= 0):
+            raise ViewerError(f"bad --shutter {args.shutter}: expected seconds >= 0")
+        frame = renderer.render(scene, camera, settings, time=args.time, inputs=inputs, shutter=args.shutter)
         try:
             frame.save_png(out)
         except OSError as exc:
@@ -142,10 +144,11 @@ def print_stats(renderer, frame, settings) -> None:
     print(f"  {'total':<18} {frame.total_ms:8.2f} ms")
     w, h = frame.size
     print(f"G-buffer at {w}x{h}:")
-    for row in gbuffer.layout_table(settings, frame.size):
+    live = frame.plan.live
+    for row in gbuffer.layout_table(settings, frame.size, live):
         print(f"  {row['target']:<10} {row['format']:<8} {row['bytes_per_pixel']:2d} B/px  {row['bytes'] / 2**20:8.2f} MiB  {row['channels']}")
-    total = renderer.gbuffer_bytes(settings)
-    print(f"  {'total':<10} {'':<8} {gbuffer.bytes_per_pixel(settings):2d} B/px  {total / 2**20:8.2f} MiB")
+    total = renderer.gbuffer_bytes(settings, live)
+    print(f"  {'total':<10} {'':<8} {gbuffer.bytes_per_pixel(settings, live):2d} B/px  {total / 2**20:8.2f} MiB")
     print(f"all targets of this frame's plan: {frame.plan.total_bytes / 2**20:.2f} MiB")
     print("stats: " + ", ".join(f"{k}={v}" for k, v in frame.stats.items()))
 
@@ -242,6 +245,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--look-at", metavar="X,Y,Z")
     r.add_argument("--fov", type=float, metavar="DEG", help="vertical field of view in degrees")
     r.add_argument("--time", type=float, default=0.0, help="animation time in seconds")
+    r.add_argument("--shutter", type=float, help="render the frame at --time with the motion since time - SHUTTER (motion blur)")
     r.add_argument("--gbuffer-out", metavar="DIR", help="also write the decoded G-buffer as .npy files")
     r.add_argument("--stats", action="store_true", help="print ms per pass and the G-buffer's memory")
     r.add_argument("--ref-samples", type=int, default=256, help="rays per pixel of the reference AO (views ao_reference, ao_error)")
@@ -284,6 +288,13 @@ def build_parser() -> argparse.ArgumentParser:
     li.add_argument("--json", metavar="FILE")
     li.add_argument("--plot", metavar="FILE.png")
     li.set_defaults(func=lambda a: _bench("lights", a))
+    fi = bsub.add_parser("filters", help="AA, motion blur and bloom: ms and error against their references")
+    fi.add_argument("scene", nargs="?", default="demo:atrium")
+    fi.add_argument("--size", default="1280x720")
+    fi.add_argument("--frames", type=int, default=5, help="timed frames per row (median)")
+    fi.add_argument("--json", metavar="FILE")
+    fi.add_argument("--plot", metavar="FILE.png")
+    fi.set_defaults(func=lambda a: _bench("filters", a))
     return parser
 
 

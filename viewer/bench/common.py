@@ -29,7 +29,7 @@ def median_ms(renderer, scene, camera, settings, passes, frames: int, warmup: in
     samples = []
     frame = None
     for i in range(warmup + frames):
-        frame = renderer.render(scene, camera, settings, **kw)
+        frame = renderer.render(scene, camera, settings, **kw)  # kw: time, inputs, aspect...
         if i >= warmup:
             t = frame.timings
             samples.append(sum(t.get(p, 0.0) for p in passes) if passes else sum(t.values()))

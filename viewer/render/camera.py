@@ -25,10 +25,12 @@ class FrameCamera:
     view_proj_rel: np.ndarray  # camera-relative world -> clip
 
     @classmethod
-    def build(cls, camera: Camera, size: tuple[int, int]) -> "FrameCamera":
+    def build(cls, camera: Camera, size: tuple[int, int], aspect: float | None = None) -> "FrameCamera":
+        """`aspect` overrides width / height, for images whose pixels are not square (a 2 x 1
+        supersampled render, say)."""
         w, h = size
         view = camera.view_matrix()
-        proj = camera.projection_matrix(w / h)
+        proj = camera.projection_matrix(aspect or w / h)
         rot = np.eye(4)
         rot[:3, :3] = view[:3, :3]
         return cls(camera, size, np.asarray(camera.position, dtype=np.float64), view, proj, view[:3, :3].copy(), proj @ rot)

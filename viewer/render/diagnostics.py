@@ -23,18 +23,28 @@ def _gl():
     return _lib
 
 
-def gl_object_counts(ctx, limit: int = 1 << 16) -> dict[str, int]:
-    """Live objects of each kind in the current context (names 1..n, scanned while any are found
-    in the last 1024 names). `ctx` must be current."""
+def _upper_bounds(ctx) -> dict[str, int]:
+    """The driver hands out names in increasing order: a fresh object of each kind is beyond every
+    live one. (Queries, renderbuffers and samplers are not made by the viewer: a fixed bound.)"""
+    tex = ctx.texture((1, 1), 4)
+    buf = ctx.buffer(reserve=4)
+    fbo = ctx.framebuffer([tex])
+    prog = ctx.program(vertex_shader="#version 330 core\nvoid main() { gl_Position = vec4(0.0); }")
+    vao = ctx.vertex_array(prog, [])
+    bounds = {"texture": tex.glo, "buffer": buf.glo, "framebuffer": fbo.glo, "vertexarray": vao.glo,
+              "program": prog.glo, "query": 4096, "renderbuffer": 4096, "sampler": 4096}
+    for obj in (vao, prog, fbo, buf, tex):
+        obj.release()
+    return bounds
+
+
+def gl_object_counts(ctx) -> dict[str, int]:
+    """Live objects of each kind in `ctx` (which must be current), by asking glIs* of every name
+    below a freshly generated one."""
     lib = _gl()
+    bounds = _upper_bounds(ctx)
     counts = {}
     for kind in _KINDS:
         fn = getattr(lib, f"glIs{kind}")
-        live, last, name = 0, 0, 1
-        while name <= limit and name - last <= 1024:
-            if fn(name):
-                live += 1
-                last = name
-            name += 1
-        counts[kind.lower()] = live
+        counts[kind.lower()] = sum(1 for name in range(1, bounds[kind.lower()]) if fn(name))
     return counts

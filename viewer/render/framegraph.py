@@ -32,10 +32,16 @@ class SceneTraits:
     blended: bool = False
     triangles: int = 0
     animated: bool = False
+    camera_moving: bool = False  # the camera moved since the previous frame (or a shutter was given)
     inputs: frozenset = frozenset()  # names of arrays handed to render(..., inputs=...)
 
+    @property
+    def moving(self) -> bool:
+        """Whether anything moves on screen: animation, or the camera."""
+        return self.animated or self.camera_moving
+
     @classmethod
-    def of(cls, scene, inputs=()) -> "SceneTraits":
+    def of(cls, scene, inputs=(), camera_moving: bool = False) -> "SceneTraits":
         used = {scene.meshes[i.mesh].material for i in scene.instances}
         mats = [scene.materials[m] for m in used]
         rig = scene.light_rig
@@ -49,6 +55,7 @@ class SceneTraits:
             blended=any(m.alpha_mode == "BLEND" for m in mats),
             triangles=scene.triangle_count,
             animated=scene.animated,
+            camera_moving=bool(camera_moving),
             inputs=frozenset(inputs),
         )
 
@@ -75,6 +82,11 @@ class Pass:
 
     def not_needed(self, traits: SceneTraits, settings) -> str | None:
         return None
+
+    def optional_writes(self, settings) -> tuple[str, ...]:
+        """Outputs the pass makes only when a running pass reads them (e.g. the G-buffer's
+        velocity, for motion blur). The plan drops the others, and `frame.live` says which stay."""
+        return ()
 
     def execute(self, frame) -> None:
         raise NotImplementedError
@@ -115,6 +127,11 @@ class Plan:
         return [s for s in self.steps if not s.runs]
 
     @property
+    def live(self) -> set[str]:
+        """Every target and resource a running pass writes."""
+        return {t for s in self.steps if s.runs for t in s.writes}
+
+    @property
     def total_bytes(self) -> int:
         return sum(d.bytes_at(self.size) for d in self.targets.values())
 
@@ -148,6 +165,11 @@ def plan_frame(passes: list[Pass], traits: SceneTraits, settings, output: str, s
             needed |= set(reads)
         decided[p.name] = step
     steps = [decided[p.name] for p in passes]
+    read = {output} | {t for s in steps if s.runs for t in s.reads}
+    for p, s in zip(passes, steps):
+        dropped = set(p.optional_writes(settings)) - read
+        if dropped:
+            s.writes = tuple(t for t in s.writes if t not in dropped)
     produced = {t for s in steps if s.runs for t in s.writes}
     targets = {t: descriptors[t] for s in steps if s.runs for t in s.reads + s.writes if t in produced and t in descriptors}
     for s in steps:

@@ -38,6 +38,7 @@ GBUFFER: tuple[GBufferTarget, ...] = (
     GBufferTarget("material", TargetDesc(2, "nu2"), "vec2", "r: metallic, g: roughness"),
     GBufferTarget("emissive", TargetDesc(4, "f2"), "vec4", "rgb: emitted radiance (linear HDR)"),
     GBufferTarget("vdepth", TargetDesc(1, "f4"), "float", "r: linear view depth in world units, 0 = background"),
+    GBufferTarget("velocity", TargetDesc(2, "f2"), "vec2", "rg: screen motion since the last frame, pixels", "motion"),
     GBufferTarget("position", TargetDesc(4, "f4"), "vec4", "xyz: camera-relative world position", "gbuffer.position_target"),
 )
 DEPTH = GBufferTarget("depth", TargetDesc(1, "f4", depth=True), "float", "24-bit hardware depth, for depth testing only")
@@ -45,21 +46,33 @@ DEPTH = GBufferTarget("depth", TargetDesc(1, "f4", depth=True), "float", "24-bit
 BY_NAME = {t.name: t for t in GBUFFER + (DEPTH,)}
 
 
-def active_targets(settings) -> list[GBufferTarget]:
-    """The colour targets the geometry pass writes with these settings, in location order."""
+def active_targets(settings, live: set | None = None) -> list[GBufferTarget]:
+    """The colour targets the geometry pass writes, in location order. Optional targets are
+    written where their setting is on, or (velocity, "motion") where the frame plan keeps them
+    alive; `live` is the plan's set of live targets (None: every optional target that can be)."""
     from viewer.render.settings import get_value
 
-    return [t for t in GBUFFER if t.optional_setting is None or get_value(settings, t.optional_setting)]
+    out = []
+    for t in GBUFFER:
+        opt = t.optional_setting
+        if opt is None:
+            out.append(t)
+        elif opt == "motion":
+            if live is None or t.name in live:
+                out.append(t)
+        elif get_value(settings, opt):
+            out.append(t)
+    return out
 
 
-def bytes_per_pixel(settings) -> int:
-    return sum(t.desc.bytes_per_pixel for t in active_targets(settings)) + DEPTH.desc.bytes_per_pixel
+def bytes_per_pixel(settings, live: set | None = frozenset()) -> int:
+    return sum(t.desc.bytes_per_pixel for t in active_targets(settings, live)) + DEPTH.desc.bytes_per_pixel
 
 
-def glsl_outputs(settings) -> str:
+def glsl_outputs(settings, live: set | None = None) -> str:
     """`layout(location = N) out ...` for each active target, plus GB_HAS_<NAME> defines."""
     lines = ["// Generated from viewer/render/gbuffer.py: do not edit."]
-    for location, t in enumerate(active_targets(settings)):
+    for location, t in enumerate(active_targets(settings, live)):
         lines.append(f"#define GB_HAS_{t.name.upper()} 1")
         lines.append(f"layout(location = {location}) out {t.glsl_type} gb_{t.name};")
     return "\n".join(lines) + "\n"
@@ -72,11 +85,10 @@ def glsl_samplers() -> str:
     return "\n".join(lines) + "\n"
 
 
-def layout_table(settings, size: tuple[int, int]) -> list[dict]:
+def layout_table(settings, size: tuple[int, int], live: set | None = frozenset()) -> list[dict]:
     """Rows for the memory report: name, format, bytes per pixel, bytes at `size`."""
-    w, h = size
     rows = []
-    for t in active_targets(settings) + [DEPTH]:
+    for t in active_targets(settings, live) + [DEPTH]:
         rows.append({
             "target": t.name,
             "format": t.desc.format_name,

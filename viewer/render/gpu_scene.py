@@ -119,11 +119,12 @@ class GpuScene:
 
     # ---- drawing ------------------------------------------------------------------------
     def draw(self, program: moderngl.Program, camera: FrameCamera, settings, matrices: list[np.ndarray],
-             alpha_modes=("OPAQUE", "MASK", "BLEND")) -> int:
-        """Draw every instance whose material's alpha mode is listed; returns the draw count."""
+             alpha_modes=("OPAQUE", "MASK", "BLEND"), previous: list[np.ndarray] | None = None) -> int:
+        """Draw every instance whose material's alpha mode is listed; returns the draw count.
+        `previous` are the instances' matrices one frame ago, for the velocity target."""
         set_uniforms(program, {"u_view_proj": transforms.gl_bytes(camera.view_proj_rel)})
         draws = 0
-        for inst, matrix in zip(self.scene.instances, matrices):
+        for k, (inst, matrix) in enumerate(zip(self.scene.instances, matrices)):
             gmesh = self.meshes[inst.mesh]
             mat = self.scene.materials[gmesh.material]
             vao = gmesh.vao(program)
@@ -141,6 +142,8 @@ class GpuScene:
                 "u_model": transforms.gl_bytes(model),
                 "u_normal_matrix": transforms.gl_bytes(transforms.normal_matrix(model)),
             })
+            if previous is not None:
+                set_uniforms(program, {"u_prev_model": transforms.gl_bytes(camera.relative(previous[k]))})
             self.bind_material(program, mat, settings)
             vao.render(moderngl.TRIANGLES, vertices=gmesh.count)
             draws += 1

@@ -6,6 +6,9 @@ import dataclasses
 
 from viewer.render import gbuffer
 from viewer.render.framegraph import Pass, Plan, SceneTraits, plan_frame
+from viewer.render.passes.antialias import AntialiasPass, EdgeMaskPass, aa_output
+from viewer.render.passes.bloom import BloomPass
+from viewer.render.passes.motion_blur import MotionBlurPass
 from viewer.render.passes.debug_views import DEBUG_VIEWS, DebugViewPass, GBufferOverlayPass
 from viewer.render.passes.forward import ForwardPass
 from viewer.render.passes.geometry import GBufferPass
@@ -28,6 +31,12 @@ TARGETS: dict[str, TargetDesc] = {
     "ao_blur_tmp": TargetDesc(1, "f2"),
     "ao_blurred": TargetDesc(1, "f2"),
     "ao_reference": TargetDesc(1, "f4"),
+    "hdr_temp": TargetDesc(4, "f2"),
+    "mb_tiles": TargetDesc(2, "f2", tile=16),
+    "mb_neighbor": TargetDesc(2, "f2", tile=16),
+    **{f"bloom_{k}": TargetDesc(4, "f2", scale=0.5 ** (k + 1)) for k in range(10)},
+    "ldr_aa": TargetDesc(4, "f1"),
+    "aa_edges": TargetDesc(1, "f1"),
     "debug": TargetDesc(4, "f1"),
     "overlay": TargetDesc(4, "f1"),
 }
@@ -41,10 +50,10 @@ def descriptors(settings) -> dict[str, TargetDesc]:
     return {**TARGETS, **{n: dataclasses.replace(TARGETS[n], scale=0.5) for n in HALF_RES_WITH_SSAO}}
 
 
-def view_output(view: str) -> str:
+def view_output(view: str, settings=None) -> str:
     """The target a view shows."""
     if view == "final":
-        return "ldr"
+        return aa_output(settings) if settings is not None else "ldr"
     if view == "gbuffer":
         return "overlay"
     if view in DEBUG_VIEWS:
@@ -64,7 +73,11 @@ def standard_passes() -> list[Pass]:
         LightTilesPass(bins),
         TiledShadingPass(bins),
         ForwardPass(),
+        MotionBlurPass(),
+        BloomPass(),
         TonemapPass(),
+        EdgeMaskPass(),
+        AntialiasPass(),
         LightCountPass(),
         DebugViewPass(),
         GBufferOverlayPass(),
@@ -74,4 +87,4 @@ def standard_passes() -> list[Pass]:
 def plan(scene, settings, size: tuple[int, int] = (1280, 720), passes: list[Pass] | None = None, inputs=()) -> Plan:
     """The frame plan for a scene, settings (whose render.view is the output) and size. No GL."""
     return plan_frame(passes or standard_passes(), SceneTraits.of(scene, inputs), settings,
-                      view_output(settings.render.view), size, descriptors(settings))
+                      view_output(settings.render.view, settings), size, descriptors(settings))

@@ -20,11 +20,12 @@ from viewer.render.camera import FrameCamera
 from viewer.render.framegraph import Plan, SceneTraits, plan_frame
 from viewer.render.gpu_scene import GpuScene
 from viewer.render.lights import LightPacker, visible
-from viewer.render.passes.base import FrameContext, PassHelpers
+from viewer.render.passes.base import FrameContext, MotionState, PassHelpers
 from viewer.render.settings import Settings
 from viewer.render.shaders import ShaderLibrary
 from viewer.render.targets import TargetPool
 from viewer.render.timing import PassTimer
+from viewer.scene import transforms
 from viewer.scene.model import Camera, Scene
 
 MAX_SIZE = 16384
@@ -52,15 +53,16 @@ class Renderer:
         self._gpu: GpuScene | None = None
         self._plan_key = None
         self._plan: Plan | None = None
+        self._previous = None  # (scene id, size, FrameCamera, instance matrices) of the last frame
         self.frame_index = 0
 
     # ---- planning ---------------------------------------------------------------------
-    def plan(self, scene: Scene, settings: Settings, inputs=()) -> Plan:
+    def plan(self, scene: Scene, settings: Settings, inputs=(), camera_moving: bool = False) -> Plan:
         """Re-planned only when what the scene calls for, the settings or the size change."""
-        traits = SceneTraits.of(scene, inputs)
+        traits = SceneTraits.of(scene, inputs, camera_moving)
         key = (traits, json.dumps(settings.to_dict(), sort_keys=True), self.size)
         if key != self._plan_key:
-            self._plan = plan_frame(self.passes, traits, settings, pipeline.view_output(settings.render.view), self.size,
+            self._plan = plan_frame(self.passes, traits, settings, pipeline.view_output(settings.render.view, settings), self.size,
                                     pipeline.descriptors(settings))
             self._plan_key = key
         return self._plan
@@ -74,24 +76,32 @@ class Renderer:
 
     # ---- rendering --------------------------------------------------------------------
     def render(self, scene: Scene, camera: Camera | None = None, settings: Settings | None = None, time: float = 0.0,
-               inputs: dict | None = None) -> "Frame":
-        """`inputs` hands arrays the renderer cannot make itself, e.g. {"ao_reference": (H, W)}."""
+               inputs: dict | None = None, shutter: float | None = None, previous_camera: Camera | None = None,
+               aspect: float | None = None) -> "Frame":
+        """`inputs` hands arrays the renderer cannot make itself, e.g. {"ao_reference": (H, W)}.
+
+        Motion (the velocity target, motion blur) is measured against the previous frame this
+        renderer drew of the same scene, or, with `shutter` S, against the scene at time - S
+        seen by `previous_camera` (default: the same camera): the frame at T with motion since
+        T - S. `aspect` overrides the projection's width / height (non-square pixels)."""
         settings = settings or Settings()
         inputs = inputs or {}
         w, h = self.size
         camera = camera or scene.default_camera(w / h)
         gpu = self._upload(scene)
-        plan = self.plan(scene, settings, tuple(inputs))
+        fcam = FrameCamera.build(camera, self.size, aspect)
+        matrices = scene.instance_matrices(time)
+        motion = self._motion(scene, fcam, matrices, time, shutter, previous_camera, aspect)
+        plan = self.plan(scene, settings, tuple(inputs), motion.camera_moved)
         self.pool.realize(plan.targets)
-        fcam = FrameCamera.build(camera, self.size)
         t0 = perf_counter()
         # The light path, all vectorised: animate, pack, frustum-cull. Its Python cost is reported.
         all_records = self.packer.records(scene.punctual_parts(time), fcam.position, settings.lighting.intensity_scale)
         records = all_records[visible(all_records, fcam.view_proj_rel)]
         light_ms = (perf_counter() - t0) * 1e3
-        frame = FrameContext(self.ctx, self.shaders, self.pool, gpu, fcam, settings, records,
-                             scene.instance_matrices(time), float(time), self.size, self.helpers, inputs,
-                             directional=scene.directional_at(time))
+        frame = FrameContext(self.ctx, self.shaders, self.pool, gpu, fcam, settings, records, matrices, float(time),
+                             self.size, self.helpers, inputs, directional=scene.directional_at(time), motion=motion,
+                             live=plan.live)
         frame.stats["light_cpu_ms"] = light_ms
         self.timer.begin_frame()
         self.ctx.viewport = (0, 0, w, h)
@@ -100,10 +110,23 @@ class Renderer:
             with self.timer.measure(step.name):
                 p.execute(frame)
         self.frame_index += 1
+        self._previous = (id(scene), self.size, fcam, matrices)
         frame.stats["lights_visible"] = len(records)
         frame.stats["lights_total"] = len(all_records)
         frame.stats["light_cpu_ms"] += frame.stats.pop("light_upload_ms", 0.0)
         return Frame(self, plan, fcam, settings, dict(self.timer.ms), frame.stats, self.frame_index)
+
+    def _motion(self, scene, fcam: FrameCamera, matrices, time, shutter, previous_camera, aspect) -> MotionState:
+        if shutter is not None:
+            prev_cam = FrameCamera.build(previous_camera or fcam.camera, self.size, aspect)
+            prev_matrices = scene.instance_matrices(time - shutter)
+        elif self._previous is not None and self._previous[:2] == (id(scene), self.size):
+            prev_cam, prev_matrices = self._previous[2], self._previous[3]
+        else:
+            prev_cam, prev_matrices = fcam, matrices
+        prev_vp = prev_cam.projection @ prev_cam.view @ transforms.translation(fcam.position)
+        moved = not np.array_equal(prev_vp, fcam.view_proj_rel)
+        return MotionState(prev_vp, prev_matrices, moved)
 
     def _upload(self, scene: Scene) -> GpuScene:
         if self._gpu is None or self._gpu.scene is not scene:
@@ -113,8 +136,8 @@ class Renderer:
             self._plan_key = None
         return self._gpu
 
-    def gbuffer_bytes(self, settings: Settings) -> int:
-        return sum(r["bytes"] for r in gbuffer.layout_table(settings, self.size))
+    def gbuffer_bytes(self, settings: Settings, live=frozenset()) -> int:
+        return sum(r["bytes"] for r in gbuffer.layout_table(settings, self.size, live))
 
     def release(self) -> None:
         for p in self.passes:

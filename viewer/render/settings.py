@@ -40,6 +40,9 @@ VIEWS = (
     "ao_blurred",
     "ao_reference",
     "ao_error",
+    "bloom",
+    "aa_mask",
+    "velocity",
     "gbuffer",
 )
 
@@ -87,6 +90,30 @@ class SSAOSettings:
 
 
 @dataclass
+class BloomSettings:
+    enabled: bool = _opt(True, "glow: bright light and emission bleed into their surroundings")
+    threshold: float = _opt(1.0, "HDR brightness (after exposure) where the bright pass starts", lo=0.0, hi=1e4)
+    knee: float = _opt(0.2, "soft knee: the threshold blends in over this range", lo=0.0, hi=1e4)
+    intensity: float = _opt(0.06, "how much of the blurred bright pass is added", lo=0.0, hi=10.0)
+    levels: int = _opt(6, "downsample levels: the glow's radius doubles with each", lo=1, hi=10)
+
+
+@dataclass
+class AASettings:
+    mode: str = _opt("mask", "fxaa: luma-edge AA everywhere (FXAA 3.11); mask: only on geometric edges found in "
+                     "the G-buffer, so textures stay sharp", choices=("none", "fxaa", "mask"))
+    depth_edge: float = _opt(0.05, "mask: relative depth step that counts as an edge", lo=1e-4, hi=1.0)
+    normal_edge: float = _opt(0.5, "mask: normals that differ more (cosine below this) make an edge", lo=-1.0, hi=1.0)
+
+
+@dataclass
+class MotionBlurSettings:
+    enabled: bool = _opt(True, "blur moving things along their screen velocity (McGuire et al. 2012)")
+    samples: int = _opt(8, "samples along the velocity", lo=1, hi=64)
+    max_length: float = _opt(32.0, "longest blur in pixels", lo=1.0, hi=256.0)
+
+
+@dataclass
 class AnimationSettings:
     speed: float = _opt(1.0, "animation time per second of wall time (Space pauses)", lo=0.0, hi=10.0)
 
@@ -118,6 +145,9 @@ class Settings:
     lighting: LightingSettings = field(default_factory=LightingSettings)
     animation: AnimationSettings = field(default_factory=AnimationSettings)
     ssao: SSAOSettings = field(default_factory=SSAOSettings)
+    bloom: BloomSettings = field(default_factory=BloomSettings)
+    aa: AASettings = field(default_factory=AASettings)
+    motion_blur: MotionBlurSettings = field(default_factory=MotionBlurSettings)
     materials: MaterialSettings = field(default_factory=MaterialSettings)
     gbuffer: GBufferSettings = field(default_factory=GBufferSettings)
     debug: DebugSettings = field(default_factory=DebugSettings)

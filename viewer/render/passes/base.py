@@ -32,11 +32,23 @@ class FrameContext:
     helpers: "PassHelpers"
     inputs: dict = field(default_factory=dict)
     directional: list = field(default_factory=list)  # directional lights at this time
+    motion: "MotionState | None" = None
+    live: set = field(default_factory=set)  # the targets this frame's plan keeps alive
     stats: dict = field(default_factory=dict)
 
     @property
     def scene(self):
         return self.gpu.scene
+
+
+@dataclass
+class MotionState:
+    """The previous frame, as the velocity target needs it: the previous camera's clip matrix
+    relative to the current camera position, and each instance's previous world matrix."""
+
+    previous_view_proj_rel: np.ndarray
+    previous_matrices: list
+    camera_moved: bool
 
 
 class PassHelpers:

@@ -24,6 +24,9 @@ DEBUG_VIEWS = {
     "ao_blurred": ("MODE_AO_BLURRED", ("ao_blurred", "vdepth")),
     "ao_reference": ("MODE_AO_REFERENCE", ("ao_reference", "vdepth")),
     "ao_error": ("MODE_AO_ERROR", ("ao_reference", "vdepth")),  # + the AO lighting uses, see io()
+    "bloom": ("MODE_BLOOM", ("bloom_0", "vdepth")),
+    "aa_mask": ("MODE_AA_MASK", ("aa_edges", "vdepth")),
+    "velocity": ("MODE_VELOCITY", ("velocity", "vdepth")),
 }
 MODES = ["MODE_FINAL"] + [m for m, _ in DEBUG_VIEWS.values()]
 MODE_DEFINES = {m: i for i, m in enumerate(MODES)}
@@ -45,9 +48,15 @@ def _prepare(frame: FrameContext, fbo) -> moderngl.Program:
     bind_gbuffer(frame, program)
     from viewer.render.passes.ssao import ao_output
 
-    target_or(frame, "ldr").use(0)
+    from viewer.render.passes.antialias import aa_output, edge_uniforms
+
+    target_or(frame, aa_output(frame.settings) if frame.pool.has(aa_output(frame.settings)) else "ldr").use(0)
     target_or(frame, "light_count").use(1)
     target_or(frame, "tile_count").use(6)
+    bloom = target_or(frame, "bloom_0")
+    bloom.filter = (moderngl.LINEAR, moderngl.LINEAR)
+    bloom.use(7)
+    target_or(frame, "aa_edges").use(16)  # 8..14 hold the G-buffer
     for unit, name in ((2, "ao"), (3, "ao_blurred"), (4, "ao_reference"), (5, ao_output(frame.settings))):
         tex = target_or(frame, name, "white")
         tex.filter = (moderngl.LINEAR, moderngl.LINEAR)
@@ -56,7 +65,8 @@ def _prepare(frame: FrameContext, fbo) -> moderngl.Program:
     size = np.maximum(hi - lo, 1e-30)
     r = frame.settings.render
     apply(program, frame.camera.uniforms(), {
-        "u_final": 0, "u_count": 1, "u_tiles": 6, "u_ao_raw": 2, "u_ao_blurred": 3, "u_ao_reference": 4, "u_ao_used": 5,
+        "u_final": 0, "u_count": 1, "u_tiles": 6, "u_bloom": 7, "u_edges": 16,
+        "u_max_length": float(frame.settings.motion_blur.max_length), **edge_uniforms(frame.settings), "u_ao_raw": 2, "u_ao_blurred": 3, "u_ao_reference": 4, "u_ao_used": 5,
         "u_error_range": float(frame.settings.debug.error_range), "u_src_size": frame.size,
         "u_bounds_min": tuple(lo - frame.camera.position), "u_bounds_size": tuple(size),
         "u_exposure": float(r.exposure), "u_tonemap": TONEMAPS[r.tonemap], "u_heat_max": float(frame.settings.debug.heat_max),
@@ -91,7 +101,9 @@ class GBufferOverlayPass(Pass):
     def io(self, settings):
         if settings.render.view != "gbuffer":
             return (), ()
-        reads = {"ldr"} | {t for v in OVERLAY_TILES[1:] for t in DEBUG_VIEWS[v][1]}
+        from viewer.render.passes.antialias import aa_output
+
+        reads = {aa_output(settings)} | {t for v in OVERLAY_TILES[1:] for t in DEBUG_VIEWS[v][1]}
         return tuple(sorted(reads)), ("overlay",)
 
     def execute(self, frame: FrameContext) -> None:

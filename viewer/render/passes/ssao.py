@@ -168,8 +168,11 @@ class ReferenceAOPass(Pass):
         return None if "ao_reference" in traits.inputs else "no reference AO was given (viewer render computes it for this view)"
 
     def execute(self, frame: FrameContext) -> None:
-        ref = np.asarray(frame.inputs["ao_reference"], dtype=np.float32)
         tex = frame.pool.texture("ao_reference")
+        if "ao_reference" not in frame.inputs:  # forced on (plan.prune = false) with nothing to show
+            tex.write(np.ones(tex.size[::-1], np.float32).tobytes())
+            return
+        ref = np.asarray(frame.inputs["ao_reference"], dtype=np.float32)
         if ref.shape != (tex.size[1], tex.size[0]):
             raise ValueError(f"ao_reference is {ref.shape}, the frame is {tex.size[1]}x{tex.size[0]}")
         # NaN (no geometry) is stored as 1: the views mask the background themselves.

@@ -1,0 +1,273 @@
+"""Filters on the finished image: bloom, antialiasing and motion blur, each against a reference
+or a property it must have, and all of them finite at degenerate sizes."""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+import pytest
+
+from conftest import scene
+from viewer.bench.filters import edge_mask, errors, isolated
+from viewer.bench.references import plain, supersampled
+from viewer.reference.bloom import bloom_reference
+from viewer.reference.tonemap import display
+from viewer.render.settings import Settings
+from viewer.scene import shapes, transforms
+from viewer.scene.animation import Channel, NodeGraph, Sampler
+from viewer.scene.geometry import build_mesh, merge
+from viewer.scene.model import Camera, Instance, Light, Material, Scene, Texture
+
+
+def lit(parts_and_materials, lights=None, ambient=0.3) -> Scene:
+    meshes, mats, insts = [], [], []
+    for i, (part, mat) in enumerate(parts_and_materials):
+        p, n, uv, f = part
+        meshes.append(build_mesh(f"m{i}", p, f, n, uv, material=i))
+        mats.append(mat)
+        insts.append(Instance(i, np.eye(4)))
+    default = [Light("directional", direction=(-0.3, -0.5, -1.0), intensity=2.0)]
+    sc = Scene("test", meshes, mats, insts, lights=default if lights is None else lights)
+    sc.ambient_intensity = ambient
+    return sc
+
+
+def tilted_box(deg: float) -> Scene:
+    m = transforms.rotation_axis_angle((0, 0, 1), np.radians(deg)) @ transforms.rotation_axis_angle((0, 1, 0), np.radians(30))
+    return lit([(shapes.place(shapes.box((1, 1, 1)), m), Material(base_color=(1, 1, 1, 1), roughness=0.6))], ambient=0.2)
+
+
+BOX_CAMERA = Camera((0, 0, 3.2), (0, 0, 0), fov_y=35, near=0.1, far=10)
+
+
+def dark(s):
+    s.render.background = (0.0, 0.0, 0.0)
+    return s
+
+
+# ---- bloom ----------------------------------------------------------------------------------
+
+
+def bloom_frames(make_renderer, sc, cam, size=(96, 64), **bloom):
+    r = make_renderer(size)
+    on = isolated(mode="none")
+    on.bloom.enabled = True
+    for k, v in bloom.items():
+        setattr(on.bloom, k, v)
+    off = on.copy()
+    off.bloom.enabled = False
+    base = r.render(sc, cam, off)
+    hdr0 = base.target("hdr")[..., :3].astype(np.float64)
+    emissive = base.target("emissive")[..., :3].astype(np.float64)
+    hdr1 = r.render(sc, cam, on).target("hdr")[..., :3].astype(np.float64)
+    return hdr0, hdr1, emissive, on
+
+
+def test_bloom_of_a_black_frame_is_black(make_renderer):
+    sc = lit([(shapes.quad((-5, -5, 0), (10, 0, 0), (0, 10, 0)), Material(base_color=(0, 0, 0, 1)))], lights=[], ambient=0.0)
+    r = make_renderer((96, 64))
+    s = dark(isolated(mode="none"))
+    s.bloom.enabled = True
+    f = r.render(sc, Camera((0, 0, 3), (0, 0, 0), near=0.1, far=10), s)
+    assert f.plan.step("bloom").runs
+    assert f.target("hdr")[..., :3].astype(np.float32).max() == 0.0
+    assert f.target("bloom_0")[..., :3].astype(np.float32).max() == 0.0
+
+
+def test_bloom_adds_a_bounded_share_of_energy(make_renderer):
+    """Total added <= intensity x bright-pass energy, and it matches a float64 CPU run."""
+    glow = Material(base_color=(0.1, 0.1, 0.1, 1), emissive=(1.0, 0.8, 0.5), emissive_strength=20.0)
+    sc = lit([(shapes.box((0.3, 0.3, 0.3)), glow), (shapes.quad((-3, -3, -1), (6, 0, 0), (0, 6, 0)), Material())])
+    cam = Camera((0, 0, 3), (0, 0, 0), near=0.1, far=10)
+    hdr0, hdr1, emissive, s = bloom_frames(make_renderer, sc, cam)
+    added = hdr1 - hdr0
+    ref = bloom_reference(hdr0, emissive, s.bloom, s.render.exposure)
+    # The bright pass's energy: what the soft-knee threshold keeps, plus all emission.
+    e = emissive
+    c = np.maximum(hdr0 - e, 0)
+    b = c.max(axis=-1)
+    k, t = s.bloom.knee, s.bloom.threshold
+    soft = np.clip(b - t + k, 0, 2 * k) ** 2 / (4 * k + 1e-5)
+    bright = c * (np.maximum(soft, b - t) / np.maximum(b, 1e-5))[..., None] + e
+    assert added.min() >= -1e-3
+    assert added.sum() <= s.bloom.intensity * bright.sum() * 1.001
+    assert added.sum() > 0.3 * s.bloom.intensity * bright.sum()  # and it is not nothing
+    # Against the CPU chain, within the fp16 storage of the HDR target (2^-11 relative).
+    assert (np.abs(hdr1 - (hdr0 + ref)) <= 1e-3 * np.abs(hdr1) + 2e-3 * ref.max()).all()
+
+
+@pytest.mark.parametrize("what", ["emissive", "light"])
+def test_bloom_of_extreme_hdr_is_finite(make_renderer, what):
+    if what == "emissive":
+        mat = Material(emissive=(1.0, 1.0, 1.0), emissive_strength=1e6)
+        sc = lit([(shapes.sphere(0.3), mat), (shapes.quad((-3, -3, -1), (6, 0, 0), (0, 6, 0)), Material())])
+    else:
+        sc = lit([(shapes.quad((-3, -3, -1), (6, 0, 0), (0, 6, 0)), Material())],
+                 lights=[Light("point", (1, 1, 1), 1e6, (0, 0, -0.5), range=3.0)])
+    r = make_renderer((96, 64))
+    s = Settings()
+    s.render.view = "bloom"
+    f = r.render(sc, Camera((0, 0, 3), (0, 0, 0), near=0.1, far=10), s)
+    for name in ("hdr", "bloom_0", "bloom_3"):
+        a = f.target(name).astype(np.float32)
+        assert np.isfinite(a).all() and a.max() <= 65504, name
+
+
+# ---- antialiasing ---------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("mode", ["fxaa", "mask"])
+def test_aa_leaves_flat_colour_and_gradients(make_renderer, mode):
+    ramp = np.zeros((4, 256, 4), np.uint8)
+    ramp[..., :3] = np.arange(256, dtype=np.uint8)[None, :, None]
+    ramp[..., 3] = 255
+    flat = Material(base_color=(0.5, 0.4, 0.3, 1))
+    grad = Material(base_color_texture=Texture("ramp", ramp))
+    cam = Camera((0, 0, 2.0), (0, 0, 0), fov_y=50, near=0.1, far=10)
+    for mat in (flat, grad):
+        # The ramp spans the quad once (u from 0 to 1), and the quad fills the view.
+        sc = lit([(shapes.quad((-1.5, -1.5, 0), (3, 0, 0), (0, 3, 0), uv_scale=1 / 3), mat)], lights=[], ambient=1.0)
+        r = make_renderer((128, 96))
+        a = r.render(sc, cam, isolated(mode="none")).image().astype(int)
+        b = r.render(sc, cam, isolated(mode=mode)).image().astype(int)
+        assert a.std() > (0 if mat is flat else 20)
+        assert np.abs(a - b).max() <= 1
+
+
+@pytest.mark.parametrize("deg", [7, 17])
+@pytest.mark.parametrize("mode", ["fxaa", "mask"])
+def test_aa_reduces_edge_error_against_supersampling(make_renderer, mode, deg):
+    """Edge error (RMS, the error PSNR measures) against the 4x-pixel reference falls >= 30 %."""
+    sc = tilted_box(deg)
+    size = (160, 120)
+    ref = supersampled(make_renderer, sc, BOX_CAMERA, dark(isolated()), size, 2, 2)
+    probe = plain(dark(isolated()))
+    probe.render.view = "albedo"
+    r = make_renderer(size)
+    edges = edge_mask(r.render(sc, BOX_CAMERA, probe))
+    rms = {}
+    for m in ("none", mode):
+        img = r.render(sc, BOX_CAMERA, dark(isolated(mode=m))).image() / 255.0
+        d = np.abs(img - ref).mean(axis=-1)[edges]
+        rms[m] = float(np.sqrt(np.mean(d * d)))
+    assert edges.sum() > 300
+    assert rms[mode] <= 0.7 * rms["none"], rms
+
+
+def test_mask_mode_keeps_textures_sharp_away_from_edges(make_renderer):
+    checker = (np.indices((64, 64)).sum(axis=0) % 2 * 255).astype(np.uint8)
+    tex = Texture("checker", np.dstack([checker] * 3 + [np.full_like(checker, 255)]))
+    sc = lit([(shapes.quad((-1, -1, 0), (2, 0, 0), (0, 2, 0)), Material(base_color_texture=tex))], lights=[], ambient=1.0)
+    cam = Camera((0, 0, 2.6), (0, 0, 0), fov_y=50, near=0.1, far=10)  # the quad's border is in view
+    r = make_renderer((160, 120))
+    none = r.render(sc, cam, isolated(mode="none")).image().astype(int)
+    fxaa = r.render(sc, cam, isolated(mode="fxaa")).image().astype(int)
+    s = isolated(mode="mask")
+    masked_frame = r.render(sc, cam, s)
+    masked = masked_frame.image().astype(int)
+    edges = masked_frame.target("aa_edges") > 127
+    from scipy import ndimage
+
+    away = ~ndimage.binary_dilation(edges, iterations=2)
+    assert edges.sum() > 50 and away.sum() > 5000
+    assert np.array_equal(masked[away], none[away])  # the texture is untouched
+    assert np.abs(fxaa - none)[away].max() > 50  # while plain FXAA smears it
+
+
+# ---- motion blur ----------------------------------------------------------------------------
+
+
+def moving_box_scene(speed: float) -> Scene:
+    """A box moving along +X at `speed` m/s in front of a wall, on an animated node."""
+    box = shapes.box((0.5, 0.5, 0.5))
+    wall = shapes.quad((-4, -3, -1), (8, 0, 0), (0, 6, 0))
+    sc = lit([(box, Material(base_color=(1, 0.9, 0.2, 1))), (wall, Material(base_color=(0.2, 0.3, 0.6, 1)))])
+    times = np.array([0.0, 10.0])
+    values = np.array([[0.0, 0, 0], [10.0 * speed, 0, 0]])
+    sc.node_graph = NodeGraph([-1], [(np.zeros(3), np.array([0, 0, 0, 1.0]), np.ones(3))],
+                              [Channel(0, "translation", Sampler(times, values, "LINEAR"))])
+    sc.instances[0].gltf_node = 0
+    sc.instances[0].offset = np.eye(4)
+    return sc
+
+
+def test_static_scene_is_bit_identical(make_renderer):
+    sc = scene("demo:cornell")
+    r = make_renderer((128, 96))
+    s = Settings()
+    s.motion_blur.samples = 16
+    a = r.render(sc, None, s, time=1.0).image().copy()
+    b = r.render(sc, None, s, time=1.0, shutter=0.5).image().copy()
+    plan = r.plan(sc, s)
+    assert np.array_equal(a, b)
+    assert plan.step("motion_blur").reason == "not needed"
+    s.plan.prune = False  # forced on: the filter runs and still changes nothing
+    c = r.render(sc, None, s, time=1.0, shutter=0.5)
+    assert c.plan.step("motion_blur").runs
+    assert np.array_equal(a, c.image())
+
+
+def test_object_moving_right_smears_horizontally(make_renderer):
+    sc = moving_box_scene(speed=2.0)
+    cam = Camera((0, 0, 4), (0, 0, 0), fov_y=40, near=0.1, far=20)
+    r = make_renderer((192, 128))
+    s = isolated(mode="none")
+    s.motion_blur.enabled = True
+    s.motion_blur.samples = 16
+    s.motion_blur.max_length = 64
+    sharp = r.render(sc, cam, isolated(mode="none"), time=1.0).image().astype(int)
+    frame = r.render(sc, cam, s, time=1.0, shutter=0.1)
+    blurred = frame.image().astype(int)
+    v = frame.target("velocity").astype(np.float32)
+    box = frame.target("vdepth") < 3.9  # the box is nearer than the wall
+    speed = float(np.median(v[box][:, 0]))
+    assert speed > 5 and np.abs(np.median(v[box][:, 1])) < 0.2, "moves right on screen"
+    changed = np.abs(blurred - sharp).max(axis=-1) > 8
+    rows = np.nonzero(box.any(axis=1))[0]
+    cols = np.nonzero(box.any(axis=0))[0]
+    ys, xs = np.nonzero(changed)
+    # Only rows the box covers change (no vertical smear), ...
+    assert ys.min() >= rows.min() - 1 and ys.max() <= rows.max() + 1
+    # ... and the smear trails the box to the left by about its screen velocity.
+    assert xs.min() < cols.min() - 0.6 * speed and xs.min() > cols.min() - 1.4 * speed - 2
+    assert xs.max() <= cols.max() + 2
+
+
+def test_motion_blur_approaches_the_shutter_average(make_renderer):
+    from viewer.bench.references import shutter_average
+
+    sc = moving_box_scene(speed=2.0)
+    cam = Camera((0, 0, 4), (0, 0, 0), fov_y=40, near=0.1, far=20)
+    r = make_renderer((128, 96))
+    ref = shutter_average(r, sc, cam, isolated(), 1.0, 0.1, None, 32)
+    edges = np.ones(ref.shape[:2], bool)
+    maes = []
+    for n in (0, 4, 16):
+        s = isolated(mode="none")
+        s.motion_blur.enabled = n > 0
+        s.motion_blur.samples = max(n, 1)
+        f = r.render(sc, cam, s, time=1.0, shutter=0.1)
+        img = display(f.target("hdr")[..., :3].astype(np.float64), s.render.exposure, s.render.tonemap)
+        maes.append(errors(img, ref, edges)["mae_all"])
+    assert maes[0] > maes[1] > maes[2] and maes[2] < 0.5 * maes[0], maes
+
+
+# ---- degenerate sizes -----------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("size", [(1, 1), (1, 4096), (4096, 1), (3, 5)])
+def test_every_target_finite_at_degenerate_sizes(make_renderer, size):
+    sc = scene("demo:atrium?lights=16")
+    r = make_renderer(size)
+    s = Settings()
+    cam = sc.default_camera(16 / 9)
+    prev = copy.copy(cam)
+    prev.position = tuple(np.add(cam.position, (0.1, 0.0, 0.0)))
+    f = r.render(sc, cam, s, time=0.5, shutter=0.05, previous_camera=prev)
+    assert f.plan.step("motion_blur").runs and f.plan.step("bloom").runs
+    for name in f.plan.targets:
+        if name in ("depth",):
+            continue
+        a = f.target(name)
+        assert np.isfinite(a.astype(np.float32)).all(), (size, name)

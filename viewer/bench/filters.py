@@ -1,0 +1,243 @@
+"""`viewer bench filters`: what each filter on the finished image costs and how close it gets.
+
+- AA (none, fxaa, mask, SSAA 2x = two samples per pixel on a 2 x 1 grid) against the image
+  rendered at 4x the pixel count (2 x 2) and box-filtered in linear light.
+- Motion blur at several sample counts against 32 sub-frames averaged over the shutter (the
+  camera slides sideways while the shutter is open), in linear HDR, shown through the same
+  display transform.
+- Bloom against a float64 CPU run of the same chain (viewer/reference/bloom.py).
+Errors are on display values in [0, 1]: MAE and PSNR on all covered pixels and on edge pixels
+(depth or normal discontinuities of the G-buffer, grown by one pixel).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import ndimage
+
+from viewer.bench.common import markdown_table, median_ms, renderer_session, write_json
+from viewer.bench.references import interpolate_camera, plain, shutter_average, supersampled
+from viewer.reference.tonemap import display
+
+COLUMNS = [("filter", "filter", ""), ("mode", "mode", ""), ("ms", "ms", ".2f"), ("frame_ms", "frame ms", ".1f"),
+           ("mae_all", "MAE all", ".5f"), ("mae_edges", "MAE edges", ".5f"), ("psnr_all", "PSNR all", ".2f"),
+           ("psnr_edges", "PSNR edges", ".2f"), ("note", "note", "")]
+MB_SAMPLES = (2, 4, 8, 16, 32)
+SHUTTER_SPEED = 0.015  # the camera slides so that the scene moves this fraction of the width over the shutter
+
+
+def edge_mask(frame) -> np.ndarray:
+    """Geometric edges of a frame, from its G-buffer (CPU, independent of the shader's mask)."""
+    from viewer.render.export import gbuffer_arrays
+
+    g = gbuffer_arrays(frame)
+    d = g["depth"]
+    inv = np.where(np.isfinite(d), 1.0 / np.maximum(d, 1e-30), 0.0)
+    covered = inv > 0
+    n = np.nan_to_num(g["normal"])
+    edge = np.zeros(d.shape, bool)
+    for axis in (0, 1):
+        lap = np.abs(np.roll(inv, 1, axis) + np.roll(inv, -1, axis) - 2 * inv)
+        edge |= covered & (lap > 0.05 * inv)
+        edge |= np.roll(covered, 1, axis) != covered
+        both = covered & np.roll(covered, 1, axis)
+        edge |= both & (np.sum(n * np.roll(n, 1, axis), axis=-1) < 0.5)
+    edge[0], edge[-1], edge[:, 0], edge[:, -1] = False, False, False, False
+    return ndimage.binary_dilation(edge, iterations=1)
+
+
+def errors(image: np.ndarray, ref: np.ndarray, edges: np.ndarray) -> dict:
+    d = np.abs(image.astype(np.float64) - ref).mean(axis=-1)
+
+    def psnr(x):
+        mse = float(np.mean(x * x))
+        return float("inf") if mse == 0 else float(10 * np.log10(1.0 / mse))
+
+    return {"mae_all": float(d.mean()), "mae_edges": float(d[edges].mean()) if edges.any() else 0.0,
+            "psnr_all": psnr(d), "psnr_edges": psnr(d[edges]) if edges.any() else float("inf"), "edge_pixels": int(edges.sum())}
+
+
+def _maker(renderers):
+    def make(size):
+        from viewer.render.renderer import Renderer
+
+        if size not in renderers:
+            renderers[size] = Renderer(renderers["ctx"], size, timing="fence")
+        return renderers[size]
+
+    return make
+
+
+def isolated(**changes):
+    """Settings with AO and glow off: both change with resolution, which would blur the
+    comparison of AA against a supersampled reference."""
+    from viewer.render.settings import Settings
+
+    s = Settings()
+    s.ssao.enabled = False
+    s.bloom.enabled = False
+    s.motion_blur.enabled = False
+    for key, value in changes.items():
+        setattr(s.aa, key, value)
+    return s
+
+
+def aa_rows(ctx_renderers, scene, camera, size, frames) -> list[dict]:
+    make = _maker(ctx_renderers)
+    base = isolated()
+    ref = supersampled(make, scene, camera, base, size, 2, 2)
+    probe = plain(base)
+    probe.render.view = "albedo"
+    edges = edge_mask(make(size).render(scene, camera, probe))
+    rows = []
+    none_ms = None
+    for mode in ("none", "fxaa", "mask"):
+        s = isolated(mode=mode)
+        frame_ms, frame = median_ms(make(size), scene, camera, s, None, frames)
+        aa_ms = frame.timings.get("antialias", 0.0)
+        none_ms = frame_ms if mode == "none" else none_ms
+        rows.append({"filter": "aa", "mode": mode, "ms": aa_ms, "frame_ms": frame_ms,
+                     **errors(frame.image() / 255.0, ref, edges), "note": ""})
+    # SSAA 2x: two samples per pixel, side by side (the projection keeps the image's aspect).
+    s = plain(isolated())
+    aspect = size[0] / size[1]
+    big_ms, _ = median_ms(make((size[0] * 2, size[1])), scene, camera, s, None, frames, aspect=aspect)
+    from viewer.bench.references import box_downsample
+
+    img = box_downsample(make((size[0] * 2, size[1])).render(scene, camera, s, aspect=aspect).image(), 2, 1)
+    rows.append({"filter": "aa", "mode": "ssaa 2x", "ms": big_ms - none_ms, "frame_ms": big_ms,
+                 **errors(img, ref, edges), "note": "2 x 1 samples; ms is the frame's extra cost"})
+    rows.append({"filter": "aa", "mode": "reference", "ms": float("nan"), "frame_ms": float("nan"), "mae_all": 0.0,
+                 "mae_edges": 0.0, "psnr_all": float("inf"), "psnr_edges": float("inf"), "edge_pixels": int(edges.sum()),
+                 "note": "4x pixels (2 x 2), box filter in linear light"})
+    return rows
+
+
+def motion_rows(ctx_renderers, scene, camera, size, frames, subframes: int = 32) -> list[dict]:
+    from viewer.render.settings import Settings
+
+    make = _maker(ctx_renderers)
+    r = make(size)
+    view = np.asarray(camera.target, float) - np.asarray(camera.position, float)
+    distance = float(np.linalg.norm(view))
+    right = np.cross(view / distance, [0.0, 1.0, 0.0])
+    right /= np.linalg.norm(right)
+    focal_px = 0.5 * size[1] / np.tan(np.radians(camera.fov_y) / 2)
+    step = right * (SHUTTER_SPEED * size[0]) * distance / focal_px  # pixels at the target's depth
+    prev = interpolate_camera(camera, camera, 0.0)
+    prev.position = tuple(np.asarray(camera.position) - step)
+    prev.target = tuple(np.asarray(camera.target) - step)
+    shutter = 1.0 / 30.0
+    ref = shutter_average(r, scene, camera, isolated(), 0.0, shutter, prev, subframes)
+    probe = plain(Settings())
+    probe.render.view = "albedo"
+    edges = edge_mask(r.render(scene, camera, probe))
+    rows = []
+    for n in (0,) + MB_SAMPLES:
+        s = isolated(mode="none")
+        s.motion_blur.enabled = n > 0
+        s.motion_blur.samples = max(n, 1)
+        times, frame = [], None
+        for _ in range(frames + 1):
+            frame = r.render(scene, camera, s, shutter=shutter, previous_camera=prev)
+            times.append((frame.timings.get("motion_blur", 0.0), frame.total_ms))
+        ms = float(np.median([t[0] for t in times[1:]]))
+        frame_ms = float(np.median([t[1] for t in times[1:]]))
+        img = display(frame.target("hdr")[..., :3].astype(np.float64), s.render.exposure, s.render.tonemap)
+        vel = np.linalg.norm(frame.target("velocity").astype(np.float32), axis=-1) if n else None
+        rows.append({"filter": "motion_blur", "mode": f"{n} samples" if n else "off", "ms": ms, "frame_ms": frame_ms,
+                     **errors(img, ref, edges),
+                     "note": f"reference: {subframes} sub-frames" + (f"; median speed {np.median(vel):.1f} px" if n else "")})
+    return rows
+
+
+def bloom_rows(ctx_renderers, scene, camera, size, frames) -> list[dict]:
+    from viewer.reference.bloom import bloom_reference
+    from viewer.render.settings import Settings
+
+    make = _maker(ctx_renderers)
+    r = make(size)
+    rows = []
+    for levels in (4, 6, 8):
+        s = Settings()
+        s.aa.mode = "none"
+        s.motion_blur.enabled = False
+        s.bloom.levels = levels
+        off = s.copy()
+        off.bloom.enabled = False
+        base = r.render(scene, camera, off)
+        hdr = base.target("hdr")[..., :3].astype(np.float64)
+        emissive = base.target("emissive")[..., :3].astype(np.float64)
+        ms, frame = median_ms(r, scene, camera, s, ("bloom",), frames)
+        ref = display(hdr + bloom_reference(hdr, emissive, s.bloom, s.render.exposure), s.render.exposure, s.render.tonemap)
+        img = display(frame.target("hdr")[..., :3].astype(np.float64), s.render.exposure, s.render.tonemap)
+        rows.append({"filter": "bloom", "mode": f"{levels} levels", "ms": ms, "frame_ms": frame.total_ms,
+                     **errors(img, ref, np.zeros(img.shape[:2], bool)), "note": "reference: the same chain in float64 on the CPU"})
+    return rows
+
+
+def run(spec="demo:atrium", size=(1280, 720), frames=5, log=print) -> list[dict]:
+    from viewer.scene import load_scene
+
+    scene = load_scene(spec)
+    with renderer_session(size) as first:
+        renderers = {"ctx": first.ctx, size: first}
+        camera = scene.default_camera(size[0] / size[1])
+        try:
+            rows = aa_rows(renderers, scene, camera, size, frames)
+            log("aa done")
+            rows += motion_rows(renderers, scene, camera, size, frames)
+            log("motion blur done")
+            rows += bloom_rows(renderers, scene, camera, size, frames)
+        finally:
+            for key, r in renderers.items():
+                if key not in ("ctx", size):
+                    r.release()
+    for row in rows:
+        row["scene"] = spec
+        row["size"] = f"{size[0]}x{size[1]}"
+    return rows
+
+
+def table(rows) -> str:
+    return markdown_table(rows, COLUMNS)
+
+
+def plot(rows, path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+    for ax, (kind, title) in zip(axes, (("aa", "antialiasing, error on edge pixels"), ("motion_blur", "motion blur, error on all pixels"))):
+        rs = [r for r in rows if r["filter"] == kind and np.isfinite(r["ms"])]
+        key = "mae_edges" if kind == "aa" else "mae_all"
+        for r in rs:
+            ax.scatter(max(r["ms"], 1e-2), r[key], s=40)
+            ax.annotate(r["mode"], (max(r["ms"], 1e-2), r[key]), textcoords="offset points", xytext=(4, 4), fontsize=8)
+        if kind == "motion_blur":
+            pts = sorted((max(r["ms"], 1e-2), r[key]) for r in rs if r["mode"] != "off")
+            ax.plot(*zip(*pts), linestyle=":", alpha=0.5)
+        ax.set_xscale("log")
+        ax.set_xlabel("filter ms (median, fenced; SSAA: the frame's extra ms)")
+        ax.set_ylabel("MAE against the reference")
+        ax.set_title(f"{title} ({rs[0]['size'] if rs else ''})")
+        ax.grid(True, which="both", alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def main(args) -> int:
+    from viewer.cli import parse_size
+
+    rows = run(args.scene, parse_size(args.size), args.frames)
+    print(table(rows))
+    if args.json:
+        write_json(args.json, rows)
+        print(f"wrote {args.json}")
+    if args.plot:
+        plot(rows, args.plot)
+        print(f"wrote {args.plot}")
+    return 0

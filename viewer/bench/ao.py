@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from viewer.bench.common import markdown_table, median_ms, pareto, renderer_session, write_json
+from viewer.bench.common import markdown_table, median_ms, pareto, renderer_session, report
 from viewer.bench.views import ao_camera
 
 METHODS = ("hemisphere", "gtao")
@@ -130,11 +130,4 @@ def main(args) -> int:
     samples = tuple(int(v) for v in args.samples.split(",")) if args.samples else SAMPLES
     rows = run(args.scenes or ["demo:atrium", "demo:cornell"], size, samples=samples, frames=args.frames,
                ref_samples=args.ref_samples, resolutions=tuple(args.resolutions.split(",")))
-    print(table(rows))
-    if args.json:
-        write_json(args.json, rows)
-        print(f"wrote {args.json}")
-    if args.plot:
-        plot(rows, args.plot)
-        print(f"wrote {args.plot}")
-    return 0
+    return report(rows, table(rows), plot, args)

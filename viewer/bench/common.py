@@ -70,3 +70,15 @@ def pareto(points: list[tuple[float, float]]) -> list[bool]:
         dominated = any((c2 <= c and e2 <= e) and (c2 < c or e2 < e) for j, (c2, e2) in enumerate(points) if j != i)
         flags.append(not dominated)
     return flags
+
+
+def report(rows: list[dict], table: str, plot, args) -> int:
+    """What every `viewer bench` command ends with: the table, and JSON and a plot if asked."""
+    print(table)
+    if getattr(args, "json", None):
+        write_json(args.json, rows)
+        print(f"wrote {args.json}")
+    if getattr(args, "plot", None):
+        plot(rows, args.plot)
+        print(f"wrote {args.plot}")
+    return 0

@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 from scipy import ndimage
 
-from viewer.bench.common import markdown_table, median_ms, renderer_session, write_json
+from viewer.bench.common import markdown_table, median_ms, renderer_session, report
 from viewer.bench.references import interpolate_camera, plain, shutter_average, supersampled
 from viewer.reference.tonemap import display
 
@@ -233,11 +233,4 @@ def main(args) -> int:
     from viewer.cli import parse_size
 
     rows = run(args.scene, parse_size(args.size), args.frames)
-    print(table(rows))
-    if args.json:
-        write_json(args.json, rows)
-        print(f"wrote {args.json}")
-    if args.plot:
-        plot(rows, args.plot)
-        print(f"wrote {args.plot}")
-    return 0
+    return report(rows, table(rows), plot, args)

@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
-from viewer.bench.common import markdown_table, renderer_session, write_json
+from viewer.bench.common import markdown_table, renderer_session, report
 from viewer.errors import ViewerError
 
 TECHNIQUES = ("volumes", "tiled", "forward")
@@ -140,11 +140,4 @@ def main(args) -> int:
     rows = run(args.scene, counts, parse_size(args.size), args.frames)
     for r in rows:
         r["scene"] = args.scene
-    print(table(rows))
-    if args.json:
-        write_json(args.json, rows)
-        print(f"wrote {args.json}")
-    if args.plot:
-        plot(rows, args.plot)
-        print(f"wrote {args.plot}")
-    return 0
+    return report(rows, table(rows), plot, args)

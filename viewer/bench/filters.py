@@ -20,7 +20,8 @@ from viewer.bench.references import interpolate_camera, plain, shutter_average, 
 from viewer.reference.tonemap import display
 
 COLUMNS = [("filter", "filter", ""), ("mode", "mode", ""), ("ms", "ms", ".2f"), ("frame_ms", "frame ms", ".1f"),
-           ("mae_all", "MAE all", ".5f"), ("mae_edges", "MAE edges", ".5f"), ("psnr_all", "PSNR all", ".2f"),
+           ("mae_all", "MAE all", ".5f"), ("mae_edges", "MAE edges", ".5f"), ("rmse_edges", "RMSE edges", ".5f"),
+           ("psnr_all", "PSNR all", ".2f"),
            ("psnr_edges", "PSNR edges", ".2f"), ("note", "note", "")]
 MB_SAMPLES = (2, 4, 8, 16, 32)
 SHUTTER_SPEED = 0.015  # the camera slides so that the scene moves this fraction of the width over the shutter
@@ -54,6 +55,7 @@ def errors(image: np.ndarray, ref: np.ndarray, edges: np.ndarray) -> dict:
         return float("inf") if mse == 0 else float(10 * np.log10(1.0 / mse))
 
     return {"mae_all": float(d.mean()), "mae_edges": float(d[edges].mean()) if edges.any() else 0.0,
+            "rmse_edges": float(np.sqrt(np.mean(d[edges] ** 2))) if edges.any() else 0.0,
             "psnr_all": psnr(d), "psnr_edges": psnr(d[edges]) if edges.any() else float("inf"), "edge_pixels": int(edges.sum())}
 
 
@@ -108,7 +110,7 @@ def aa_rows(ctx_renderers, scene, camera, size, frames) -> list[dict]:
     rows.append({"filter": "aa", "mode": "ssaa 2x", "ms": big_ms - none_ms, "frame_ms": big_ms,
                  **errors(img, ref, edges), "note": "2 x 1 samples; ms is the frame's extra cost"})
     rows.append({"filter": "aa", "mode": "reference", "ms": float("nan"), "frame_ms": float("nan"), "mae_all": 0.0,
-                 "mae_edges": 0.0, "psnr_all": float("inf"), "psnr_edges": float("inf"), "edge_pixels": int(edges.sum()),
+                 "mae_edges": 0.0, "rmse_edges": 0.0, "psnr_all": float("inf"), "psnr_edges": float("inf"), "edge_pixels": int(edges.sum()),
                  "note": "4x pixels (2 x 2), box filter in linear light"})
     return rows
 
@@ -210,9 +212,10 @@ def plot(rows, path) -> None:
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
-    for ax, (kind, title) in zip(axes, (("aa", "antialiasing, error on edge pixels"), ("motion_blur", "motion blur, error on all pixels"))):
+    panels = (("aa", "antialiasing: RMS error on edge pixels", "rmse_edges"),
+              ("motion_blur", "motion blur: MAE on all pixels", "mae_all"))
+    for ax, (kind, title, key) in zip(axes, panels):
         rs = [r for r in rows if r["filter"] == kind and np.isfinite(r["ms"])]
-        key = "mae_edges" if kind == "aa" else "mae_all"
         for r in rs:
             ax.scatter(max(r["ms"], 1e-2), r[key], s=40)
             ax.annotate(r["mode"], (max(r["ms"], 1e-2), r[key]), textcoords="offset points", xytext=(4, 4), fontsize=8)
@@ -221,7 +224,7 @@ def plot(rows, path) -> None:
             ax.plot(*zip(*pts), linestyle=":", alpha=0.5)
         ax.set_xscale("log")
         ax.set_xlabel("filter ms (median, fenced; SSAA: the frame's extra ms)")
-        ax.set_ylabel("MAE against the reference")
+        ax.set_ylabel(("RMS error" if key.startswith("rmse") else "MAE") + " against the reference")
         ax.set_title(f"{title} ({rs[0]['size'] if rs else ''})")
         ax.grid(True, which="both", alpha=0.3)
     fig.tight_layout()

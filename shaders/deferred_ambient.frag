@@ -1,7 +1,8 @@
 #version 430 core
 // The screen-filling lighting pass: ambient, directional lights and emission for every
 // covered pixel, the background colour elsewhere. Point and spot lights are added on top by
-// the light-volume pass.
+// the light-volume pass. The terms AMBIENT, DIRECTIONAL and EMISSION are compiled in only
+// where the frame plan keeps them (viewer/render/passes/screen_lighting.py).
 
 #include "common/color.glsl"
 #include "common/brdf.glsl"
@@ -11,8 +12,6 @@
 #include "common/gbuffer_read.glsl"
 
 uniform vec3 u_background;
-uniform bool u_use_ambient;
-uniform bool u_use_directional;
 uniform bool u_ao_direct;  // look-dev: AO scales direct light too
 
 out vec4 out_color;
@@ -29,8 +28,15 @@ void main() {
     vec3 V = normalize(-P);
     vec3 N = s.normal;
     float ao = ambient_occlusion(gl_FragCoord.xy, u_viewport);
-    vec3 color = s.emissive;
-    if (u_use_ambient) color += ambient_light(s, N, V, u_ambient, ao);
-    if (u_use_directional) color += shade_directional(s, N, V) * (u_ao_direct ? ao : 1.0);
+    vec3 color = vec3(0.0);
+#ifdef EMISSION
+    color += s.emissive;
+#endif
+#ifdef AMBIENT
+    color += ambient_light(s, N, V, u_ambient, ao);
+#endif
+#ifdef DIRECTIONAL
+    color += shade_directional(s, N, V) * (u_ao_direct ? ao : 1.0);
+#endif
     out_color = vec4(finite_clamp(color, u_hdr_clamp), 1.0);
 }

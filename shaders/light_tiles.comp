@@ -5,6 +5,11 @@
 // and tests every light's bounding sphere against it, for the near and the far half of the
 // tile's depth range separately. Hits are marked in bitmasks and written out in light order, so
 // that the shading sums lights in the same order every frame.
+//
+// OPAQUE_LISTS writes the near and far lists that tiled shading reads. TRANSPARENT_LIST writes a
+// third list, for the forward-shaded transparent surfaces: from the near plane to the tile's
+// farthest opaque depth (to infinity where the tile sees only sky), since a blended surface may
+// lie anywhere in front of the opaque ones. TILE_IMAGE writes the count the tiles view shows.
 
 #include "common/camera.glsl"
 #include "gbuffer_samplers"
@@ -18,9 +23,20 @@ const uint MAX_PER_TILE = TILE_CAPACITY;
 const uint MASK_WORDS = MAX_LIGHTS / 32;
 
 layout(std430, binding = 0) readonly buffer LightList { PunctualLight lights[]; };
+#ifdef OPAQUE_LISTS
 layout(std430, binding = 1) writeonly buffer TileLights { uint tile_lights[]; };
 layout(std430, binding = 2) writeonly buffer TileCounts { uint tile_counts[]; };
+#endif
+#ifdef TRANSPARENT_LIST
+layout(std430, binding = 3) writeonly buffer TransparentLights { uint transparent_lights[]; };
+layout(std430, binding = 4) writeonly buffer TransparentCounts { uint transparent_counts[]; };
+const uint MASKS = 3u;
+#else
+const uint MASKS = 2u;
+#endif
+#ifdef TILE_IMAGE
 layout(r32f, binding = 0) uniform writeonly image2D u_tile_image;  // lights per tile, for the tiles view
+#endif
 
 uniform int u_light_count;
 uniform int u_tiles_x;
@@ -29,7 +45,7 @@ shared uint s_zmin;
 shared uint s_zmax;
 shared uint s_near_max;
 shared uint s_far_min;
-shared uint s_mask[2 * MASK_WORDS];  // near half, then far half
+shared uint s_mask[MASKS * MASK_WORDS];  // near half, far half, then transparent
 
 bool sphere_in_range(vec3 c, float r, float z0, float z1) {
     return (-c.z + r >= z0) && (-c.z - r <= z1);
@@ -43,7 +59,7 @@ void main() {
         s_near_max = 0u;
         s_far_min = 0x7f7fffffu;
     }
-    for (uint w = local; w < 2u * MASK_WORDS; w += GROUP) s_mask[w] = 0u;
+    for (uint w = local; w < MASKS * MASK_WORDS; w += GROUP) s_mask[w] = 0u;
     barrier();
 
     ivec2 px0 = ivec2(gl_WorkGroupID.xy * 16u + gl_LocalInvocationID.xy * 2u);
@@ -64,17 +80,24 @@ void main() {
     barrier();
 
     uint tile = gl_WorkGroupID.y * uint(u_tiles_x) + gl_WorkGroupID.x;
-    if (s_zmax == 0u) {  // sky only: no lights
+    bool covered = s_zmax != 0u;  // the same for the whole group
+#ifndef TRANSPARENT_LIST
+    if (!covered) {  // sky only: no lights
         if (local == 0u) {
+#ifdef OPAQUE_LISTS
             tile_counts[3u * tile] = 0u;
             tile_counts[3u * tile + 1u] = 0u;
             tile_counts[3u * tile + 2u] = 0u;
+#endif
+#ifdef TILE_IMAGE
             imageStore(u_tile_image, ivec2(gl_WorkGroupID.xy), vec4(0.0));
+#endif
         }
         return;
     }
-    float zmin = uintBitsToFloat(s_zmin);
-    float zmax = uintBitsToFloat(s_zmax);
+#endif
+    float zmin = covered ? uintBitsToFloat(s_zmin) : 0.0;
+    float zmax = covered ? uintBitsToFloat(s_zmax) : 0.0;
     // Split the tile's depth range in two at its middle ("half-z"): a tile that holds a near
     // column and a far wall gets two short lists instead of one long one.
     float mid = 0.5 * (zmin + zmax);
@@ -107,16 +130,21 @@ void main() {
         for (int k = 0; k < 4 && inside; ++k) inside = dot(planes[k], c) >= -r;
         if (!inside) continue;
         uint bit = 1u << (i & 31u);
-        if (has_near && sphere_in_range(c, r, zmin, near_max)) atomicOr(s_mask[i >> 5u], bit);
-        if (sphere_in_range(c, r, far_min, zmax)) atomicOr(s_mask[MASK_WORDS + (i >> 5u)], bit);
+        if (covered && has_near && sphere_in_range(c, r, zmin, near_max)) atomicOr(s_mask[i >> 5u], bit);
+        if (covered && sphere_in_range(c, r, far_min, zmax)) atomicOr(s_mask[MASK_WORDS + (i >> 5u)], bit);
+#ifdef TRANSPARENT_LIST
+        if (sphere_in_range(c, r, 0.0, covered ? zmax : 3.4e38)) atomicOr(s_mask[2u * MASK_WORDS + (i >> 5u)], bit);
+#endif
     }
     barrier();
 
+    uint words = (uint(u_light_count) + 31u) / 32u;
+#ifdef OPAQUE_LISTS
     if (local < 2u) {  // one invocation per half writes its list in light order
         uint half_ = local;
         uint base = (2u * tile + half_) * MAX_PER_TILE;
         uint n = 0u;
-        for (uint w = 0u; w < (uint(u_light_count) + 31u) / 32u; ++w) {
+        for (uint w = 0u; w < words; ++w) {
             uint bits = s_mask[half_ * MASK_WORDS + w];
             while (bits != 0u && n < MAX_PER_TILE) {
                 uint b = uint(findLSB(bits));
@@ -126,11 +154,30 @@ void main() {
             }
         }
         tile_counts[3u * tile + half_] = n;
-        if (half_ == 0u) {
-            tile_counts[3u * tile + 2u] = floatBitsToUint(mid);
-            uint found = 0u;
-            for (uint w = 0u; w < (uint(u_light_count) + 31u) / 32u; ++w) found += uint(bitCount(s_mask[w] | s_mask[MASK_WORDS + w]));
-            imageStore(u_tile_image, ivec2(gl_WorkGroupID.xy), vec4(float(found)));
-        }
+        if (half_ == 0u) tile_counts[3u * tile + 2u] = floatBitsToUint(mid);
     }
+#endif
+#ifdef TRANSPARENT_LIST
+    if (local == 2u) {
+        uint base = tile * MAX_PER_TILE;
+        uint n = 0u;
+        for (uint w = 0u; w < words; ++w) {
+            uint bits = s_mask[2u * MASK_WORDS + w];
+            while (bits != 0u && n < MAX_PER_TILE) {
+                uint b = uint(findLSB(bits));
+                bits &= bits - 1u;
+                transparent_lights[base + n] = w * 32u + b;
+                ++n;
+            }
+        }
+        transparent_counts[tile] = n;
+    }
+#endif
+#ifdef TILE_IMAGE
+    if (local == 3u) {
+        uint found = 0u;
+        for (uint w = 0u; w < words; ++w) found += uint(bitCount(s_mask[w] | s_mask[MASK_WORDS + w]));
+        imageStore(u_tile_image, ivec2(gl_WorkGroupID.xy), vec4(float(found)));
+    }
+#endif
 }

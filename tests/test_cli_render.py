@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import pytest
 from PIL import Image
 
 from viewer.cli import main
@@ -111,3 +112,29 @@ def test_plan_json(capsys):
     for p in data["passes"]:
         assert set(p) >= {"name", "runs", "reason", "reads", "writes", "bytes"}
         assert (p["reason"] is None) == p["runs"]
+
+
+@pytest.mark.parametrize("demo", ["demo:atrium", "demo:cornell", "demo:spheres"])
+def test_plan_explains_every_pass_of_every_demo(capsys, demo):
+    from viewer.render.pipeline import standard_passes
+
+    assert main(["plan", demo]) == 0
+    out = capsys.readouterr().out
+    rows = {line.split()[0]: line.split()[1] for line in out.splitlines()[2:] if line and not line.startswith(" ")
+            and line.split()[0] in {p.name for p in standard_passes()}}
+    assert set(rows) == {p.name for p in standard_passes()}
+    for name, runs in rows.items():
+        assert runs == "yes" or f"  {name}: " in out, f"{name} is skipped without a reason"
+    assert "screen_lighting terms:" in out and "total" in out
+
+
+def test_bench_plan_writes_rows(tmp_path, capsys):
+    out = tmp_path / "plan.json"
+    assert main(["bench", "plan", "demo:spheres?lights=1", "demo:cornell", "--size", "64x36", "--frames", "1",
+                 "--json", str(out)]) == 0
+    rows = json.loads(out.read_text())["rows"]
+    assert [r["scene"] for r in rows] == ["demo:spheres?lights=1", "demo:cornell"]
+    for r in rows:
+        assert {"scene", "pruned_ms", "full_ms", "passes_skipped"} <= set(r)
+        assert r["passes_skipped"] >= 3 and r["max_diff"] <= 1
+    assert "| scene |" in capsys.readouterr().out

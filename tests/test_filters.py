@@ -69,6 +69,7 @@ def test_bloom_of_a_black_frame_is_black(make_renderer):
     r = make_renderer((96, 64))
     s = dark(isolated(mode="none"))
     s.bloom.enabled = True
+    s.plan.prune = False  # the plan would skip bloom here: nothing can be bright (see test_plan)
     f = r.render(sc, Camera((0, 0, 3), (0, 0, 0), near=0.1, far=10), s)
     assert f.plan.step("bloom").runs
     assert f.target("hdr")[..., :3].astype(np.float32).max() == 0.0

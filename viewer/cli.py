@@ -270,32 +270,30 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_plan)
     b = sub.add_parser("bench", help="accuracy-against-time studies: tables, JSON and plots")
     bsub = b.add_subparsers(dest="bench", parser_class=_Parser, required=True)
-    ao = bsub.add_parser("ao", help="SSAO methods x samples x blur against ray-traced AO")
+    ao = _bench_parser(bsub, "ao", "SSAO methods x samples x blur against ray-traced AO")
     ao.add_argument("scenes", nargs="*", help="scenes (default demo:atrium demo:cornell)")
-    ao.add_argument("--size", default="1280x720")
     ao.add_argument("--samples", help="comma-separated sample counts (default 4,8,16,32,64)")
-    ao.add_argument("--frames", type=int, default=5, help="timed frames per row (median)")
     ao.add_argument("--ref-samples", type=int, default=256, help="rays per pixel of the reference")
     ao.add_argument("--resolutions", default="full", help="comma-separated: full, half")
-    ao.add_argument("--json", metavar="FILE")
-    ao.add_argument("--plot", metavar="FILE.png")
-    ao.set_defaults(func=lambda a: _bench("ao", a))
-    li = bsub.add_parser("lights", help="frame ms against light count for volumes, tiled and forward")
+    li = _bench_parser(bsub, "lights", "frame ms against light count for volumes, tiled and forward")
     li.add_argument("scene", nargs="?", default="demo:atrium", help="a demo that takes ?lights=N (default demo:atrium)")
     li.add_argument("--counts", default="1,16,64,256,1024,4096")
-    li.add_argument("--size", default="1280x720")
-    li.add_argument("--frames", type=int, default=5, help="timed frames per row (median)")
-    li.add_argument("--json", metavar="FILE")
-    li.add_argument("--plot", metavar="FILE.png")
-    li.set_defaults(func=lambda a: _bench("lights", a))
-    fi = bsub.add_parser("filters", help="AA, motion blur and bloom: ms and error against their references")
+    fi = _bench_parser(bsub, "filters", "AA, motion blur and bloom: ms and error against their references")
     fi.add_argument("scene", nargs="?", default="demo:atrium")
-    fi.add_argument("--size", default="1280x720")
-    fi.add_argument("--frames", type=int, default=5, help="timed frames per row (median)")
-    fi.add_argument("--json", metavar="FILE")
-    fi.add_argument("--plot", metavar="FILE.png")
-    fi.set_defaults(func=lambda a: _bench("filters", a))
+    pl = _bench_parser(bsub, "plan", "frame ms of the pruned plan against every pass forced on")
+    pl.add_argument("scenes", nargs="*", help="scenes; shared:REL names ../shared/assets/REL (default: a few of each kind)")
     return parser
+
+
+def _bench_parser(bsub, name: str, help: str):
+    """A `viewer bench NAME` parser with the options every benchmark takes."""
+    b = bsub.add_parser(name, help=help)
+    b.add_argument("--size", default="1280x720")
+    b.add_argument("--frames", type=int, default=5, help="timed frames per row (median)")
+    b.add_argument("--json", metavar="FILE")
+    b.add_argument("--plot", metavar="FILE.png")
+    b.set_defaults(func=lambda a: _bench(name, a))
+    return b
 
 
 def _bench(name: str, args) -> int:

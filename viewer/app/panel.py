@@ -236,21 +236,23 @@ class Panel:
     def _plan_section(self, state: PanelState) -> None:
         if state.plan is None or not imgui.collapsing_header("Frame plan"):
             return
-        if imgui.begin_table("plan", 3, imgui.TableFlags_.row_bg | imgui.TableFlags_.borders_inner_v):
-            imgui.table_setup_column("pass")
-            imgui.table_setup_column("runs")
-            imgui.table_setup_column("reason")
+        if imgui.begin_table("plan", 4, imgui.TableFlags_.row_bg | imgui.TableFlags_.borders_inner_v):
+            for column in ("pass", "runs", "reason / terms left out", "MiB"):
+                imgui.table_setup_column(column)
             imgui.table_headers_row()
             for step in state.plan.steps:
+                off = {t: why for t, why in step.terms.items() if why is not None}
                 imgui.table_next_row()
                 imgui.table_next_column()
                 imgui.text(step.name)
                 imgui.table_next_column()
                 imgui.text("yes" if step.runs else "no")
                 imgui.table_next_column()
-                imgui.text_colored(DIM_COLOR, step.reason or "")
-                if step.reason and imgui.is_item_hovered():
-                    imgui.set_tooltip(step.detail)
+                imgui.text_colored(DIM_COLOR, step.reason or ("no " + ", ".join(off) if off else ""))
+                if (step.reason or off) and imgui.is_item_hovered():
+                    imgui.set_tooltip(step.detail if step.reason else "\n".join(f"{t}: {w[0]}: {w[1]}" for t, w in off.items()))
+                imgui.table_next_column()
+                imgui.text(f"{step.bytes / 2**20:.2f}" if step.runs else "")
             imgui.end_table()
         imgui.text_colored(DIM_COLOR, f"targets {state.plan.total_bytes / 2**20:.1f} MiB")
 

@@ -4,6 +4,8 @@ One ray per pixel centre from the camera, intersected with the scene's triangles
 space by Embree (through trimesh). Camera rays are built here from the camera's field of view
 and basis, not from the renderer's matrices. Back faces of single-sided materials are skipped,
 as back-face culling skips them in GL; double-sided back faces get their normal flipped.
+Alpha-BLEND surfaces are not in the G-buffer (the transparent pass draws them later), so they
+are not in the oracle either.
 """
 
 from __future__ import annotations
@@ -31,7 +33,7 @@ class WorldMesh:
         base = 0
         for inst in scene.instances:
             m = scene.meshes[inst.mesh]
-            if m.triangle_count == 0:
+            if m.triangle_count == 0 or scene.materials[m.material].alpha_mode == "BLEND":
                 continue
             M = np.asarray(inst.matrix, dtype=np.float64)
             p = m.positions.astype(np.float64) @ M[:3, :3].T + M[:3, 3]

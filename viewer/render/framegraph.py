@@ -31,19 +31,23 @@ class SceneTraits:
     emissive: bool = False
     blended: bool = False
     triangles: int = 0
-    animated: bool = False
+    # For the bloom bound (viewer/render/brightness.py): max-channel light and material extremes.
+    directional_irradiance: float = 0.0  # sum over directional lights of colour * intensity
+    ambient_radiance: float = 0.0
+    albedo_max: float = 0.0
+    roughness_min: float = 1.0
+    animated: bool = False  # meshes move (animated nodes); moving lights alone do not count
     camera_moving: bool = False  # the camera moved since the previous frame (or a shutter was given)
     inputs: frozenset = frozenset()  # names of arrays handed to render(..., inputs=...)
 
     @property
     def moving(self) -> bool:
-        """Whether anything moves on screen: animation, or the camera."""
+        """Whether anything moves on screen: animated meshes, or the camera."""
         return self.animated or self.camera_moving
 
     @classmethod
     def of(cls, scene, inputs=(), camera_moving: bool = False) -> "SceneTraits":
-        used = {scene.meshes[i.mesh].material for i in scene.instances}
-        mats = [scene.materials[m] for m in used]
+        mats = _material_traits(scene)
         rig = scene.light_rig
         rig_spots = int(rig.is_spot.sum()) if rig is not None else 0
         rig_points = len(rig) - rig_spots if rig is not None else 0
@@ -51,17 +55,33 @@ class SceneTraits:
             point_lights=rig_points + sum(1 for l in scene.lights if l.type == "point" and l.intensity > 0),
             spot_lights=rig_spots + sum(1 for l in scene.lights if l.type == "spot" and l.intensity > 0),
             directional_lights=sum(1 for l in scene.lights if l.type == "directional" and l.intensity > 0),
-            emissive=any(m.is_emissive for m in mats),
-            blended=any(m.alpha_mode == "BLEND" for m in mats),
+            directional_irradiance=sum(max(l.color) * l.intensity for l in scene.lights if l.type == "directional" and l.intensity > 0),
+            ambient_radiance=float(max(scene.ambient_color)) * float(scene.ambient_intensity),
             triangles=scene.triangle_count,
-            animated=scene.animated,
+            animated=scene.geometry_animated,
             camera_moving=bool(camera_moving),
             inputs=frozenset(inputs),
+            **mats,
         )
 
     @property
     def punctual_lights(self) -> int:
         return self.point_lights + self.spot_lights
+
+
+def _material_traits(scene) -> dict:
+    """The material part of the traits, computed once per scene (it scans textures)."""
+    key = (len(scene.materials), len(scene.meshes), len(scene.instances))
+    cached = scene.__dict__.get("_material_traits")
+    if cached is None or cached[0] != key:
+        from viewer.render.brightness import material_bounds
+
+        used = [scene.materials[m] for m in {scene.meshes[i.mesh].material for i in scene.instances}]
+        albedo, rough = material_bounds(scene)
+        cached = scene.__dict__["_material_traits"] = (key, {
+            "emissive": any(m.is_emissive for m in used), "blended": any(m.alpha_mode == "BLEND" for m in used),
+            "albedo_max": albedo, "roughness_min": rough})
+    return cached[1]
 
 
 class Pass:
@@ -83,10 +103,19 @@ class Pass:
     def not_needed(self, traits: SceneTraits, settings) -> str | None:
         return None
 
+    def terms(self, traits: SceneTraits, settings) -> dict[str, tuple[str, str] | None]:
+        """The optional parts of a running pass (shader terms, e.g. the screen pass's directional
+        light): each maps to None when it is computed, else to (DISABLED or NOT_NEEDED, why)."""
+        return {}
+
     def optional_writes(self, settings) -> tuple[str, ...]:
         """Outputs the pass makes only when a running pass reads them (e.g. the G-buffer's
         velocity, for motion blur). The plan drops the others, and `frame.live` says which stay."""
         return ()
+
+    def buffer_bytes(self, settings, size, writes: set) -> int:
+        """Memory of GPU buffers (not targets) the pass fills for these outputs, e.g. light lists."""
+        return 0
 
     def execute(self, frame) -> None:
         raise NotImplementedError
@@ -104,10 +133,16 @@ class PlanStep:
     reads: tuple[str, ...]
     writes: tuple[str, ...]
     bytes: int = 0
+    terms: dict = field(default_factory=dict)  # see Pass.terms
+
+    @property
+    def terms_on(self) -> tuple[str, ...]:
+        return tuple(t for t, why in self.terms.items() if why is None)
 
     def to_dict(self) -> dict:
         return {"name": self.name, "runs": self.runs, "reason": self.reason, "detail": self.detail,
-                "reads": list(self.reads), "writes": list(self.writes), "bytes": self.bytes}
+                "reads": list(self.reads), "writes": list(self.writes), "bytes": self.bytes,
+                "terms": {t: (None if why is None else f"{why[0]}: {why[1]}") for t, why in self.terms.items()}}
 
 
 @dataclass
@@ -133,7 +168,10 @@ class Plan:
 
     @property
     def total_bytes(self) -> int:
-        return sum(d.bytes_at(self.size) for d in self.targets.values())
+        """Targets, each counted once, plus the buffers running passes fill."""
+        buffers = sum(s.bytes - sum(self.targets[t].bytes_at(self.size) for t in s.writes if t in self.targets)
+                      for s in self.running)
+        return sum(d.bytes_at(self.size) for d in self.targets.values()) + buffers
 
     def step(self, name: str) -> PlanStep:
         return next(s for s in self.steps if s.name == name)
@@ -161,7 +199,9 @@ def plan_frame(passes: list[Pass], traits: SceneTraits, settings, output: str, s
         elif unneeded:
             step = PlanStep(p.name, False, NOT_NEEDED, unneeded, reads, writes)
         else:
-            step = PlanStep(p.name, True, None, p.summary, reads, writes)
+            terms = {t: (None if (why and why[0] == NOT_NEEDED and not prune) else why)
+                     for t, why in p.terms(traits, settings).items()}
+            step = PlanStep(p.name, True, None, p.summary, reads, writes, terms=terms)
             needed |= set(reads)
         decided[p.name] = step
     steps = [decided[p.name] for p in passes]
@@ -172,9 +212,10 @@ def plan_frame(passes: list[Pass], traits: SceneTraits, settings, output: str, s
             s.writes = tuple(t for t in s.writes if t not in dropped)
     produced = {t for s in steps if s.runs for t in s.writes}
     targets = {t: descriptors[t] for s in steps if s.runs for t in s.reads + s.writes if t in produced and t in descriptors}
-    for s in steps:
+    for p, s in zip(passes, steps):
         if s.runs:
             s.bytes = int(sum(descriptors[t].bytes_at(size) for t in s.writes if t in descriptors))
+            s.bytes += int(p.buffer_bytes(settings, size, set(s.writes)))
     return Plan(settings.render.view, output, size, steps, targets)
 
 
@@ -193,6 +234,10 @@ def format_plan(plan: Plan) -> str:
     widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
     lines = ["  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip() for r in rows]
     lines.insert(1, "  ".join("-" * w for w in widths))
+    for s in plan.running:
+        if s.terms:
+            parts = [t if why is None else f"no {t} ({why[0]}: {why[1]})" for t, why in s.terms.items()]
+            lines.append(f"  {s.name} terms: {'; '.join(parts)}")
     for s in plan.skipped:
         lines.append(f"  {s.name}: {s.reason}: {s.detail}")
     lines.append(f"targets: {', '.join(plan.targets)}  total {plan.total_bytes / 2**20:.2f} MiB at {plan.size[0]}x{plan.size[1]}")

@@ -5,6 +5,7 @@ from __future__ import annotations
 import moderngl
 import numpy as np
 
+from viewer.render import blend_order
 from viewer.render.camera import FrameCamera
 from viewer.scene import transforms
 from viewer.scene.model import Material, Scene, Texture
@@ -27,6 +28,10 @@ class GpuMesh:
         self.count = mesh.triangle_count * 3
         self._vaos: dict[int, moderngl.VertexArray] = {}
         self.ctx = ctx
+        self.mesh = mesh
+        self.sorted_ibo: moderngl.Buffer | None = None  # triangles back to front, for blending
+        self._sorted_vaos: dict[int, moderngl.VertexArray] = {}
+        self._sorted_eye: bytes | None = None  # the eye the sorted order was made for
 
     def vao(self, program: moderngl.Program) -> moderngl.VertexArray | None:
         if self.vbo is None or self.ibo is None:
@@ -37,10 +42,30 @@ class GpuMesh:
                                                     index_buffer=self.ibo, index_element_size=4)
         return self._vaos[key]
 
+    def sorted_vao(self, program: moderngl.Program, eye: np.ndarray) -> moderngl.VertexArray | None:
+        """A VAO that draws the triangles farthest first from `eye` (mesh space), re-sorted only
+        when the eye moved; None for a mesh too big to sort (blend_order.triangle_order)."""
+        if self.vbo is None or self.ibo is None:
+            return None
+        if eye.tobytes() != self._sorted_eye:
+            triangles = blend_order.triangle_order(self.mesh.positions, self.mesh.indices, eye)
+            if triangles is None:
+                return None
+            if self.sorted_ibo is None:
+                self.sorted_ibo = self.ctx.buffer(reserve=triangles.nbytes)
+            self.sorted_ibo.write(triangles.tobytes())
+            self._sorted_eye = eye.tobytes()
+        key = program.glo
+        if key not in self._sorted_vaos:
+            self._sorted_vaos[key] = self.ctx.vertex_array(
+                program, [(self.vbo, *buffer_layout(program, VERTEX_FORMAT, VERTEX_ATTRIBUTES))],
+                index_buffer=self.sorted_ibo, index_element_size=4)
+        return self._sorted_vaos[key]
+
     def release(self) -> None:
-        for vao in self._vaos.values():
+        for vao in list(self._vaos.values()) + list(self._sorted_vaos.values()):
             vao.release()
-        for b in (self.vbo, self.ibo):
+        for b in (self.vbo, self.ibo, self.sorted_ibo):
             if b is not None:
                 b.release()
 
@@ -130,25 +155,54 @@ class GpuScene:
             vao = gmesh.vao(program)
             if vao is None or mat.alpha_mode not in alpha_modes:
                 continue
-            model = camera.relative(matrix)
-            mirrored = np.linalg.det(model[:3, :3]) < 0.0
-            if mat.double_sided:
-                self.ctx.disable(moderngl.CULL_FACE)
-            else:
-                self.ctx.enable(moderngl.CULL_FACE)
-                self.ctx.cull_face = "back"
-            self.ctx.front_face = "cw" if mirrored else "ccw"
-            set_uniforms(program, {
-                "u_model": transforms.gl_bytes(model),
-                "u_normal_matrix": transforms.gl_bytes(transforms.normal_matrix(model)),
-            })
-            if previous is not None:
-                set_uniforms(program, {"u_prev_model": transforms.gl_bytes(camera.relative(previous[k]))})
-            self.bind_material(program, mat, settings)
-            vao.render(moderngl.TRIANGLES, vertices=gmesh.count)
+            self._draw_one(program, vao, gmesh, mat, camera.relative(matrix), settings,
+                           camera.relative(previous[k]) if previous is not None else None)
             draws += 1
         self.ctx.front_face = "ccw"
         return draws
+
+    def draw_blended(self, program: moderngl.Program, camera: FrameCamera, settings, matrices: list[np.ndarray]) -> dict:
+        """Draw the alpha-BLEND instances back to front, each small mesh's triangles too.
+        Returns counts for the frame's stats."""
+        set_uniforms(program, {"u_view_proj": transforms.gl_bytes(camera.view_proj_rel)})
+        picked = []
+        for inst, matrix in zip(self.scene.instances, matrices):
+            gmesh = self.meshes[inst.mesh]
+            if gmesh.vbo is None or gmesh.ibo is None or self.scene.materials[gmesh.material].alpha_mode != "BLEND":
+                continue
+            model = camera.relative(matrix)
+            lo, hi = gmesh.mesh.local_bounds()
+            centre = model[:3, :3] @ ((np.asarray(lo) + np.asarray(hi)) * 0.5) + model[:3, 3]
+            picked.append((gmesh, model, centre))
+        stats = {"blended_draws": len(picked), "blended_sorted": 0}
+        if not picked:
+            return stats
+        for k in blend_order.instance_order(np.array([c for _, _, c in picked])):
+            gmesh, model, _ = picked[k]
+            vao = gmesh.sorted_vao(program, blend_order.local_eye(model))
+            stats["blended_sorted"] += vao is not None
+            vao = vao or gmesh.vao(program)
+            self._draw_one(program, vao, gmesh, self.scene.materials[gmesh.material], model, settings, None)
+        self.ctx.front_face = "ccw"
+        return stats
+
+    def _draw_one(self, program, vao, gmesh: GpuMesh, mat: Material, model: np.ndarray, settings,
+                  previous_model: np.ndarray | None) -> None:
+        mirrored = np.linalg.det(model[:3, :3]) < 0.0
+        if mat.double_sided:
+            self.ctx.disable(moderngl.CULL_FACE)
+        else:
+            self.ctx.enable(moderngl.CULL_FACE)
+            self.ctx.cull_face = "back"
+        self.ctx.front_face = "cw" if mirrored else "ccw"
+        set_uniforms(program, {
+            "u_model": transforms.gl_bytes(model),
+            "u_normal_matrix": transforms.gl_bytes(transforms.normal_matrix(model)),
+        })
+        if previous_model is not None:
+            set_uniforms(program, {"u_prev_model": transforms.gl_bytes(previous_model)})
+        self.bind_material(program, mat, settings)
+        vao.render(moderngl.TRIANGLES, vertices=gmesh.count)
 
     def release(self) -> None:
         for m in self.meshes:

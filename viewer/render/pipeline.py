@@ -17,6 +17,7 @@ from viewer.render.passes.screen_lighting import ScreenLightingPass
 from viewer.render.passes.ssao import ReferenceAOPass, SSAOBlurPass, SSAOPass
 from viewer.render.passes.tiled import LightTilesPass, TileBins, TiledShadingPass
 from viewer.render.passes.tonemap import TonemapPass
+from viewer.render.passes.transparent import TransparentPass
 from viewer.render.targets import TargetDesc
 
 # Every target a pass may name. AO targets follow ssao.resolution, see descriptors().
@@ -73,6 +74,7 @@ def standard_passes() -> list[Pass]:
         LightTilesPass(bins),
         TiledShadingPass(bins),
         ForwardPass(),
+        TransparentPass(bins),
         MotionBlurPass(),
         BloomPass(),
         TonemapPass(),

@@ -53,6 +53,7 @@ class Renderer:
         self._gpu: GpuScene | None = None
         self._plan_key = None
         self._plan: Plan | None = None
+        self.plans_made = 0  # how often the frame was re-planned (tests check it stays put)
         self._previous = None  # (scene id, size, FrameCamera, instance matrices) of the last frame
         self.frame_index = 0
 
@@ -65,6 +66,10 @@ class Renderer:
             self._plan = plan_frame(self.passes, traits, settings, pipeline.view_output(settings.render.view, settings), self.size,
                                     pipeline.descriptors(settings))
             self._plan_key = key
+            self.plans_made += 1
+            for p, step in zip(self.passes, self._plan.steps):
+                if not step.runs:
+                    p.release()  # buffers and meshes of passes the plan dropped; re-made on demand
         return self._plan
 
     def resize(self, size: tuple[int, int]) -> None:
@@ -101,7 +106,7 @@ class Renderer:
         light_ms = (perf_counter() - t0) * 1e3
         frame = FrameContext(self.ctx, self.shaders, self.pool, gpu, fcam, settings, records, matrices, float(time),
                              self.size, self.helpers, inputs, directional=scene.directional_at(time), motion=motion,
-                             live=plan.live)
+                             live=plan.live, plan=plan)
         frame.stats["light_cpu_ms"] = light_ms
         self.timer.begin_frame()
         self.ctx.viewport = (0, 0, w, h)
@@ -125,7 +130,9 @@ class Renderer:
         else:
             prev_cam, prev_matrices = fcam, matrices
         prev_vp = prev_cam.projection @ prev_cam.view @ transforms.translation(fcam.position)
-        moved = not np.array_equal(prev_vp, fcam.view_proj_rel)
+        # Compared as matrices, not through prev_vp: view @ translation(position) is only equal
+        # to the rotation up to rounding.
+        moved = not (np.array_equal(prev_cam.view, fcam.view) and np.array_equal(prev_cam.projection, fcam.projection))
         return MotionState(prev_vp, prev_matrices, moved)
 
     def _upload(self, scene: Scene) -> GpuScene:

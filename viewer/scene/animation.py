@@ -96,6 +96,19 @@ class NodeGraph:
     def animated(self) -> bool:
         return bool(self.channels)
 
+    def moving_nodes(self) -> set[int]:
+        """Nodes whose world transform animates: the animated ones and their descendants."""
+        direct = {c.node for c in self.channels}
+        moving = set()
+        for i in range(len(self.parents)):
+            j, seen = i, 0
+            while j >= 0 and seen <= len(self.parents):  # a parent cycle must not hang us
+                if j in direct:
+                    moving.add(i)
+                    break
+                j, seen = self.parents[j], seen + 1
+        return moving
+
     def local(self, node: int, t: float) -> np.ndarray:
         rest = self.rest[node]
         if isinstance(rest[0], str):  # ("matrix", M)

@@ -208,6 +208,15 @@ class Scene:
         """Whether anything moves: animated nodes or a procedural light rig."""
         return bool(self.light_rig is not None or (self.node_graph is not None and self.node_graph.animated))
 
+    @property
+    def geometry_animated(self) -> bool:
+        """Whether any mesh instance moves (moving lights alone leave every pixel in place)."""
+        g = self.node_graph
+        if g is None or not g.animated:
+            return False
+        moving = g.moving_nodes()
+        return any(i.gltf_node in moving for i in self.instances if i.gltf_node is not None)
+
     def _world(self, t: float):
         g = self.node_graph
         return g.world(t) if (g is not None and g.animated) else None

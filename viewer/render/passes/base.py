@@ -35,6 +35,11 @@ class FrameContext:
     motion: "MotionState | None" = None
     live: set = field(default_factory=set)  # the targets this frame's plan keeps alive
     stats: dict = field(default_factory=dict)
+    plan: object = None  # the frame's framegraph.Plan
+
+    def terms_on(self, pass_name: str) -> tuple[str, ...]:
+        """The optional terms the plan keeps for a pass (Pass.terms)."""
+        return self.plan.step(pass_name).terms_on if self.plan is not None else ()
 
     @property
     def scene(self):
@@ -125,6 +130,17 @@ def light_uniforms(frame: FrameContext) -> dict:
         "u_use_ambient": bool(s.ambient),
         "u_use_directional": bool(s.directional),
     }
+
+
+def upload_records(ctx: moderngl.Context, buffer: moderngl.Buffer | None, records: np.ndarray) -> moderngl.Buffer:
+    """Light records into a storage buffer, grown (never shrunk) as needed; returns the buffer."""
+    data = np.ascontiguousarray(records if len(records) else np.zeros((1, 16), np.float32)).tobytes()
+    if buffer is None or buffer.size < len(data):
+        if buffer is not None:
+            buffer.release()
+        buffer = ctx.buffer(reserve=max(len(data), 4096))
+    buffer.write(data)
+    return buffer
 
 
 def apply(program: moderngl.Program, *dicts: dict) -> None:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import moderngl
 
+from viewer.render.brightness import peak_radiance
 from viewer.render.framegraph import Pass
 from viewer.render.passes.base import FrameContext, apply, target_or
 
@@ -29,6 +30,18 @@ class BloomPass(Pass):
         if not settings.bloom.enabled:
             return "bloom.enabled = false"
         return "bloom.intensity = 0" if settings.bloom.intensity <= 0 else None
+
+    def not_needed(self, traits, settings):
+        peak = peak_radiance(traits, settings)
+        if peak is None:
+            return None
+        b = settings.bloom
+        knee = max(b.threshold - b.knee, 0.0)
+        bright = peak * settings.render.exposure
+        if bright > knee:
+            return None
+        return (f"no emission, no point or spot light, and no pixel can be brighter than {bright:.3g} "
+                f"(bound, after exposure), under the bright pass's knee at {knee:.3g}")
 
     def execute(self, frame: FrameContext) -> None:
         b = frame.settings.bloom

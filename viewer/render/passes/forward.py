@@ -7,10 +7,10 @@ classic baseline that deferred shading replaces.
 from __future__ import annotations
 
 import moderngl
-import numpy as np
 
 from viewer.render.framegraph import Pass
-from viewer.render.passes.base import FrameContext, apply, light_uniforms
+from viewer.render.passes.base import FrameContext, apply, light_uniforms, upload_records
+from viewer.render.passes.geometry import OPAQUE_MODES
 
 
 class ForwardPass(Pass):
@@ -30,12 +30,7 @@ class ForwardPass(Pass):
     def execute(self, frame: FrameContext) -> None:
         program = frame.shaders.program("mesh.vert", "forward.frag")
         records = frame.light_records if frame.settings.lighting.punctual else frame.light_records[:0]
-        data = np.ascontiguousarray(records if len(records) else np.zeros((1, 16), np.float32)).tobytes()
-        if self.ssbo is None or self.ssbo.size < len(data):
-            if self.ssbo is not None:
-                self.ssbo.release()
-            self.ssbo = frame.ctx.buffer(reserve=max(len(data), 4096))
-        self.ssbo.write(data)
+        self.ssbo = upload_records(frame.ctx, self.ssbo, records)
         self.ssbo.bind_to_storage_buffer(0)
         fbo = frame.pool.framebuffer(("hdr",), "depth")
         fbo.depth_mask = True
@@ -47,7 +42,8 @@ class ForwardPass(Pass):
         ctx.enable(moderngl.DEPTH_TEST)
         ctx.depth_func = "<"
         apply(program, light_uniforms(frame), {"u_light_count": len(records)})
-        frame.stats["forward_draws"] = frame.gpu.draw(program, frame.camera, frame.settings, frame.matrices)
+        # Blended materials are composited afterwards by the transparent pass, as in the deferred path.
+        frame.stats["forward_draws"] = frame.gpu.draw(program, frame.camera, frame.settings, frame.matrices, OPAQUE_MODES)
         ctx.disable(moderngl.CULL_FACE | moderngl.DEPTH_TEST)
 
     def release(self) -> None:

@@ -9,6 +9,8 @@ from viewer.render.framegraph import Pass
 from viewer.render.passes.base import FrameContext, apply
 from viewer.scene import transforms
 
+OPAQUE_MODES = ("OPAQUE", "MASK")  # BLEND is drawn after lighting by the transparent pass
+
 
 class GBufferPass(Pass):
     name = "gbuffer"
@@ -38,6 +40,6 @@ class GBufferPass(Pass):
         apply(program, {"u_cam_forward": tuple(frame.camera.forward), "u_viewport": tuple(float(v) for v in frame.size)})
         if "velocity" in names:
             apply(program, {"u_prev_view_proj": transforms.gl_bytes(frame.motion.previous_view_proj_rel)})
-        frame.stats["gbuffer_draws"] = frame.gpu.draw(program, frame.camera, frame.settings, frame.matrices,
+        frame.stats["gbuffer_draws"] = frame.gpu.draw(program, frame.camera, frame.settings, frame.matrices, OPAQUE_MODES,
                                                       previous=frame.motion.previous_matrices if "velocity" in names else None)
         ctx.disable(moderngl.CULL_FACE)

@@ -30,7 +30,7 @@ class MotionBlurPass(Pass):
         return "lighting.technique = forward has no velocity target" if t == "forward" else None
 
     def not_needed(self, traits, settings):
-        return None if traits.moving else "nothing is animated and the camera did not move"
+        return None if traits.moving else "no mesh is animated and the camera did not move"
 
     def execute(self, frame: FrameContext) -> None:
         s = frame.settings.motion_blur

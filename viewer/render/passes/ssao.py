@@ -139,6 +139,9 @@ class SSAOBlurPass(Pass):
             return "lighting.technique = forward has no G-buffer to sample"
         return None if settings.ssao.blur else "ssao.blur = false"
 
+    def not_needed(self, traits, settings):
+        return SSAOPass.not_needed(self, traits, settings)  # no AO to blur
+
     def execute(self, frame: FrameContext) -> None:
         program = frame.shaders.program("fullscreen.vert", "ssao_blur.frag")
         frame.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND | moderngl.CULL_FACE)

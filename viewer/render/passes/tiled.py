@@ -2,8 +2,9 @@
 tile against the tile's depth bounds, then a screen pass shades each pixel from its tile's list.
 
 The two passes share the light and tile buffers (`TileBins`). `light_tiles` also writes the
-per-tile light count that the `tiles` debug view shows, so it can run for that view with any
-lighting technique.
+per-tile light count that the `tiles` debug view shows, and the light lists of the transparent
+pass, so it can run for those with any lighting technique; it builds only the outputs that a
+running pass reads.
 """
 
 from __future__ import annotations
@@ -22,11 +23,25 @@ DEFINES = {"TILE_CAPACITY": f"{TILE_CAPACITY}u", "MAX_LIGHTS": f"{MAX_LIGHTS}u"}
 GBUFFER_READS = ("albedo", "normal", "material", "vdepth")
 
 
+def tile_grid(size) -> tuple[int, int]:
+    return -(-size[0] // TILE), -(-size[1] // TILE)
+
+
+def list_bytes(size, opaque: bool, transparent: bool) -> int:
+    """Bytes of the tile lists and counts that TileBins.upload allocates."""
+    tx, ty = tile_grid(size)
+    return tx * ty * 4 * (opaque * (2 * TILE_CAPACITY + 3) + transparent * (TILE_CAPACITY + 1))
+
+
 class TileBins:
-    """GPU buffers: the frame's light records and the per-tile lists and counts."""
+    """GPU buffers: the frame's light records, the per-tile near/far lists and counts, and the
+    transparent surfaces' lists and counts."""
+
+    BUFFERS = ("lights", "lists", "counts", "transparent_lists", "transparent_counts")
 
     def __init__(self):
-        self.lights = self.lists = self.counts = None
+        for name in self.BUFFERS:
+            setattr(self, name, None)
         self.tiles = (0, 0)
         self.light_count = 0
 
@@ -37,29 +52,35 @@ class TileBins:
             buf = ctx.buffer(reserve=max(size, 64))
         return buf
 
-    def upload(self, frame: FrameContext) -> None:
+    def upload(self, frame: FrameContext, opaque: bool, transparent: bool) -> None:
         records = frame.light_records[:MAX_LIGHTS]
         frame.stats["lights_dropped"] = max(0, len(frame.light_records) - MAX_LIGHTS)
         data = np.ascontiguousarray(records if len(records) else np.zeros((1, 16), np.float32)).tobytes()
-        tx, ty = -(-frame.size[0] // TILE), -(-frame.size[1] // TILE)
+        tx, ty = tile_grid(frame.size)
         ctx = frame.ctx
         self.lights = self._buffer(ctx, self.lights, len(data))
         self.lights.write(data)
-        self.lists = self._buffer(ctx, self.lists, 2 * tx * ty * TILE_CAPACITY * 4)  # near and far halves
-        self.counts = self._buffer(ctx, self.counts, 3 * tx * ty * 4)  # near count, far count, split depth
+        if opaque:
+            self.lists = self._buffer(ctx, self.lists, 2 * tx * ty * TILE_CAPACITY * 4)  # near and far halves
+            self.counts = self._buffer(ctx, self.counts, 3 * tx * ty * 4)  # near count, far count, split depth
+        if transparent:
+            self.transparent_lists = self._buffer(ctx, self.transparent_lists, tx * ty * TILE_CAPACITY * 4)
+            self.transparent_counts = self._buffer(ctx, self.transparent_counts, tx * ty * 4)
         self.tiles = (tx, ty)
         self.light_count = len(records)
 
     def bind(self) -> None:
-        self.lights.bind_to_storage_buffer(0)
-        self.lists.bind_to_storage_buffer(1)
-        self.counts.bind_to_storage_buffer(2)
+        for binding, name in enumerate(self.BUFFERS):
+            buf = getattr(self, name)
+            if buf is not None:
+                buf.bind_to_storage_buffer(binding)
 
     def release(self) -> None:
-        for b in (self.lights, self.lists, self.counts):  # shared: the second release finds None
-            if b is not None:
-                b.release()
-        self.lights = self.lists = self.counts = None
+        for name in self.BUFFERS:  # shared: the second release finds None
+            buf = getattr(self, name)
+            if buf is not None:
+                buf.release()
+            setattr(self, name, None)
 
 
 class LightTilesPass(Pass):
@@ -69,8 +90,16 @@ class LightTilesPass(Pass):
     def __init__(self, bins: TileBins):
         self.bins = bins
 
+    OUTPUTS = ("tile_lists", "tile_count", "transparent_lists")
+
     def io(self, settings):
-        return ("vdepth",), ("tile_lists", "tile_count")
+        return ("vdepth",), self.OUTPUTS
+
+    def optional_writes(self, settings):
+        return self.OUTPUTS  # each is built only for a reader
+
+    def buffer_bytes(self, settings, size, writes):
+        return list_bytes(size, "tile_lists" in writes, "transparent_lists" in writes)
 
     def disabled(self, settings):
         return None if settings.lighting.punctual else "lighting.punctual = false"
@@ -82,11 +111,14 @@ class LightTilesPass(Pass):
         self.bins.release()
 
     def execute(self, frame: FrameContext) -> None:
-        self.bins.upload(frame)
-        cs = frame.shaders.compute("light_tiles.comp", DEFINES)
+        opaque, image, transparent = (name in frame.live for name in self.OUTPUTS)
+        self.bins.upload(frame, opaque, transparent)
+        flags = {"OPAQUE_LISTS": opaque, "TRANSPARENT_LIST": transparent, "TILE_IMAGE": image}
+        cs = frame.shaders.compute("light_tiles.comp", {**DEFINES, **{k: 1 for k, on in flags.items() if on}})
         bind_gbuffer(frame, cs)
         self.bins.bind()
-        frame.pool.texture("tile_count").bind_to_image(0, read=False, write=True)
+        if image:
+            frame.pool.texture("tile_count").bind_to_image(0, read=False, write=True)
         apply(cs, frame.camera.uniforms(), {"u_light_count": self.bins.light_count, "u_tiles_x": self.bins.tiles[0]})
         cs.run(*self.bins.tiles)  # one work group per tile
         frame.ctx.memory_barrier(moderngl.SHADER_STORAGE_BARRIER_BIT | moderngl.SHADER_IMAGE_ACCESS_BARRIER_BIT

@@ -1,0 +1,222 @@
+"""Simulate only what a scene calls for: the plan of each demo and of real scenes, written by hand
+from what the scene contains; pruning never changes the image; re-planning and resources."""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+import pytest
+
+from conftest import diff_image, save_failure, scene, shared_asset
+from viewer.render.brightness import ENV_BRDF_MAX, peak_radiance
+from viewer.render.diagnostics import gl_object_counts
+from viewer.render.framegraph import DISABLED, NOT_NEEDED, SceneTraits
+from viewer.render.pipeline import plan
+from viewer.render.settings import Settings
+from viewer.scene.model import Camera
+
+# What every default frame runs whatever the scene: raster, AO, the screen pass, tone mapping
+# and the masked AA (all enabled by default, and every scene here has triangles).
+BASE = {"gbuffer", "ssao", "ssao_blur", "screen_lighting", "tonemap", "edge_mask", "antialias"}
+
+
+def runs(p) -> set[str]:
+    return {s.name for s in p.running}
+
+
+def terms_off(p, name="screen_lighting") -> set[str]:
+    return {t for t, why in p.step(name).terms.items() if why is not None}
+
+
+def with_settings(**changes) -> Settings:
+    s = Settings()
+    for key, value in changes.items():
+        group, leaf = key.split("__")
+        setattr(getattr(s, group), leaf, value)
+    return s
+
+
+# ---- expected plans, from each scene's content -------------------------------------------------
+# Each entry: scene, settings changes, passes that run, screen terms left out, and why.
+EXPECTED = [
+    # Lamps are emissive spheres with point lights, two spots, a sun; nothing blends or moves.
+    ("demo:atrium", {}, BASE | {"light_volumes", "bloom"}, set()),
+    # The ceiling quad is emissive, one point light below it, no directional light at all.
+    ("demo:cornell", {}, BASE | {"light_volumes", "bloom"}, {"directional"}),
+    # No emission, but point and spot lights (and near-mirror spheres under a key light).
+    ("demo:spheres", {}, BASE | {"light_volumes", "bloom"}, {"emission"}),
+    # With the procedural rig at 0 lights, only the directional key is left: no volumes. The
+    # roughness-0.05 spheres still make highlights far above the bloom threshold.
+    ("demo:spheres?lights=0", {}, BASE | {"bloom"}, {"emission"}),
+    # Tiled technique: the lights are binned and shaded from the lists instead of volumes.
+    ("demo:atrium", {"lighting__technique": "tiled"}, BASE | {"light_tiles", "tiled_lighting", "bloom"}, set()),
+    # The forward reference shades everything in one pass: no G-buffer, AO or screen pass.
+    ("demo:cornell", {"lighting__technique": "forward", "aa__mode": "fxaa"}, {"forward", "bloom", "tonemap", "antialias"}, None),
+    # AO intensity 0: AO would multiply by one, so neither AO pass runs.
+    ("demo:atrium", {"ssao__intensity": 0.0}, BASE - {"ssao", "ssao_blur"} | {"light_volumes", "bloom"}, set()),
+]
+SHARED = [
+    # Emissive maps; no lights in the file, so the default rig of two directional lights.
+    ("DamagedHelmet/glTF-Binary/DamagedHelmet.glb", {}, BASE | {"bloom"}, set()),
+    # An animation moves the boxes: velocity and motion blur. Rough white-ish boxes under
+    # 3.1 W/m^2 of directional light can pass the knee (0.8), so bloom stays.
+    ("BoxAnimated/glTF-Binary/BoxAnimated.glb", {}, BASE | {"motion_blur", "bloom"}, {"emission"}),
+    # BLEND materials: the transparent pass. No point or spot light, so no light lists for it.
+    ("AlphaBlendModeTest/glTF-Binary/AlphaBlendModeTest.glb", {}, BASE | {"transparent", "bloom"}, {"emission"}),
+    # A rough (roughness 1) box of albedo 0.8, dimmed: no pixel can reach the knee, so no bloom.
+    ("Box/glTF/Box.gltf", {"render__exposure": 0.4}, BASE, {"emission"}),
+]
+
+
+@pytest.mark.parametrize("spec,changes,expected,off", EXPECTED, ids=[f"{e[0]}{e[1] or ''}" for e in EXPECTED])
+def test_demo_plan_matches_hand_written_expectation(spec, changes, expected, off):
+    p = plan(scene(spec), with_settings(**changes), (320, 180))
+    assert runs(p) == expected, f"unexpected: {runs(p) ^ expected}"
+    if off is not None:
+        assert terms_off(p) == off
+    for step in p.skipped:
+        assert step.reason and step.detail  # every skipped pass says why
+
+
+@pytest.mark.parametrize("path,changes,expected,off", SHARED, ids=[s[0].split("/")[0] for s in SHARED])
+def test_real_scene_plan_matches_hand_written_expectation(path, changes, expected, off):
+    p = plan(scene(str(shared_asset(path))), with_settings(**changes), (320, 180))
+    assert runs(p) == expected, f"unexpected: {runs(p) ^ expected}"
+    assert terms_off(p) == off
+
+
+def test_velocity_target_only_when_something_moves():
+    still = plan(scene("demo:atrium"), Settings(), (320, 180))
+    assert "velocity" not in still.targets and "velocity" not in still.step("gbuffer").writes
+    moving = plan(scene(str(shared_asset("BoxAnimated/glTF-Binary/BoxAnimated.glb"))), Settings(), (320, 180))
+    assert "velocity" in moving.targets
+
+
+def test_transparent_pass_reads_the_tile_lists_when_there_are_lights():
+    sc = copy.copy(scene(str(shared_asset("AlphaBlendModeTest/glTF-Binary/AlphaBlendModeTest.glb"))))
+    from viewer.scene.model import Light
+
+    sc.lights = list(sc.lights) + [Light("point", position=(0, 1, 1), intensity=5.0, range=3.0)]
+    p = plan(sc, Settings(), (320, 180))
+    assert p.step("light_tiles").runs and p.step("light_tiles").writes == ("transparent_lists",)
+    assert p.step("light_tiles").bytes > 0  # the lists' buffer is counted
+    assert not p.step("tiled_lighting").runs  # volumes light the opaque surfaces
+
+
+# ---- the bloom bound ---------------------------------------------------------------------------
+
+
+def env_brdf_approx(f0, roughness, n_dot_v):
+    """shaders/common/brdf.glsl's env_brdf_approx, in numpy."""
+    c0 = np.array([-1.0, -0.0275, -0.572, 0.022])
+    c1 = np.array([1.0, 0.0425, 1.04, -0.04])
+    r = roughness[..., None] * c0 + c1
+    a004 = np.minimum(r[..., 0] ** 2, np.exp2(-9.28 * n_dot_v)) * r[..., 0] + r[..., 1]
+    return f0 * (-1.04 * a004 + r[..., 2]) + (1.04 * a004 + r[..., 3])
+
+
+def test_environment_brdf_stays_under_its_bound():
+    rough, ndv = np.meshgrid(np.linspace(0.03, 1.0, 200), np.linspace(1e-4, 1.0, 200))
+    assert env_brdf_approx(1.0, rough, ndv).max() <= ENV_BRDF_MAX
+
+
+@pytest.mark.parametrize("spec", ["Box/glTF/Box.gltf", "StanfordBunny/stanford-bunny.obj", "demo:spheres?lights=0"])
+def test_no_pixel_exceeds_the_bloom_bound(make_renderer, spec):
+    """The bound that lets bloom be skipped must hold for every pixel, including grazing ones."""
+    sc = scene(spec if spec.startswith("demo:") else str(shared_asset(spec)))
+    s = Settings()
+    s.bloom.enabled = False
+    s.aa.mode = "none"
+    peak = peak_radiance(SceneTraits.of(sc), s)
+    assert peak is not None
+    for direction in [(0.6, 0.45, 1.0), (0.0, 0.02, 1.0), (-1.0, 0.9, 0.2)]:  # incl. grazing
+        cam = Camera.framing(sc.bounds(), direction=direction, aspect=16 / 9)
+        hdr = make_renderer((192, 108)).render(sc, cam, s).target("hdr")[..., :3].astype(np.float64)
+        assert np.isfinite(hdr).all()
+        assert hdr.max() <= peak, f"{hdr.max()} > bound {peak}"
+
+
+# ---- pruning never changes the image --------------------------------------------------------------
+
+# (scene, settings changes, the passes or terms the pruned plan must skip as not needed)
+PRUNE_CASES = [
+    ("demo:atrium", {}, {"motion_blur"}),  # static: no motion blur, no velocity
+    ("demo:cornell", {}, {"motion_blur", "term:directional"}),
+    ("demo:spheres", {}, {"motion_blur", "term:emission"}),
+    ("demo:atrium", {"ssao__intensity": 0.0}, {"ssao", "ssao_blur"}),
+    ("demo:spheres?lights=0", {"lighting__technique": "tiled"}, {"light_tiles", "tiled_lighting"}),
+    ("shared:DamagedHelmet/glTF-Binary/DamagedHelmet.glb", {}, {"light_volumes"}),
+    ("shared:Box/glTF/Box.gltf", {"render__exposure": 0.4}, {"bloom", "light_volumes", "transparent"}),
+    ("demo:cornell", {"lighting__technique": "forward"}, {"transparent"}),
+]
+
+
+def _load(spec):
+    return scene(str(shared_asset(spec[7:]))) if spec.startswith("shared:") else scene(spec)
+
+
+@pytest.mark.parametrize("spec,changes,skips", PRUNE_CASES, ids=[f"{c[0].split('/')[-1]}{c[1] or ''}" for c in PRUNE_CASES])
+def test_pruned_render_equals_forced_render(make_renderer, spec, changes, skips):
+    sc = _load(spec)
+    pruned_settings = with_settings(**changes)
+    forced_settings = with_settings(**changes, plan__prune=False)
+    size = (192, 108)
+    pruned = make_renderer(size).render(sc, None, pruned_settings)
+    # Not needed, or not consumed because what reads it is not needed (light_tiles for tiled shading).
+    skipped = {s.name for s in pruned.plan.skipped if s.reason != DISABLED} | {f"term:{t}" for t in terms_off(pruned.plan)}
+    assert skips <= skipped, f"expected {skips} to be skipped, skipped {skipped}"
+    forced = make_renderer(size).render(sc, None, forced_settings)
+    assert {t for t in skips if not t.startswith("term:")} <= {s.name for s in forced.plan.running}
+    assert not terms_off(forced.plan)  # forced: every term compiled in
+    a, b = pruned.image(), forced.image()
+    diff = np.abs(a.astype(int) - b.astype(int)).max()
+    if diff > 1:
+        save_failure(f"prune_{spec.split('/')[-1]}", pruned=a, forced=b, diff=diff_image(a, b))
+    assert diff <= 1, f"pruning changed the image by {diff}/255"
+
+
+# ---- re-planning and resources ------------------------------------------------------------------
+
+
+def test_replans_only_when_scene_settings_or_output_change(make_renderer):
+    sc = scene("demo:cornell")
+    r = make_renderer((64, 36))
+    s = Settings()
+    r.render(sc, None, s)
+    r.render(sc, None, s)
+    r.render(sc, None, s.copy())  # equal settings, another object
+    assert r.plans_made == 1
+    s2 = s.copy()
+    s2.bloom.intensity = 0.1
+    r.render(sc, None, s2)
+    assert r.plans_made == 2
+    s2.render.view = "albedo"
+    r.render(sc, None, s2)
+    assert r.plans_made == 3
+    moved = Camera((0.1, 1.0, 3.9), (0.0, 1.0, 0.0), fov_y=38.0, near=0.05, far=10.0)
+    s2.render.view = "final"
+    r.render(sc, moved, s2)  # the camera moved: motion blur is needed now
+    assert r.plans_made == 4
+    assert r.render(sc, moved, s2).plan.step("motion_blur").reason == NOT_NEEDED  # still again
+    assert r.plans_made == 5
+    r.render(sc, moved, s2)
+    assert r.plans_made == 5
+
+
+def test_switching_views_releases_targets_without_leaking(gl, make_renderer):
+    sc = scene("demo:spheres")
+    r = make_renderer((64, 36))
+    final, albedo = Settings(), Settings()
+    albedo.render.view = "albedo"
+    r.render(sc, None, final)
+    r.render(sc, None, albedo)
+    assert not r.pool.has("hdr") and not r.pool.has("bloom_0")  # dropped with the plan
+    r.render(sc, None, final)
+    assert r.pool.has("hdr")
+    before = gl_object_counts(gl)
+    for _ in range(100):
+        r.render(sc, None, albedo)
+        r.render(sc, None, final)
+    after = gl_object_counts(gl)
+    assert after == before, {k: (before[k], after[k]) for k in before if before[k] != after[k]}

@@ -1,0 +1,77 @@
+"""Transparency, which classic deferred shading cannot do: alpha-BLEND materials are left out of
+the G-buffer and drawn here, after the deferred composite, forward-shaded and composited `over`
+the lit image (premultiplied alpha).
+
+* Order: instances back to front, and each small mesh's triangles too (viewer/render/blend_order.py).
+* Depth: tested against the G-buffer depth, never written, so blended surfaces behind opaque ones
+  are hidden and blended layers do not hide each other.
+* Lights: the many-light technique's lists. `light_tiles` bins the lights for each tile from the
+  near plane to the tile's farthest opaque depth (TRANSPARENT_LIST), and each fragment loops over
+  its tile's list only. With lighting.technique = forward (the reference) it loops over all lights.
+* AO does not apply (it is computed from the opaque G-buffer), nor do the G-buffer's edge mask
+  and velocity: blended surfaces keep FXAA-style edges and no motion blur of their own.
+"""
+
+from __future__ import annotations
+
+import moderngl
+
+from viewer.render.framegraph import Pass
+from viewer.render.passes.base import FrameContext, apply, light_uniforms, upload_records
+from viewer.render.passes.tiled import DEFINES, TileBins
+
+BLEND_OVER = (moderngl.ONE, moderngl.ONE_MINUS_SRC_ALPHA, moderngl.ZERO, moderngl.ONE)  # alpha kept
+
+
+def uses_tile_lists(settings) -> bool:
+    return settings.lighting.punctual and settings.lighting.technique != "forward"
+
+
+class TransparentPass(Pass):
+    name = "transparent"
+    summary = "alpha-blended surfaces back to front, depth-tested, lit from the tile light lists"
+
+    def __init__(self, bins: TileBins):
+        self.bins = bins  # shared with light_tiles
+        self.ssbo: moderngl.Buffer | None = None  # all lights, for the forward technique
+
+    def io(self, settings):
+        lists = ("transparent_lists",) if uses_tile_lists(settings) else ()
+        return ("hdr", "depth") + lists, ("hdr",)
+
+    def not_needed(self, traits, settings):
+        return None if traits.blended else "no material is alpha BLEND"
+
+    def execute(self, frame: FrameContext) -> None:
+        settings = frame.settings
+        ctx = frame.ctx
+        if settings.lighting.technique == "forward":
+            records = frame.light_records if settings.lighting.punctual else frame.light_records[:0]
+            self.ssbo = upload_records(ctx, self.ssbo, records)
+            self.ssbo.bind_to_storage_buffer(0)
+            defines, extra = {"ALL_LIGHTS": 1}, {"u_light_count": len(records)}
+        elif "transparent_lists" in frame.live:  # light_tiles filled them this frame
+            self.bins.bind()
+            defines, extra = {**DEFINES, "TILE_LISTS": 1}, {"u_tiles_x": self.bins.tiles[0]}
+        else:  # no point or spot lights to list
+            defines, extra = {}, {}
+        program = frame.shaders.program("mesh.vert", "transparent.frag", defines)
+        fbo = frame.pool.framebuffer(("hdr",), "depth")
+        fbo.depth_mask = False
+        fbo.use()
+        ctx.enable(moderngl.DEPTH_TEST | moderngl.BLEND)
+        ctx.depth_func = "<"
+        ctx.blend_func = BLEND_OVER
+        ctx.blend_equation = moderngl.FUNC_ADD
+        apply(program, light_uniforms(frame), extra)
+        try:
+            frame.stats.update(frame.gpu.draw_blended(program, frame.camera, settings, frame.matrices))
+        finally:
+            ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND | moderngl.CULL_FACE)
+            ctx.blend_func = moderngl.ONE, moderngl.ONE
+            fbo.depth_mask = True
+
+    def release(self) -> None:
+        if self.ssbo is not None:
+            self.ssbo.release()
+            self.ssbo = None

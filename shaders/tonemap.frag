@@ -11,5 +11,7 @@ out vec4 out_color;
 
 void main() {
     vec3 hdr = texelFetch(u_hdr, ivec2(gl_FragCoord.xy), 0).rgb;
-    out_color = vec4(srgb_encode(tonemap(finite_clamp(hdr, 65504.0) * u_exposure, u_tonemap)), 1.0);
+    // The HDR target is float32 and may hold sums of many clamped lights; 1e18 keeps the tone
+    // curve's v * v inside float range, far beyond where every curve is white.
+    out_color = vec4(srgb_encode(tonemap(finite_clamp(finite_clamp(hdr, 3.0e38) * u_exposure, 1.0e18), u_tonemap)), 1.0);
 }

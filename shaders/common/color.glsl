@@ -49,8 +49,9 @@ vec3 heat(float t) {
     return clamp(vec3(dot(v4, r4) + dot(v2, r2), dot(v4, g4) + dot(v2, g2), dot(v4, b4) + dot(v2, b2)), 0.0, 1.0);
 }
 
-// Replace NaN and Inf by zero and clamp to [0, hi]: no pass stores a non-finite value.
+// Clamp to [0, hi] with NaN replaced by zero, so that no pass stores a non-finite value. +Inf
+// (a sum that overflowed) becomes hi: a blown-out pixel stays white rather than turning black.
 vec3 finite_clamp(vec3 c, float hi) {
-    bvec3 bad = bvec3(isnan(c.x) || isinf(c.x), isnan(c.y) || isinf(c.y), isnan(c.z) || isinf(c.z));
-    return clamp(mix(c, vec3(0.0), bvec3(bad)), 0.0, hi);
+    bvec3 nan = bvec3(isnan(c.x), isnan(c.y), isnan(c.z));
+    return clamp(mix(c, vec3(0.0), nan), 0.0, hi);
 }

@@ -27,7 +27,8 @@ def srgb_decode(c: np.ndarray) -> np.ndarray:
 
 def display(hdr: np.ndarray, exposure: float = 1.0, operator: str = "aces") -> np.ndarray:
     """(..., 3) linear HDR -> sRGB-encoded display values in [0, 1] (not quantised)."""
-    c = np.clip(np.nan_to_num(np.asarray(hdr, dtype=np.float64), nan=0.0, posinf=65504.0), 0.0, 65504.0) * exposure
+    c = np.clip(np.nan_to_num(np.asarray(hdr, dtype=np.float64), nan=0.0, posinf=3e38), 0.0, 3e38) * exposure
+    c = np.clip(c, 0.0, 1e18)  # as shaders/tonemap.frag
     if operator == "aces":
         c = aces(c)
     elif operator == "reinhard":

@@ -22,18 +22,38 @@ class FrameCamera:
     view: np.ndarray  # world -> view
     projection: np.ndarray  # view -> clip
     view_rot: np.ndarray  # (3, 3)
-    view_proj_rel: np.ndarray  # camera-relative world -> clip
+    view_proj_rel: np.ndarray  # camera-relative world -> clip (GL convention, for CPU maths)
+    reversed_z: bool = False
+    gl_view_proj_rel: np.ndarray | None = None  # what the rasteriser gets: reversed-Z when on
 
     @classmethod
-    def build(cls, camera: Camera, size: tuple[int, int], aspect: float | None = None) -> "FrameCamera":
+    def build(cls, camera: Camera, size: tuple[int, int], aspect: float | None = None, reversed_z: bool = False) -> "FrameCamera":
         """`aspect` overrides width / height, for images whose pixels are not square (a 2 x 1
-        supersampled render, say)."""
+        supersampled render, say). `reversed_z` gives the rasteriser a projection with near at
+        depth 1 and far at 0 (clip control [0, 1], a float depth buffer; see gbuffer.depth)."""
         w, h = size
         view = camera.view_matrix()
         proj = camera.projection_matrix(aspect or w / h)
         rot = np.eye(4)
         rot[:3, :3] = view[:3, :3]
-        return cls(camera, size, np.asarray(camera.position, dtype=np.float64), view, proj, view[:3, :3].copy(), proj @ rot)
+        gl_proj = transforms.reversed_z(proj, camera.near, camera.far) if reversed_z else proj
+        return cls(camera, size, np.asarray(camera.position, dtype=np.float64), view, proj, view[:3, :3].copy(), proj @ rot,
+                   reversed_z, gl_proj @ rot)
+
+    # Depth-test state for this camera's depth convention.
+    @property
+    def depth_clear(self) -> float:
+        return 0.0 if self.reversed_z else 1.0
+
+    @property
+    def depth_nearer(self) -> str:
+        """The depth function that keeps the nearer fragment."""
+        return ">" if self.reversed_z else "<"
+
+    @property
+    def depth_behind(self) -> str:
+        """The function that passes where the fragment is at or behind the stored surface."""
+        return "<=" if self.reversed_z else ">="
 
     @property
     def forward(self) -> np.ndarray:

@@ -4,23 +4,19 @@ bookkeeping: the leak tests and the soak benchmark count with it."""
 from __future__ import annotations
 
 import ctypes
-import ctypes.util
+
+from viewer.render.gl_raw import libgl
 
 _KINDS = ("Texture", "Buffer", "Framebuffer", "VertexArray", "Program", "Query", "Renderbuffer", "Sampler")
-_lib = None
 
 
 def _gl():
-    global _lib
-    if _lib is None:
-        name = ctypes.util.find_library("OpenGL") or ctypes.util.find_library("GL") or "libGL.so.1"
-        lib = ctypes.CDLL(name)
-        for kind in _KINDS:
-            fn = getattr(lib, f"glIs{kind}")
-            fn.restype = ctypes.c_ubyte
-            fn.argtypes = [ctypes.c_uint]
-        _lib = lib
-    return _lib
+    lib = libgl()
+    for kind in _KINDS:
+        fn = getattr(lib, f"glIs{kind}")
+        fn.restype = ctypes.c_ubyte
+        fn.argtypes = [ctypes.c_uint]
+    return lib
 
 
 def _upper_bounds(ctx) -> dict[str, int]:

@@ -12,7 +12,11 @@ Formats, and why (see `viewer bench precision` for the study behind the defaults
   up to 4/255 against the forward reference; 16 bits keep it within 1/255.
 - emissive: RGBA16F, HDR emitted radiance.
 - vdepth: R32F positive linear view depth (0 marks the background). Positions are rebuilt from it,
-  which keeps full float precision at any near/far ratio; the 24-bit depth buffer only tests.
+  which keeps full float precision at any near/far ratio.
+- depth: the hardware depth buffer, for depth testing only: 32-bit float with reversed Z by
+  default (near maps to 1, far to 0, clip control [0, 1]), whose relative precision is about the
+  same at every distance; 24-bit standard Z loses surfaces that are close together far away when
+  near is small (gbuffer.depth).
 - position: optional RGBA32F camera-relative position, for the precision study only.
 """
 
@@ -20,6 +24,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from viewer.render.gl_raw import GL_DEPTH_COMPONENT32F
 from viewer.render.targets import TargetDesc
 
 
@@ -41,7 +46,15 @@ GBUFFER: tuple[GBufferTarget, ...] = (
     GBufferTarget("velocity", TargetDesc(2, "f2"), "vec2", "rg: screen motion since the last frame, pixels", "motion"),
     GBufferTarget("position", TargetDesc(4, "f4"), "vec4", "xyz: camera-relative world position", "gbuffer.position_target"),
 )
-DEPTH = GBufferTarget("depth", TargetDesc(1, "f4", depth=True), "float", "24-bit hardware depth, for depth testing only")
+DEPTH = GBufferTarget("depth", TargetDesc(1, "f4", depth=True), "float", "hardware depth, for depth testing only")
+DEPTH_FORMATS = {  # gbuffer.depth -> the depth target (both 4 bytes per pixel)
+    "reversed": TargetDesc(1, "f4", depth=True, internal_format=GL_DEPTH_COMPONENT32F),
+    "standard": DEPTH.desc,
+}
+
+
+def depth_desc(settings) -> TargetDesc:
+    return DEPTH_FORMATS[settings.gbuffer.depth]
 
 BY_NAME = {t.name: t for t in GBUFFER + (DEPTH,)}
 
@@ -66,7 +79,7 @@ def active_targets(settings, live: set | None = None) -> list[GBufferTarget]:
 
 
 def bytes_per_pixel(settings, live: set | None = frozenset()) -> int:
-    return sum(t.desc.bytes_per_pixel for t in active_targets(settings, live)) + DEPTH.desc.bytes_per_pixel
+    return sum(t.desc.bytes_per_pixel for t in active_targets(settings, live)) + depth_desc(settings).bytes_per_pixel
 
 
 def glsl_outputs(settings, live: set | None = None) -> str:
@@ -89,11 +102,12 @@ def layout_table(settings, size: tuple[int, int], live: set | None = frozenset()
     """Rows for the memory report: name, format, bytes per pixel, bytes at `size`."""
     rows = []
     for t in active_targets(settings, live) + [DEPTH]:
+        desc = depth_desc(settings) if t is DEPTH else t.desc
         rows.append({
             "target": t.name,
-            "format": t.desc.format_name,
-            "bytes_per_pixel": t.desc.bytes_per_pixel,
-            "bytes": t.desc.bytes_at(size),
+            "format": desc.format_name,
+            "bytes_per_pixel": desc.bytes_per_pixel,
+            "bytes": desc.bytes_at(size),
             "channels": t.channels,
         })
     return rows

@@ -147,7 +147,7 @@ class GpuScene:
              alpha_modes=("OPAQUE", "MASK", "BLEND"), previous: list[np.ndarray] | None = None) -> int:
         """Draw every instance whose material's alpha mode is listed; returns the draw count.
         `previous` are the instances' matrices one frame ago, for the velocity target."""
-        set_uniforms(program, {"u_view_proj": transforms.gl_bytes(camera.view_proj_rel)})
+        set_uniforms(program, {"u_view_proj": transforms.gl_bytes(camera.gl_view_proj_rel)})
         draws = 0
         for k, (inst, matrix) in enumerate(zip(self.scene.instances, matrices)):
             gmesh = self.meshes[inst.mesh]
@@ -164,7 +164,7 @@ class GpuScene:
     def draw_blended(self, program: moderngl.Program, camera: FrameCamera, settings, matrices: list[np.ndarray]) -> dict:
         """Draw the alpha-BLEND instances back to front, each small mesh's triangles too.
         Returns counts for the frame's stats."""
-        set_uniforms(program, {"u_view_proj": transforms.gl_bytes(camera.view_proj_rel)})
+        set_uniforms(program, {"u_view_proj": transforms.gl_bytes(camera.gl_view_proj_rel)})
         picked = []
         for inst, matrix in zip(self.scene.instances, matrices):
             gmesh = self.meshes[inst.mesh]

@@ -24,7 +24,9 @@ from viewer.render.targets import TargetDesc
 TARGETS: dict[str, TargetDesc] = {
     **{t.name: t.desc for t in gbuffer.GBUFFER},
     "depth": gbuffer.DEPTH.desc,
-    "hdr": TargetDesc(4, "f2"),  # linear HDR radiance
+    # Linear HDR radiance, in float32: additive blending of many bright lights would overflow fp16
+    # to Inf, and dim scenes (1e-6) would fall into its subnormals (see viewer bench stability).
+    "hdr": TargetDesc(4, "f4"),
     "ldr": TargetDesc(4, "f1"),  # tone-mapped, sRGB-encoded
     "light_count": TargetDesc(1, "f2"),
     "tile_count": TargetDesc(1, "f4", tile=16),  # lights per 16 x 16 tile
@@ -32,7 +34,7 @@ TARGETS: dict[str, TargetDesc] = {
     "ao_blur_tmp": TargetDesc(1, "f2"),
     "ao_blurred": TargetDesc(1, "f2"),
     "ao_reference": TargetDesc(1, "f4"),
-    "hdr_temp": TargetDesc(4, "f2"),
+    "hdr_temp": TargetDesc(4, "f4"),  # as hdr: motion blur copies back into it
     "mb_tiles": TargetDesc(2, "f2", tile=16),
     "mb_neighbor": TargetDesc(2, "f2", tile=16),
     **{f"bloom_{k}": TargetDesc(4, "f2", scale=0.5 ** (k + 1)) for k in range(10)},
@@ -45,10 +47,11 @@ HALF_RES_WITH_SSAO = ("ao", "ao_blur_tmp", "ao_blurred")
 
 
 def descriptors(settings) -> dict[str, TargetDesc]:
-    """TARGETS with the resolution that the settings ask for."""
-    if settings.ssao.resolution != "half":
-        return TARGETS
-    return {**TARGETS, **{n: dataclasses.replace(TARGETS[n], scale=0.5) for n in HALF_RES_WITH_SSAO}}
+    """TARGETS with the resolution and the depth format that the settings ask for."""
+    out = {**TARGETS, "depth": gbuffer.depth_desc(settings)}
+    if settings.ssao.resolution == "half":
+        out.update({n: dataclasses.replace(TARGETS[n], scale=0.5) for n in HALF_RES_WITH_SSAO})
+    return out
 
 
 def view_output(view: str, settings=None) -> str:

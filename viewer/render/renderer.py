@@ -18,6 +18,7 @@ from viewer.errors import ViewerError
 from viewer.render import gbuffer, pipeline
 from viewer.render.camera import FrameCamera
 from viewer.render.framegraph import Plan, SceneTraits, plan_frame
+from viewer.render.gl_raw import clip_control, has_clip_control
 from viewer.render.gpu_scene import GpuScene
 from viewer.render.lights import LightPacker, visible
 from viewer.render.passes.base import FrameContext, MotionState, PassHelpers
@@ -50,6 +51,7 @@ class Renderer:
         self.helpers = PassHelpers(ctx)
         self.timer = PassTimer(ctx, timing)
         self.packer = LightPacker()
+        self.reversed_z_ok = has_clip_control(ctx)  # else gbuffer.depth = reversed falls back to standard
         self._gpu: GpuScene | None = None
         self._plan_key = None
         self._plan: Plan | None = None
@@ -94,7 +96,8 @@ class Renderer:
         w, h = self.size
         camera = camera or scene.default_camera(w / h)
         gpu = self._upload(scene)
-        fcam = FrameCamera.build(camera, self.size, aspect)
+        reversed_z = settings.gbuffer.depth == "reversed" and self.reversed_z_ok
+        fcam = FrameCamera.build(camera, self.size, aspect, reversed_z)
         matrices = scene.instance_matrices(time)
         motion = self._motion(scene, fcam, matrices, time, shutter, previous_camera, aspect)
         plan = self.plan(scene, settings, tuple(inputs), motion.camera_moved)
@@ -110,10 +113,16 @@ class Renderer:
         frame.stats["light_cpu_ms"] = light_ms
         self.timer.begin_frame()
         self.ctx.viewport = (0, 0, w, h)
-        for step in plan.running:
-            p = next(p for p in self.passes if p.name == step.name)
-            with self.timer.measure(step.name):
-                p.execute(frame)
+        if reversed_z:
+            clip_control(True)
+        try:
+            for step in plan.running:
+                p = next(p for p in self.passes if p.name == step.name)
+                with self.timer.measure(step.name):
+                    p.execute(frame)
+        finally:
+            if reversed_z:
+                clip_control(False)  # the window's UI and anyone else sharing the context expect GL's default
         self.frame_index += 1
         self._previous = (id(scene), self.size, fcam, matrices)
         frame.stats["lights_visible"] = len(records)

@@ -64,7 +64,7 @@ class LightingSettings:
     punctual: bool = _opt(True, "point and spot lights")
     intensity_scale: float = _opt(1.0, "multiplier on every light's intensity", lo=1e-6, hi=1e6, log=True)
     hdr_clamp: float = _opt(
-        60000.0, "largest HDR value a pass stores (fp16 holds 65504)", lo=1.0, hi=65504.0, log=True
+        60000.0, "largest HDR value one light (or the screen pass) adds to a pixel", lo=1.0, hi=65504.0, log=True
     )
 
 
@@ -120,6 +120,8 @@ class AnimationSettings:
 
 @dataclass
 class GBufferSettings:
+    depth: str = _opt("reversed", "depth buffer: reversed = 32-bit float, near at 1 (precise at any near/far); "
+                      "standard = 24-bit, near at -1 (see viewer bench precision)", choices=("reversed", "standard"))
     position_target: bool = _opt(False, "also write world position to an RGBA32F target (precision study)")
 
 

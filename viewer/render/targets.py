@@ -12,6 +12,8 @@ from dataclasses import dataclass
 
 import moderngl
 
+from viewer.render.gl_raw import GL_DEPTH_COMPONENT32F, make_depth_float32
+
 _BYTES = {"f1": 1, "u1": 1, "i1": 1, "nu1": 1, "f2": 2, "u2": 2, "i2": 2, "nu2": 2, "ni2": 2, "f4": 4, "u4": 4, "i4": 4}
 _NAMES = {"f1": "8", "nu2": "16", "f2": "16F", "f4": "32F", "u4": "32UI", "u1": "8UI"}
 
@@ -31,13 +33,13 @@ class TargetDesc:
         if self.bytes_override is not None:
             return self.bytes_override
         if self.depth:
-            return 4  # DEPTH_COMPONENT24 is stored in 32 bits
+            return 4  # DEPTH_COMPONENT24 is stored in 32 bits, as is DEPTH_COMPONENT32F
         return self.components * _BYTES[self.dtype]
 
     @property
     def format_name(self) -> str:
         if self.depth:
-            return "DEPTH24"
+            return "DEPTH32F" if self.internal_format == GL_DEPTH_COMPONENT32F else "DEPTH24"
         return "RGBA"[: self.components] + _NAMES.get(self.dtype, self.dtype)
 
     def size_for(self, frame_size: tuple[int, int]) -> tuple[int, int]:
@@ -89,6 +91,8 @@ class TargetPool:
         if desc.depth:
             tex = self.ctx.depth_texture(size)
             tex.compare_func = ""  # sample it as plain values, not as a shadow comparison
+            if desc.internal_format == GL_DEPTH_COMPONENT32F:
+                make_depth_float32(tex)
         else:
             kw = {"internal_format": desc.internal_format} if desc.internal_format else {}
             tex = self.ctx.texture(size, desc.components, dtype=desc.dtype, **kw)

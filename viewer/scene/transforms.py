@@ -28,6 +28,18 @@ def perspective(fov_y_deg: float, aspect: float, near: float, far: float) -> np.
     return _np(glm.perspective(np.radians(fov_y_deg), aspect, near, far))
 
 
+def reversed_z(projection: np.ndarray, near: float, far: float) -> np.ndarray:
+    """`projection` with its depth rows replaced so that, with clip control [0, 1], view depth
+    `near` maps to 1 and `far` to 0. Floats are densest near 0, and 1/z is densest near the
+    camera: the two cancel, and a 32-bit float depth buffer keeps about the same relative
+    precision at every distance (Reed 2015, "Depth Precision Visualized")."""
+    p = np.array(projection, dtype=np.float64)
+    p[2, :] = 0.0
+    p[2, 2] = near / (far - near)
+    p[2, 3] = far * near / (far - near)
+    return p
+
+
 def translation(t) -> np.ndarray:
     m = np.eye(4)
     m[:3, 3] = t

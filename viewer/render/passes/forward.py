@@ -36,11 +36,11 @@ class ForwardPass(Pass):
         fbo.depth_mask = True
         fbo.use()
         bg = frame.settings.render.background
-        fbo.clear(float(bg[0]), float(bg[1]), float(bg[2]), 1.0, depth=1.0)
+        fbo.clear(float(bg[0]), float(bg[1]), float(bg[2]), 1.0, depth=frame.camera.depth_clear)
         ctx = frame.ctx
         ctx.disable(moderngl.BLEND)
         ctx.enable(moderngl.DEPTH_TEST)
-        ctx.depth_func = "<"
+        ctx.depth_func = frame.camera.depth_nearer
         apply(program, light_uniforms(frame), {"u_light_count": len(records)})
         # Blended materials are composited afterwards by the transparent pass, as in the deferred path.
         frame.stats["forward_draws"] = frame.gpu.draw(program, frame.camera, frame.settings, frame.matrices, OPAQUE_MODES)

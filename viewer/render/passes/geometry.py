@@ -32,11 +32,11 @@ class GBufferPass(Pass):
         program = frame.shaders.program("mesh.vert", "gbuffer.frag", defines)
         fbo = frame.pool.framebuffer(names, "depth")
         fbo.use()
-        fbo.clear(0.0, 0.0, 0.0, 0.0, depth=1.0)
+        fbo.clear(0.0, 0.0, 0.0, 0.0, depth=frame.camera.depth_clear)
         ctx = frame.ctx
         ctx.disable(moderngl.BLEND)
         ctx.enable(moderngl.DEPTH_TEST)
-        ctx.depth_func = "<"
+        ctx.depth_func = frame.camera.depth_nearer
         apply(program, {"u_cam_forward": tuple(frame.camera.forward), "u_viewport": tuple(float(v) for v in frame.size)})
         if "velocity" in names:
             apply(program, {"u_prev_view_proj": transforms.gl_bytes(frame.motion.previous_view_proj_rel)})

@@ -90,7 +90,7 @@ def draw_volumes(frame: FrameContext, program: moderngl.Program, meshes: VolumeM
     fbo.depth_mask = False
     fbo.use()
     ctx.enable(moderngl.DEPTH_TEST | moderngl.CULL_FACE | moderngl.BLEND)
-    ctx.depth_func = ">="
+    ctx.depth_func = frame.camera.depth_behind
     ctx.cull_face = "front"
     ctx.front_face = "ccw"
     ctx.blend_func = moderngl.ONE, moderngl.ONE
@@ -100,13 +100,13 @@ def draw_volumes(frame: FrameContext, program: moderngl.Program, meshes: VolumeM
         bind_gbuffer(frame, program)
         bind_ao(frame, program, frame.settings.ssao.direct)
         apply(program, frame.camera.uniforms(), light_uniforms(frame),
-              {"u_view_proj": transforms.gl_bytes(frame.camera.view_proj_rel)})
+              {"u_view_proj": transforms.gl_bytes(frame.camera.gl_view_proj_rel)})
         return meshes.draw(program, frame.light_records, frame.stats)
     finally:
         ctx.disable_direct(GL_DEPTH_CLAMP)
         ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE | moderngl.BLEND)
         ctx.cull_face = "back"
-        ctx.depth_func = "<"
+        ctx.depth_func = frame.camera.depth_nearer
 
 
 class LightVolumePass(Pass):

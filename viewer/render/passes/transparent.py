@@ -60,7 +60,7 @@ class TransparentPass(Pass):
         fbo.depth_mask = False
         fbo.use()
         ctx.enable(moderngl.DEPTH_TEST | moderngl.BLEND)
-        ctx.depth_func = "<"
+        ctx.depth_func = frame.camera.depth_nearer
         ctx.blend_func = BLEND_OVER
         ctx.blend_equation = moderngl.FUNC_ADD
         apply(program, light_uniforms(frame), extra)

@@ -282,6 +282,8 @@ def build_parser() -> argparse.ArgumentParser:
     fi.add_argument("scene", nargs="?", default="demo:atrium")
     pl = _bench_parser(bsub, "plan", "frame ms of the pruned plan against every pass forced on")
     pl.add_argument("scenes", nargs="*", help="scenes; shared:REL names ../shared/assets/REL (default: a few of each kind)")
+    st = _bench_parser(bsub, "stability", "the numerically hard cases: finiteness and error against each bound")
+    st.add_argument("cases", nargs="*", help="case names (default: all)")
     return parser
 
 

@@ -49,6 +49,15 @@ vec3 shade_punctual(PunctualLight light, Surface s, vec3 P, vec3 N, vec3 V) {
     vec3 L;
     vec3 radiance = light_radiance(light, P, L);
     if (max(radiance.r, max(radiance.g, radiance.b)) <= 0.0) return vec3(0.0);
+    // Closer than the inverse-square clamp (range / 1000) the light counts as a small sphere
+    // around the point: its direction turns towards the normal. Otherwise the direction to a
+    // light lying on the surface would be rounding noise, and so would the result.
+    float dist = length(light.pos_range.xyz - P);
+    float min_dist = light.spot_offset.y;
+    if (dist < min_dist) {
+        vec3 bent = mix(N, L, dist / min_dist);
+        L = dot(bent, bent) > 1e-12 ? normalize(bent) : N;
+    }
     return finite_clamp(brdf_cos(s, N, V, L) * radiance, u_hdr_clamp);
 }
 

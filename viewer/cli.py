@@ -282,15 +282,17 @@ def build_parser() -> argparse.ArgumentParser:
     fi.add_argument("scene", nargs="?", default="demo:atrium")
     pl = _bench_parser(bsub, "plan", "frame ms of the pruned plan against every pass forced on")
     pl.add_argument("scenes", nargs="*", help="scenes; shared:REL names ../shared/assets/REL (default: a few of each kind)")
+    pr = _bench_parser(bsub, "precision", "G-buffer position and normal encodings: bytes against error", size="640x360")
+    pr.add_argument("scene", nargs="?", default="demo:atrium")
     st = _bench_parser(bsub, "stability", "the numerically hard cases: finiteness and error against each bound")
     st.add_argument("cases", nargs="*", help="case names (default: all)")
     return parser
 
 
-def _bench_parser(bsub, name: str, help: str):
+def _bench_parser(bsub, name: str, help: str, size: str = "1280x720"):
     """A `viewer bench NAME` parser with the options every benchmark takes."""
     b = bsub.add_parser(name, help=help)
-    b.add_argument("--size", default="1280x720")
+    b.add_argument("--size", default=size)
     b.add_argument("--frames", type=int, default=5, help="timed frames per row (median)")
     b.add_argument("--json", metavar="FILE")
     b.add_argument("--plot", metavar="FILE.png")

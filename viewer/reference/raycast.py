@@ -106,6 +106,17 @@ def raycast_gbuffer(scene: Scene, camera: Camera, size: tuple[int, int], world: 
     if hit.any():
         t = best_tri[hit]
         corners = world.mesh.vertices[world.mesh.faces[t]]
+        # Embree works in float32; the hit point is recomputed in float64 as the ray's exact
+        # intersection with the plane of the triangle it found, so that the oracle is more precise
+        # than any G-buffer format it judges.
+        plane_n = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+        denom = np.einsum("ij,ij->i", d[hit], plane_n)
+        ok = np.abs(denom) > 1e-300
+        dist = np.einsum("ij,ij->i", corners[:, 0] - eye, plane_n) / np.where(ok, denom, 1.0)
+        exact = eye + d[hit] * dist[:, None]
+        loc_hit = np.where(ok[:, None], exact, best_loc[hit])
+        best_loc[hit] = loc_hit
+        best[hit] = (loc_hit - eye) @ forward
         bary = trimesh.triangles.points_to_barycentric(corners, best_loc[hit])
         nn = np.einsum("fc,fcd->fd", bary, world.corner_normals[t])
         nn /= np.linalg.norm(nn, axis=1, keepdims=True)

@@ -7,8 +7,10 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import re
 import sys
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -308,6 +310,10 @@ def _bench(name: str, args) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
+    if not os.environ.get("VIEWER_DEBUG"):
+        # Libraries warn about what they survive (numpy overflow in a corrupt file, deprecations);
+        # the user gets our one-line messages instead. VIEWER_DEBUG=1 shows them.
+        warnings.simplefilter("ignore")
     try:
         parser = build_parser()
         args = parser.parse_args(argv)

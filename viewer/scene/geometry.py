@@ -77,6 +77,23 @@ def vertex_tangents(p: np.ndarray, n: np.ndarray, uv: np.ndarray, f: np.ndarray)
     return np.concatenate([t, w[:, None]], axis=1), int(bad.sum())
 
 
+MAX_COORDINATE = 1e30  # metres; the renderer's float32 reaches 3e38
+
+
+def _columns(values, rows: int, width: int) -> np.ndarray | None:
+    """A per-vertex attribute as (rows, width) float64, or None where it is absent or has another
+    shape (treated as missing; an OBJ `vt` may carry a third coordinate, which is dropped)."""
+    if values is None:
+        return None
+    try:
+        a = np.asarray(values, dtype=np.float64)
+    except (TypeError, ValueError):
+        return None
+    if a.ndim != 2 or a.shape[0] != rows or a.shape[1] < width:
+        return None
+    return a[:, :width].copy()
+
+
 def build_mesh(
     name: str,
     positions,
@@ -102,7 +119,8 @@ def build_mesh(
         in_range = np.all((f >= 0) & (f < nv), axis=1)
         repairs["out-of-range triangles dropped"] += int((~in_range).sum())
         f = f[in_range]
-    finite_v = np.all(np.isfinite(p), axis=1)
+    # Beyond MAX_COORDINATE a cross product would overflow float64: such vertices count as non-finite.
+    finite_v = np.all(np.isfinite(p), axis=1) & np.all(np.abs(np.nan_to_num(p)) <= MAX_COORDINATE, axis=1)
     if len(f):
         finite_f = np.all(finite_v[f], axis=1)
         repairs["non-finite triangles dropped"] += int((~finite_f).sum())
@@ -115,8 +133,9 @@ def build_mesh(
         f = f[~degenerate]
     p = np.where(finite_v[:, None], p, 0.0)
 
-    have_uv = uvs is not None and len(uvs) == nv
-    uv = np.asarray(uvs, dtype=np.float64).reshape(-1, 2) if have_uv else np.zeros((nv, 2))
+    uvs, normals, tangents = _columns(uvs, nv, 2), _columns(normals, nv, 3), _columns(tangents, nv, 4)
+    have_uv = uvs is not None
+    uv = uvs if have_uv else np.zeros((nv, 2))
     if have_uv:
         bad_uv = ~np.all(np.isfinite(uv), axis=1)
         repairs["non-finite uvs zeroed"] += int(bad_uv.sum())

@@ -41,6 +41,43 @@ class GltfDocument:
             self.fail(f"'{key}' must be a list")
         return value
 
+    # ---- images -----------------------------------------------------------------------------
+    def image_bytes(self, index: int) -> bytes | None:
+        """An image's encoded bytes, or None where its file is missing (validated first)."""
+        im = self.list("images")[index]
+        uri = im.get("uri")
+        if uri is None:
+            v = self.list("bufferViews")[im["bufferView"]]
+            data = self.buffer(v["buffer"])
+            return data[v.get("byteOffset", 0): v.get("byteOffset", 0) + v["byteLength"]]
+        if uri.startswith("data:"):
+            try:
+                return base64.b64decode(uri.split(",", 1)[1], validate=False)
+            except (IndexError, ValueError):
+                return b""
+        from urllib.parse import unquote
+
+        try:
+            return (self.path.parent / unquote(uri)).read_bytes()
+        except OSError:
+            return None
+
+    def image_slots(self) -> dict[int, str]:
+        """Image index -> the first material slot that uses it (baseColor, normal, ...)."""
+        from viewer.scene.gltf_validate import TEXTURE_SLOTS
+
+        textures = self.list("textures")
+        slots: dict[int, str] = {}
+        for m in self.list("materials"):
+            for group, slot in TEXTURE_SLOTS:
+                holder = m.get(group, {}) if group else m
+                info = holder.get(slot)
+                if info is not None:
+                    source = textures[info["index"]].get("source")
+                    if source is not None:
+                        slots.setdefault(source, slot.removesuffix("Texture"))
+        return slots
+
     # ---- buffers and accessors ----------------------------------------------------------
     def buffer(self, index: int) -> bytes:
         if index in self._buffers:
@@ -132,7 +169,7 @@ def _split_glb(data: bytes, path: Path) -> tuple[dict, bytes | None]:
         if kind == 0x4E4F534A and tree is None:  # JSON
             try:
                 tree = json.loads(body.decode("utf-8"))
-            except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+            except (UnicodeDecodeError, json.JSONDecodeError, RecursionError) as exc:
                 raise SceneError(f"GLB JSON chunk is not valid JSON ({exc.__class__.__name__})", str(path)) from None
         elif kind == 0x004E4942 and bin_chunk is None:  # BIN
             bin_chunk = body

@@ -8,12 +8,15 @@ Nothing outside the scene's folder is read: `SceneFolderResolver` refuses it.
 
 from __future__ import annotations
 
+import base64
 import io
 import json
 import logging
+import os
 import re
 from collections import Counter
 import struct
+import warnings as py_warnings
 from pathlib import Path
 
 import numpy as np
@@ -23,12 +26,13 @@ from PIL import Image
 from viewer.errors import SceneError
 from viewer.scene import gltf_extras, transforms
 from viewer.scene.demos import load_demo
-from viewer.scene.gltf_json import GltfDocument
+from viewer.scene.gltf_json import GltfDocument, _split_glb
+from viewer.scene.gltf_validate import MAX_FILE_BYTES, validate as validate_gltf
+from viewer.scene.placeholders import IMAGE_SUFFIXES, PLACEHOLDERS, image_problem
 from viewer.scene.geometry import build_mesh
 from viewer.scene.model import Instance, Material, Mesh, Scene, Texture
 
 SUPPORTED = (".gltf", ".glb", ".obj")
-IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg")
 
 log = logging.getLogger(__name__)
 
@@ -52,15 +56,45 @@ def load_scene(spec: str) -> Scene:
             fh.read(1)
     except OSError as exc:
         raise SceneError(f"cannot be read ({exc.strerror or exc.__class__.__name__})", spec) from None
-    return _load_file(path)
+    try:
+        return _load_file(path)
+    except SceneError:
+        raise
+    except (ValueError, TypeError, IndexError, KeyError, AttributeError, OverflowError, MemoryError, RecursionError) as exc:
+        if os.environ.get("VIEWER_DEBUG"):
+            raise
+        # Not expected (the checks before should have caught it; the fuzz tests look for this
+        # message), but the user still gets one line, not a traceback.
+        raise SceneError(f"could not be read: unexpected {exc.__class__.__name__} ({_short(exc)})", spec) from None
 
 
 class SceneFolderResolver(trimesh.resolvers.FilePathResolver):
-    """trimesh's file resolver, refusing any URI that leaves the scene's folder or the disk."""
+    """trimesh's file resolver, refusing any URI that leaves the scene's folder or the disk, and
+    handing out a placeholder (with a warning) for an image that is missing or unreadable."""
+
+    def __init__(self, source: str, warnings: list[str] | None = None):
+        super().__init__(source)
+        self.scene_file = source  # named in messages (file_path is its folder)
+        self.warnings = warnings if warnings is not None else []
+        self.refused: list[SceneError] = []  # trimesh swallows some errors (an OBJ's mtllib): re-raised after
 
     def get(self, name: str):
-        _check_uri(name, self.file_path)
-        return super().get(name)
+        try:
+            _check_uri(name, self.scene_file)
+        except SceneError as exc:
+            self.refused.append(exc)
+            raise
+        if not Path(name).suffix.lower() in IMAGE_SUFFIXES:
+            return super().get(name)
+        try:
+            data = super().get(name)
+        except Exception:  # missing: trimesh would drop the texture without a word
+            data = None
+        problem = image_problem(data)
+        if problem:
+            self.warnings.append(f"texture '{name[:60]}' {problem}: a placeholder is used")
+            return PLACEHOLDERS["baseColor"]
+        return data
 
 
 def _check_uri(uri: str, source) -> None:
@@ -76,7 +110,7 @@ def _load_file(path: Path) -> Scene:
     warnings: list[str] = []
     _precheck(path)
     try:
-        loaded = _trimesh_load(path)
+        loaded = _trimesh_load(path, warnings)
     except SceneError:
         raise
     except Exception as exc:  # trimesh raises many kinds on corrupt input; all mean the same here
@@ -98,7 +132,7 @@ def _load_file(path: Path) -> Scene:
             continue
         if geom_name not in converted:
             mat_index = _material(geom, scene, materials, textures, bound_texture)
-            mesh = _mesh(geom_name, geom, mat_index, repairs, "flat" if gltf is not None else "smooth")
+            mesh = _mesh(geom_name, geom, mat_index, repairs, "flat" if gltf is not None else "smooth", str(path))
             if mesh is None:
                 warnings.append(f"skipped '{geom_name}': no valid triangles")
                 continue
@@ -137,8 +171,12 @@ def _gltf_structure(path: Path, warnings: list[str]):
 
 
 def _precheck(path: Path) -> None:
-    """Cheap structural checks that give a clearer message than trimesh's own failures."""
+    """Structural checks before trimesh sees the file: sizes, encodings, and for glTF the whole
+    document (viewer/scene/gltf_validate.py), so that a bad file gets a message naming its problem."""
     suffix = path.suffix.lower()
+    size = path.stat().st_size
+    if size > MAX_FILE_BYTES:
+        raise SceneError(f"is {size} bytes, more than the {MAX_FILE_BYTES} a scene file may have", str(path))
     data = path.read_bytes()
     if suffix == ".glb":
         if len(data) < 20 or data[:4] != b"glTF":
@@ -148,6 +186,8 @@ def _precheck(path: Path) -> None:
             raise SceneError(f"is glTF version {version}; only glTF 2.0 is supported", str(path))
         if length != len(data):
             raise SceneError(f"is truncated or padded: the header says {length} bytes, the file has {len(data)}", str(path))
+        tree, binary = _split_glb(data, path)
+        validate_gltf(tree, path, len(binary) if binary is not None else None)
     elif suffix in (".gltf", ".obj"):
         try:
             text = data.decode("utf-8")
@@ -158,18 +198,61 @@ def _precheck(path: Path) -> None:
                 tree = json.loads(text)
             except json.JSONDecodeError as exc:
                 raise SceneError(f"is not valid glTF JSON ({exc.msg} at line {exc.lineno} column {exc.colno})", str(path)) from None
+            except RecursionError:
+                raise SceneError("is glTF JSON nested too deeply to read", str(path)) from None
             if not isinstance(tree, dict) or not isinstance(tree.get("asset"), dict):
                 raise SceneError("is not glTF: the JSON has no 'asset' object", str(path))
+            validate_gltf(tree, path)
 
 
-def _trimesh_load(path: Path):
-    resolver = SceneFolderResolver(str(path))
-    # trimesh logs every oddity it survives; keep the user's terminal to our own one-liners.
+def _trimesh_load(path: Path, warnings: list[str]):
+    resolver = SceneFolderResolver(str(path), warnings)
+    # trimesh logs (and numpy warns about) every oddity it survives; keep the user's terminal to
+    # our own one-liners.
     logging.getLogger("trimesh").setLevel(logging.ERROR)
+    with py_warnings.catch_warnings(), np.errstate(all="ignore"):
+        py_warnings.simplefilter("ignore")
+        loaded = _trimesh_read(path, warnings, resolver)
+    if resolver.refused:
+        raise resolver.refused[0]
+    return loaded
+
+
+def _trimesh_read(path: Path, warnings: list[str], resolver):
     if path.suffix.lower() == ".obj":
         text = obj_absolute_indices(path.read_bytes().decode("utf-8"))
         return trimesh.load(io.BytesIO(text.encode("utf-8")), file_type="obj", force="scene", process=False, resolver=resolver)
+    patched = _gltf_with_placeholders(path, warnings)
+    if patched is not None:
+        data, kind = patched
+        return trimesh.load(io.BytesIO(data), file_type=kind, force="scene", process=False, resolver=resolver)
     return trimesh.load(str(path), force="scene", process=False, resolver=resolver)
+
+
+def _gltf_with_placeholders(path: Path, warnings: list[str]) -> tuple[bytes, str] | None:
+    """The glTF document with its missing or unreadable images replaced by placeholders (as
+    data: URIs), re-encoded for trimesh; None when every image is fine."""
+    doc = GltfDocument(path)
+    slots = doc.image_slots()
+    broken = {}
+    for i in range(len(doc.list("images"))):
+        problem = image_problem(doc.image_bytes(i))
+        if problem:
+            slot = slots.get(i, "baseColor")
+            label = doc.list("images")[i].get("uri", f"bufferView {doc.list('images')[i].get('bufferView')}")
+            warnings.append(f"image {i} ('{str(label)[:40]}') {problem}: a {slot} placeholder is used")
+            broken[i] = {"uri": "data:image/png;base64," + base64.b64encode(PLACEHOLDERS[slot]).decode()}
+    if not broken:
+        return None
+    tree = dict(doc.tree)
+    tree["images"] = [broken.get(i, im) for i, im in enumerate(doc.list("images"))]
+    js = json.dumps(tree).encode("utf-8")
+    if doc.bin is None:
+        return js, "gltf"
+    js += b" " * (-len(js) % 4)
+    body = doc.bin + b"\0" * (-len(doc.bin) % 4)
+    chunks = struct.pack("<I", len(js)) + b"JSON" + js + struct.pack("<I", len(body)) + b"BIN\0" + body
+    return b"glTF" + struct.pack("<II", 2, 12 + len(chunks)) + chunks, "glb"
 
 
 def obj_absolute_indices(text: str) -> str:
@@ -217,9 +300,12 @@ def _recentred(mesh: Mesh) -> tuple[Mesh, np.ndarray]:
     return mesh, center
 
 
-def _mesh(name: str, geom: trimesh.Trimesh, material: int, repairs: Counter, missing_normals: str) -> Mesh | None:
+def _mesh(name: str, geom: trimesh.Trimesh, material: int, repairs: Counter, missing_normals: str, source: str) -> Mesh | None:
     if len(geom.faces) == 0:
         return None
+    v, f = np.asarray(geom.vertices), np.asarray(geom.faces)
+    if v.ndim != 2 or v.shape[1] != 3 or f.ndim != 2 or f.shape[1] != 3:
+        raise SceneError(f"mesh '{name[:40]}' has vertices or faces of shape {v.shape} / {f.shape}, not 3D triangles", source)
     normals = geom._cache.cache.get("vertex_normals") if hasattr(geom._cache, "cache") else None
     uv = getattr(geom.visual, "uv", None)
     return build_mesh(name, geom.vertices, geom.faces, normals, uv, None, material, repairs, missing_normals)
@@ -301,7 +387,7 @@ def _from_simple(m, textures, bound_texture) -> Material:
         base_color=(*kd, 1.0) if tex is None else (1.0, 1.0, 1.0, 1.0),
         base_color_texture=tex,
         metallic=0.0,
-        roughness=float(np.clip(np.sqrt(2.0 / (ns[0] + 2.0)), 0.05, 1.0)),
+        roughness=float(np.clip(np.sqrt(2.0 / (max(ns[0], 0.0) + 2.0)), 0.05, 1.0)),  # Ns < 0 is meaningless
         emissive=ke,
         double_sided=False,
     )

@@ -87,7 +87,7 @@ def test_panel_draws_with_the_new_texture_api(driver):
 
 def test_toggling_a_setting_changes_settings_and_plan(driver):
     assert driver.renderer.plan(driver.scene, driver.settings).step("light_volumes").runs
-    actions = driver.click("lighting.punctual")
+    driver.click("lighting.punctual")
     assert driver.settings.lighting.punctual is False
     assert any(a.settings_changed for a in driver.actions[-3:])
     step = driver.renderer.plan(driver.scene, driver.settings).step("light_volumes")
@@ -118,7 +118,7 @@ def test_panel_takes_the_mouse_over_itself(driver):
 def test_open_field_and_button(driver):
     driver.click("path")
     driver.type_text("/no/such/scene.glb")
-    actions = driver.click("open")
+    driver.click("open")
     asked = [a.open_path for a in driver.actions[-3:] if a.open_path]
     assert asked == ["/no/such/scene.glb"]
     # The app would show the error; the panel draws it in its own rectangle.

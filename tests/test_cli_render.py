@@ -138,3 +138,19 @@ def test_bench_plan_writes_rows(tmp_path, capsys):
         assert {"scene", "pruned_ms", "full_ms", "passes_skipped"} <= set(r)
         assert r["passes_skipped"] >= 3 and r["max_diff"] <= 1
     assert "| scene |" in capsys.readouterr().out
+
+
+def test_bench_all_writes_one_report(tmp_path, monkeypatch, capsys):
+    from viewer.bench import everything
+
+    monkeypatch.setattr(everything, "BENCHES", [
+        ("stability", "Hard cases", [], ["size_1x1", "hdr_dim"]),
+        ("plan", "Plan", [], ["demo:cornell", "--size", "64x36", "--frames", "1"]),
+    ])
+    assert main(["bench", "all", "--quick", "--out", str(tmp_path)]) == 0
+    report = (tmp_path / "report.md").read_text()
+    assert "## Hard cases" in report and "| size_1x1 |" in report and "| hdr_dim |" in report
+    assert "## Plan" in report and "| demo:cornell |" in report and "llvmpipe" in report.lower() or "GL" in report
+    for name in ("stability", "plan"):
+        assert (tmp_path / f"{name}.png").stat().st_size > 1000 and (tmp_path / f"{name}.json").exists()
+        assert f"![{name}]({name}.png)" in report

@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 
 from conftest import diff_image, lighting_settings, save_failure, scene
-from viewer.render.settings import Settings
 from viewer.scene.model import Camera, Light
 
 SIZE = (192, 108)

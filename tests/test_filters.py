@@ -16,7 +16,7 @@ from viewer.reference.tonemap import display
 from viewer.render.settings import Settings
 from viewer.scene import shapes, transforms
 from viewer.scene.animation import Channel, NodeGraph, Sampler
-from viewer.scene.geometry import build_mesh, merge
+from viewer.scene.geometry import build_mesh
 from viewer.scene.model import Camera, Instance, Light, Material, Scene, Texture
 
 

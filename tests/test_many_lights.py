@@ -14,7 +14,7 @@ from viewer.bench.lights import overlap
 from viewer.render.lights import effective_range
 from viewer.render.settings import Settings
 from viewer.scene.lightset import ProceduralLights
-from viewer.scene.model import Camera, Light
+from viewer.scene.model import Light
 
 SIZE = (192, 108)
 TECHNIQUES = ("volumes", "tiled", "forward")

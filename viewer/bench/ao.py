@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from viewer.bench.common import markdown_table, median_ms, pareto, renderer_session, report
+from viewer.bench.common import markdown_table, median_ms, pareto, progress, renderer_session, report
 from viewer.bench.views import ao_camera
 
 METHODS = ("hemisphere", "gtao")
@@ -49,7 +49,7 @@ def ssao_frame(renderer, scene, camera, settings, frames: int):
 
 
 def run(scene_specs, size=(1280, 720), methods=METHODS, samples=SAMPLES, blurs=(False, True), frames: int = 5,
-        ref_samples: int = 256, resolutions=("full",), log=print) -> list[dict]:
+        ref_samples: int = 256, resolutions=("full",), log=progress) -> list[dict]:
     from viewer.reference.ao import reference_ao
     from viewer.render.passes.ssao import ssao_radius
     from viewer.render.settings import Settings

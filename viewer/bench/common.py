@@ -3,10 +3,16 @@
 from __future__ import annotations
 
 import json
+import sys
 from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
+
+
+def progress(message: str) -> None:
+    """Benchmarks report progress on stderr; stdout carries only their tables."""
+    print(message, file=sys.stderr, flush=True)
 
 
 @contextmanager
@@ -43,7 +49,8 @@ def markdown_table(rows: list[dict], columns: list[tuple[str, str, str]]) -> str
     def cell(v, f):
         if isinstance(v, float) and not np.isfinite(v):
             return "-"
-        return format(v, f) if f and isinstance(v, (int, float)) else str(v)
+        text = format(v, f) if f and isinstance(v, (int, float)) else str(v)
+        return text.replace("|", "\\|")  # a pipe inside a cell would split it
 
     body = ["| " + " | ".join(cell(r[k], f) for k, _, f in columns) + " |" for r in rows]
     return "\n".join([head, rule] + body)

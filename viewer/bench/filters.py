@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 from scipy import ndimage
 
-from viewer.bench.common import markdown_table, median_ms, renderer_session, report
+from viewer.bench.common import markdown_table, median_ms, progress, renderer_session, report
 from viewer.bench.references import interpolate_camera, plain, shutter_average, supersampled
 from viewer.reference.tonemap import display
 
@@ -178,7 +178,7 @@ def bloom_rows(ctx_renderers, scene, camera, size, frames) -> list[dict]:
     return rows
 
 
-def run(spec="demo:atrium", size=(1280, 720), frames=5, log=print) -> list[dict]:
+def run(spec="demo:atrium", size=(1280, 720), frames=5, log=progress) -> list[dict]:
     from viewer.scene import load_scene
 
     scene = load_scene(spec)

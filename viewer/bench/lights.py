@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
-from viewer.bench.common import markdown_table, renderer_session, report
+from viewer.bench.common import markdown_table, progress, renderer_session, report
 from viewer.errors import ViewerError
 
 TECHNIQUES = ("volumes", "tiled", "forward")
@@ -58,7 +58,7 @@ def measure(renderer, scene, settings, frames: int, dt: float = 1.0 / 60.0) -> d
     return {"frame_ms": float(np.median(totals)), "lighting_ms": float(np.median(lighting)), "cpu_ms": float(np.median(cpu))}
 
 
-def run(base: str = "demo:atrium", counts=COUNTS, size=(1280, 720), frames: int = 5, techniques=TECHNIQUES, log=print):
+def run(base: str = "demo:atrium", counts=COUNTS, size=(1280, 720), frames: int = 5, techniques=TECHNIQUES, log=progress):
     from viewer.render.export import gbuffer_arrays
     from viewer.render.settings import Settings
     from viewer.scene import load_scene

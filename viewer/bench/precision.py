@@ -20,7 +20,7 @@ import dataclasses
 import moderngl
 import numpy as np
 
-from viewer.bench.common import markdown_table, report
+from viewer.bench.common import markdown_table, progress, report
 
 GL_RGB10_A2 = 0x8059
 OFFSET = (1e5, 1e5, -1e5)
@@ -188,7 +188,7 @@ def measure(ctx, scene, camera, size) -> dict:
     return out
 
 
-def run(spec="demo:atrium", size=(640, 360), log=print) -> list[dict]:
+def run(spec="demo:atrium", size=(640, 360), log=progress) -> list[dict]:
     from viewer.bench.stability import transformed
     from viewer.render.context import create_headless_context
     from viewer.scene import load_scene

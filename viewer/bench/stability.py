@@ -25,9 +25,10 @@ from typing import Callable
 import numpy as np
 from scipy import ndimage
 
+from viewer.bench.common import progress
 from viewer.scene import shapes, transforms
 from viewer.scene.demos import SceneBuilder, load_demo
-from viewer.scene.model import Camera, Light, Scene
+from viewer.scene.model import Camera, Scene
 
 SIZE = (160, 96)
 FLOAT_DTYPES = ("f2", "f4")
@@ -518,7 +519,7 @@ def run_case(session: Session, case: Case) -> Result:
     return Result(case.name, case.what, case.metric, float(error), case.bound, bad, (time.perf_counter() - t0) * 1e3, note)
 
 
-def run(names=None, log=print) -> list[dict]:
+def run(names=None, log=progress) -> list[dict]:
     from viewer.render.context import create_headless_context
 
     ctx = create_headless_context()

@@ -11,7 +11,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from viewer.scene.model import Light
 
 RECORD_FLOATS = 16
 MAX_CONE_DEG = 60.0  # wider spots are bounded by a sphere: a cone that wide is mostly base

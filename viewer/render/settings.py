@@ -173,7 +173,7 @@ class Settings:
         if not isinstance(data, dict):
             raise SettingsError("expected a JSON object of settings groups", source)
         for group_name, values in data.items():
-            group = _group(self, group_name, source)
+            _group(self, group_name, source)  # names the unknown group, if it is one
             if not isinstance(values, dict):
                 raise SettingsError(f"'{group_name}' must be an object of settings", source)
             for key, value in values.items():

@@ -52,7 +52,7 @@ class ShaderLibrary:
         if not lines[0].startswith("#version"):
             raise GLSetupError(f"{name}: the first line must be #version")
         header = [lines[0]] + [f"#define {k} {v}" for k, v in (defines or {}).items()]
-        body = "\n".join(header + [f"#line 2 0"] + lines[1:])
+        body = "\n".join(header + ["#line 2 0"] + lines[1:])
         return body, files
 
     def _read(self, name: str) -> str:

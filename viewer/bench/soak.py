@@ -1,0 +1,140 @@
+"""`viewer bench soak --frames N`: a long run that must not leak.
+
+The scene's lights animate every frame; every `toggle_every` frames the next variant of the
+settings is applied (views, lighting techniques, effects on and off), and every `resize_every`
+frames the image changes size. GL objects (counted by the driver, viewer/render/diagnostics.py)
+and the process's resident memory are sampled along the way. `start` is measured once every
+variant and size has been seen (shaders compiled, pools grown), in the first configuration;
+`end` after the last frame, back in that configuration. The drift must be 0 GL objects and
+under 5 % of RSS.
+"""
+
+from __future__ import annotations
+
+import time
+
+from viewer.bench.common import markdown_table, progress, report
+
+VARIANTS = [
+    {},
+    {"render.view": "albedo"},
+    {"lighting.technique": "tiled"},
+    {"render.view": "gbuffer"},
+    {"ssao.enabled": False, "bloom.enabled": False},
+    {"render.view": "lights"},
+    {"lighting.technique": "forward", "aa.mode": "fxaa"},
+    {"render.view": "tiles", "lighting.technique": "tiled"},
+    {"motion_blur.enabled": False, "aa.mode": "none"},
+    {"render.view": "ao", "ssao.method": "hemisphere", "ssao.resolution": "half"},
+    {"render.view": "velocity"},
+    {"gbuffer.position_target": True, "render.view": "position"},
+]
+SIZES = [(320, 180), (256, 144), (400, 225), (97, 61)]
+RSS_DRIFT_LIMIT = 0.05
+
+
+def rss_bytes() -> int:
+    """Resident set size of this process (Linux /proc; 0 where unavailable)."""
+    try:
+        with open("/proc/self/statm") as f:
+            pages = int(f.read().split()[1])
+        import os
+
+        return pages * os.sysconf("SC_PAGE_SIZE")
+    except (OSError, ValueError, IndexError):
+        return 0
+
+
+def settings_for(k: int):
+    from viewer.render.settings import Settings, set_value
+
+    s = Settings()
+    for key, value in VARIANTS[k % len(VARIANTS)].items():
+        set_value(s, key, value, "soak")
+    return s
+
+
+def run(spec="demo:atrium?lights=256", frames=10000, toggle_every=100, resize_every=500, log=progress) -> dict:
+    from viewer.render.context import create_headless_context
+    from viewer.render.diagnostics import gl_object_counts
+    from viewer.render.renderer import Renderer
+    from viewer.scene import load_scene
+
+    scene = load_scene(spec)
+    ctx = create_headless_context()
+    renderer = Renderer(ctx, SIZES[0])
+    samples = []
+    # Warm-up: every variant at every size once, so that what is cached (programs, VAOs) exists.
+    for size in SIZES:
+        renderer.resize(size)
+        for k in range(len(VARIANTS)):
+            renderer.render(scene, None, settings_for(k), time=0.0)
+    renderer.resize(SIZES[0])
+    renderer.render(scene, None, settings_for(0), time=0.0)
+    start = {"gl": gl_object_counts(ctx), "rss": rss_bytes()}
+    t0 = time.perf_counter()
+    variant = size_index = 0
+    try:
+        for i in range(frames):
+            if i and i % resize_every == 0:
+                size_index += 1
+                renderer.resize(SIZES[size_index % len(SIZES)])
+            if i and i % toggle_every == 0:
+                variant += 1
+            renderer.render(scene, None, settings_for(variant), time=i / 60.0)
+            if i % toggle_every == 0 or i == frames - 1:
+                samples.append({"frame": i, "rss_mib": rss_bytes() / 2**20, "gl_objects": sum(gl_object_counts(ctx).values())})
+            if log and i and i % 1000 == 0:
+                log(f"frame {i}: RSS {samples[-1]['rss_mib']:.1f} MiB, {samples[-1]['gl_objects']} GL objects")
+        seconds = time.perf_counter() - t0
+        renderer.resize(SIZES[0])
+        renderer.render(scene, None, settings_for(0), time=0.0)
+        end = {"gl": gl_object_counts(ctx), "rss": rss_bytes()}
+    finally:
+        renderer.release()
+        ctx.release()
+    gl_drift = {k: end["gl"][k] - start["gl"][k] for k in start["gl"] if end["gl"][k] != start["gl"][k]}
+    rss_drift = (end["rss"] - start["rss"]) / max(start["rss"], 1)
+    return {"scene": spec, "frames": frames, "seconds": seconds, "start_gl": start["gl"], "end_gl": end["gl"],
+            "gl_drift": gl_drift, "start_rss_mib": start["rss"] / 2**20, "end_rss_mib": end["rss"] / 2**20,
+            "rss_drift": rss_drift, "ok": not gl_drift and rss_drift < RSS_DRIFT_LIMIT, "samples": samples}
+
+
+def rows_of(result: dict) -> list[dict]:
+    return [{"measure": "GL objects", "start": sum(result["start_gl"].values()), "end": sum(result["end_gl"].values()),
+             "drift": ", ".join(f"{k} {v:+d}" for k, v in result["gl_drift"].items()) or "0", "limit": "0"},
+            {"measure": "RSS MiB", "start": round(result["start_rss_mib"], 1), "end": round(result["end_rss_mib"], 1),
+             "drift": f"{result['rss_drift']:+.2%}", "limit": f"< {RSS_DRIFT_LIMIT:.0%}"}]
+
+
+def table(result: dict) -> str:
+    cols = [("measure", "", ""), ("start", "start", ""), ("end", "end", ""), ("drift", "drift", ""), ("limit", "limit", "")]
+    head = (f"{result['scene']}, {result['frames']} frames in {result['seconds']:.0f} s "
+            f"({result['seconds'] / max(result['frames'], 1) * 1e3:.1f} ms each): {'ok' if result['ok'] else 'LEAKS'}\n\n")
+    return head + markdown_table(rows_of(result), cols)
+
+
+def plot(rows, path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    samples = rows[0]["samples"]
+    fig, ax = plt.subplots(figsize=(9, 3.6))
+    ax.plot([s["frame"] for s in samples], [s["rss_mib"] for s in samples], label="RSS (MiB)")
+    ax.set_xlabel("frame")
+    ax.set_ylabel("RSS (MiB)")
+    ax2 = ax.twinx()
+    ax2.plot([s["frame"] for s in samples], [s["gl_objects"] for s in samples], color="tab:orange", label="GL objects")
+    ax2.set_ylabel("GL objects")
+    ax.set_title("soak: memory and GL objects while toggling views, effects and sizes")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def main(args) -> int:
+    result = run(args.scene, args.frames, args.toggle_every, args.resize_every)
+    report([result], table(result), plot, args)
+    return 0 if result["ok"] else 1

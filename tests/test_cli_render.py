@@ -150,7 +150,8 @@ def test_bench_all_writes_one_report(tmp_path, monkeypatch, capsys):
     assert main(["bench", "all", "--quick", "--out", str(tmp_path)]) == 0
     report = (tmp_path / "report.md").read_text()
     assert "## Hard cases" in report and "| size_1x1 |" in report and "| hdr_dim |" in report
-    assert "## Plan" in report and "| demo:cornell |" in report and "llvmpipe" in report.lower() or "GL" in report
+    assert "## Plan" in report and "| demo:cornell |" in report
+    assert "Python" in report.splitlines()[2]  # the machine it ran on
     for name in ("stability", "plan"):
         assert (tmp_path / f"{name}.png").stat().st_size > 1000 and (tmp_path / f"{name}.json").exists()
         assert f"![{name}]({name}.png)" in report

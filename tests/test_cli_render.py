@@ -22,9 +22,10 @@ def test_render_every_view(tmp_path, capsys):
 
 
 def test_render_stats_report_ms_and_memory(tmp_path, capsys):
-    assert main(["render", "demo:cornell", "-o", str(tmp_path / "a.png"), "--size", "80x60", "--stats"]) == 0
+    assert main(["render", "demo:cornell", "-o", str(tmp_path / "a.png"), "--size", "80x60", "--stats",
+                 "--stats-frames", "2"]) == 0
     out = capsys.readouterr().out
-    assert "finish()-fenced" in out
+    assert "finish()-fenced" in out and "median of 2 frames after the first" in out
     for name in ("gbuffer", "screen_lighting", "light_volumes", "tonemap"):
         assert f"  {name}" in out and " ms" in out
     assert "B/px" in out and "MiB" in out

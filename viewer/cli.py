@@ -36,6 +36,16 @@ def parse_size(text: str) -> tuple[int, int]:
     return check_size((int(m.group(1)), int(m.group(2))))
 
 
+def positive_int(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}")
+    return n
+
+
 def parse_vec3(text: str, what: str) -> tuple[float, float, float]:
     try:
         values = tuple(float(v) for v in text.split(","))
@@ -106,7 +116,10 @@ def cmd_render(args) -> int:
             raise ViewerError(f"cannot write the image ({exc.strerror})", str(out)) from None
         print(f"wrote {out} ({size[0]}x{size[1]}, view {settings.render.view})")
         if args.stats:
-            print_stats(renderer, frame, settings)
+            # The first frame pays for shader compilation and first-use uploads; time warm ones.
+            timed = [renderer.render(scene, camera, settings, time=args.time, inputs=inputs, shutter=args.shutter)
+                     for _ in range(args.stats_frames)]
+            print_stats(renderer, frame, settings, timed)
         if args.gbuffer_out:
             from viewer.render.passes.ssao import ao_output, ssao_active
 
@@ -137,13 +150,15 @@ def reference_inputs(scene, camera, size, settings, samples: int) -> dict:
     return {"ao_reference": ref.ao}
 
 
-def print_stats(renderer, frame, settings) -> None:
+def print_stats(renderer, frame, settings, timed: list) -> None:
     from viewer.render import gbuffer
 
-    print(f"timing: {renderer.timer.label}")
-    for name, ms in frame.timings.items():
+    print(f"timing: {renderer.timer.label}, median of {len(timed)} frames after the first")
+    for name in frame.timings:
+        ms = float(np.median([f.timings.get(name, 0.0) for f in timed]))
         print(f"  {name:<18} {ms:8.2f} ms")
-    print(f"  {'total':<18} {frame.total_ms:8.2f} ms")
+    print(f"  {'total':<18} {float(np.median([f.total_ms for f in timed])):8.2f} ms")
+    print(f"  {'first frame':<18} {frame.total_ms:8.2f} ms")
     w, h = frame.size
     print(f"G-buffer at {w}x{h}:")
     live = frame.plan.live
@@ -250,6 +265,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--shutter", type=float, help="render the frame at --time with the motion since time - SHUTTER (motion blur)")
     r.add_argument("--gbuffer-out", metavar="DIR", help="also write the decoded G-buffer as .npy files")
     r.add_argument("--stats", action="store_true", help="print ms per pass and the G-buffer's memory")
+    r.add_argument("--stats-frames", type=positive_int, default=5, metavar="N",
+                   help="with --stats: time N frames after the first and print the medians")
     r.add_argument("--ref-samples", type=int, default=256, help="rays per pixel of the reference AO (views ao_reference, ao_error)")
     r.epilog = "views: " + ", ".join(VIEWS)
     r.set_defaults(func=cmd_render)

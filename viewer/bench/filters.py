@@ -216,13 +216,15 @@ def plot(rows, path) -> None:
               ("motion_blur", "motion blur: MAE on all pixels", "mae_all"))
     for ax, (kind, title, key) in zip(axes, panels):
         rs = [r for r in rows if r["filter"] == kind and np.isfinite(r["ms"])]
-        for r in rs:
-            ax.scatter(max(r["ms"], 1e-2), r[key], s=40)
-            ax.annotate(r["mode"], (max(r["ms"], 1e-2), r[key]), textcoords="offset points", xytext=(4, 4), fontsize=8)
+        for i, r in enumerate(rs):
+            ax.scatter(r["ms"], r[key], s=40)
+            # Alternate above and below: neighbouring modes often cost and score nearly the same.
+            ax.annotate(r["mode"], (r["ms"], r[key]), textcoords="offset points",
+                        xytext=(5, 5 if i % 2 == 0 else -12), fontsize=8)
         if kind == "motion_blur":
-            pts = sorted((max(r["ms"], 1e-2), r[key]) for r in rs if r["mode"] != "off")
+            pts = sorted((r["ms"], r[key]) for r in rs if r["mode"] != "off")
             ax.plot(*zip(*pts), linestyle=":", alpha=0.5)
-        ax.set_xscale("log")
+        ax.margins(x=0.15, y=0.1)
         ax.set_xlabel("filter ms (median, fenced; SSAA: the frame's extra ms)")
         ax.set_ylabel(("RMS error" if key.startswith("rmse") else "MAE") + " against the reference")
         ax.set_title(f"{title} ({rs[0]['size'] if rs else ''})")

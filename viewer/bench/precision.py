@@ -235,12 +235,20 @@ def plot(rows, path) -> None:
 
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
     for ax, kind, unit in ((axes[0], "position", "p99 |p - p_ref| / depth"), (axes[1], "normal", "p99 angle (degrees)")):
-        for i, r in enumerate(r for r in rows if r["kind"] == kind):
+        shown = sorted((r for r in rows if r["kind"] == kind), key=lambda r: (r["bytes"], -r["mid"]))
+        previous = None
+        for r in shown:
             for key, marker in (("mid", "o"), ("far_from_origin", "x")):
                 ax.scatter(r["bytes"], max(r[key], 1e-12), marker=marker, s=40, color="tab:blue" if key == "mid" else "tab:red")
+            # Encodings of one size with nearly equal errors would print their labels on top of each other:
+            # step each such label down a line.
+            close = previous is not None and previous[0] == r["bytes"] and previous[1] / max(r["mid"], 1e-12) < 2.0
+            dy = previous[2] - 10 if close else 0
             ax.annotate(r["key"], (r["bytes"], max(r["mid"], 1e-12)), textcoords="offset points",
-                        xytext=(6, -10 if i % 2 else 4), fontsize=8)  # alternate: rows of equal size overlap
+                        xytext=(8, dy - 3), fontsize=8)
+            previous = (r["bytes"], max(r["mid"], 1e-12), dy)
         ax.set_yscale("log")
+        ax.margins(x=0.12, y=0.12)
         ax.set_xlabel("bytes per pixel")
         ax.set_ylabel(unit)
         ax.set_title(f"{kind}: o = mid depth, x = 1e5 from the origin")

@@ -562,7 +562,7 @@ def plot(rows, path) -> None:
     ax.set_xscale("log")
     ax.set_yticks(range(len(shown)), [r["case"] for r in shown], fontsize=8)
     ax.invert_yaxis()
-    ax.set_xlabel("error / bound (left of the line passes)")
+    ax.set_xlabel("error / bound (at or left of the line passes; an error of 0 is drawn at 1e-4)")
     ax.set_title("hard cases: error against each case's bound")
     fig.tight_layout()
     fig.savefig(path, dpi=110)

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from viewer.bench.common import markdown_table, median_ms, pareto, progress, renderer_session, report
+from viewer.bench.common import figure, markdown_table, median_ms, pareto, progress, renderer_session, report
 from viewer.bench.views import ao_camera
 
 METHODS = ("hemisphere", "gtao")
@@ -89,38 +89,30 @@ def table(rows: list[dict]) -> str:
 
 
 def plot(rows: list[dict], path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     scenes = list(dict.fromkeys(r["scene"] for r in rows))
-    fig, axes = plt.subplots(1, len(scenes), figsize=(5.5 * len(scenes), 4.2), squeeze=False)
-    markers = {"hemisphere": "o", "gtao": "s", "hemisphere (half res)": "v", "gtao (half res)": "D"}
-    for ax, scene in zip(axes[0], scenes):
-        rs = [r for r in rows if r["scene"] == scene]
-        for method in dict.fromkeys(r["method"] for r in rs):
-            for blur, fill in ((False, "none"), (True, None)):
-                pts = sorted((r["ms"], r["mae"], r["samples"]) for r in rs if r["method"] == method and r["blur"] == blur)
-                if not pts:
-                    continue
-                xs, ys, ns = zip(*pts)
-                line = ax.plot(xs, ys, marker=markers.get(method, "o"), linestyle="-" if blur else ":",
-                               label=f"{method}{' + blur' if blur else ''}", mfc=fill)[0]
-                for x, y, n in pts:
-                    ax.annotate(str(n), (x, y), textcoords="offset points", xytext=(3, 3), fontsize=7, color=line.get_color())
-        front = sorted((r["ms"], r["mae"]) for r in rs if r["pareto"])
-        ax.plot(*zip(*front), color="black", linewidth=2.5, alpha=0.25, label="Pareto front")
-        ax.axhline(rs[0]["trivial_mae"], color="grey", linestyle="--", linewidth=1, label="AO = 1 (trivial)")
-        ax.set_xscale("log")
-        ax.set_xlabel("AO passes, ms (median, fenced)")
-        ax.set_ylabel("MAE against ray-traced AO")
-        ax.set_title(f"{scene} ({rs[0]['size']})")
-        ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    with figure(path, 1, len(scenes), figsize=(5.5 * len(scenes), 4.2), squeeze=False) as (fig, axes):
+        markers = {"hemisphere": "o", "gtao": "s", "hemisphere (half res)": "v", "gtao (half res)": "D"}
+        for ax, scene in zip(axes[0], scenes):
+            rs = [r for r in rows if r["scene"] == scene]
+            for method in dict.fromkeys(r["method"] for r in rs):
+                for blur, fill in ((False, "none"), (True, None)):
+                    pts = sorted((r["ms"], r["mae"], r["samples"]) for r in rs if r["method"] == method and r["blur"] == blur)
+                    if not pts:
+                        continue
+                    xs, ys, ns = zip(*pts)
+                    line = ax.plot(xs, ys, marker=markers.get(method, "o"), linestyle="-" if blur else ":",
+                                   label=f"{method}{' + blur' if blur else ''}", mfc=fill)[0]
+                    for x, y, n in pts:
+                        ax.annotate(str(n), (x, y), textcoords="offset points", xytext=(3, 3), fontsize=7, color=line.get_color())
+            front = sorted((r["ms"], r["mae"]) for r in rs if r["pareto"])
+            ax.plot(*zip(*front), color="black", linewidth=2.5, alpha=0.25, label="Pareto front")
+            ax.axhline(rs[0]["trivial_mae"], color="grey", linestyle="--", linewidth=1, label="AO = 1 (trivial)")
+            ax.set_xscale("log")
+            ax.set_xlabel("AO passes, ms (median, fenced)")
+            ax.set_ylabel("MAE against ray-traced AO")
+            ax.set_title(f"{scene} ({rs[0]['size']})")
+            ax.grid(True, which="both", alpha=0.3)
+            ax.legend(fontsize=7)
 
 
 def main(args) -> int:

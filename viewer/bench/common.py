@@ -79,6 +79,24 @@ def pareto(points: list[tuple[float, float]]) -> list[bool]:
     return flags
 
 
+@contextmanager
+def figure(path, *args, **kwargs):
+    """matplotlib subplots on the headless Agg backend; the figure is saved to `path` when the
+    block ends and closed in any case."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(*args, **kwargs)
+    try:
+        yield fig, axes
+        fig.tight_layout()
+        fig.savefig(path, dpi=110)
+    finally:
+        plt.close(fig)
+
+
 def report(rows: list[dict], table: str, plot, args) -> int:
     """What every `viewer bench` command ends with: the table, and JSON and a plot if asked."""
     print(table)

@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 from scipy import ndimage
 
-from viewer.bench.common import markdown_table, median_ms, progress, renderer_session, report
+from viewer.bench.common import figure, markdown_table, median_ms, progress, renderer_session, report
 from viewer.bench.references import interpolate_camera, plain, shutter_average, supersampled
 from viewer.reference.tonemap import display
 
@@ -206,32 +206,24 @@ def table(rows) -> str:
 
 
 def plot(rows, path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
-    panels = (("aa", "antialiasing: RMS error on edge pixels", "rmse_edges"),
-              ("motion_blur", "motion blur: MAE on all pixels", "mae_all"))
-    for ax, (kind, title, key) in zip(axes, panels):
-        rs = [r for r in rows if r["filter"] == kind and np.isfinite(r["ms"])]
-        for i, r in enumerate(rs):
-            ax.scatter(r["ms"], r[key], s=40)
-            # Alternate above and below: neighbouring modes often cost and score nearly the same.
-            ax.annotate(r["mode"], (r["ms"], r[key]), textcoords="offset points",
-                        xytext=(5, 5 if i % 2 == 0 else -12), fontsize=8)
-        if kind == "motion_blur":
-            pts = sorted((r["ms"], r[key]) for r in rs if r["mode"] != "off")
-            ax.plot(*zip(*pts), linestyle=":", alpha=0.5)
-        ax.margins(x=0.15, y=0.1)
-        ax.set_xlabel("filter ms (median, fenced; SSAA: the frame's extra ms)")
-        ax.set_ylabel(("RMS error" if key.startswith("rmse") else "MAE") + " against the reference")
-        ax.set_title(f"{title} ({rs[0]['size'] if rs else ''})")
-        ax.grid(True, which="both", alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    with figure(path, 1, 2, figsize=(11, 4.2)) as (fig, axes):
+        panels = (("aa", "antialiasing: RMS error on edge pixels", "rmse_edges"),
+                  ("motion_blur", "motion blur: MAE on all pixels", "mae_all"))
+        for ax, (kind, title, key) in zip(axes, panels):
+            rs = [r for r in rows if r["filter"] == kind and np.isfinite(r["ms"])]
+            for i, r in enumerate(rs):
+                ax.scatter(r["ms"], r[key], s=40)
+                # Alternate above and below: neighbouring modes often cost and score nearly the same.
+                ax.annotate(r["mode"], (r["ms"], r[key]), textcoords="offset points",
+                            xytext=(5, 5 if i % 2 == 0 else -12), fontsize=8)
+            if kind == "motion_blur":
+                pts = sorted((r["ms"], r[key]) for r in rs if r["mode"] != "off")
+                ax.plot(*zip(*pts), linestyle=":", alpha=0.5)
+            ax.margins(x=0.15, y=0.1)
+            ax.set_xlabel("filter ms (median, fenced; SSAA: the frame's extra ms)")
+            ax.set_ylabel(("RMS error" if key.startswith("rmse") else "MAE") + " against the reference")
+            ax.set_title(f"{title} ({rs[0]['size'] if rs else ''})")
+            ax.grid(True, which="both", alpha=0.3)
 
 
 def main(args) -> int:

@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
-from viewer.bench.common import markdown_table, progress, renderer_session, report
+from viewer.bench.common import figure, markdown_table, progress, renderer_session, report
 from viewer.errors import ViewerError
 
 TECHNIQUES = ("volumes", "tiled", "forward")
@@ -108,29 +108,21 @@ def table(rows) -> str:
 
 
 def plot(rows, path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(6.4, 4.4))
-    for technique in dict.fromkeys(r["technique"] for r in rows):
-        pts = [(r["lights"], r["frame_ms"]) for r in rows if r["technique"] == technique and np.isfinite(r["frame_ms"])]
-        if pts:
-            ax.plot(*zip(*pts), marker="o", label=f"{technique} (frame)")
-        lpts = [(r["lights"], r["lighting_ms"]) for r in rows if r["technique"] == technique and np.isfinite(r["lighting_ms"])]
-        if lpts and technique != "forward":
-            ax.plot(*zip(*lpts), marker=".", linestyle=":", label=f"{technique} (its lighting passes)")
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    ax.set_xlabel("lights")
-    ax.set_ylabel("ms (median, fenced)")
-    ax.set_title(f"{rows[0]['scene'] if 'scene' in rows[0] else ''} frame time against light count")
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    with figure(path, figsize=(6.4, 4.4)) as (fig, ax):
+        for technique in dict.fromkeys(r["technique"] for r in rows):
+            pts = [(r["lights"], r["frame_ms"]) for r in rows if r["technique"] == technique and np.isfinite(r["frame_ms"])]
+            if pts:
+                ax.plot(*zip(*pts), marker="o", label=f"{technique} (frame)")
+            lpts = [(r["lights"], r["lighting_ms"]) for r in rows if r["technique"] == technique and np.isfinite(r["lighting_ms"])]
+            if lpts and technique != "forward":
+                ax.plot(*zip(*lpts), marker=".", linestyle=":", label=f"{technique} (its lighting passes)")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("lights")
+        ax.set_ylabel("ms (median, fenced)")
+        ax.set_title(f"{rows[0]['scene'] if 'scene' in rows[0] else ''} frame time against light count")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=8)
 
 
 def main(args) -> int:

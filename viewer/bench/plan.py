@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from viewer.bench.common import markdown_table, progress, renderer_session, report
+from viewer.bench.common import figure, markdown_table, progress, renderer_session, report
 
 # Scenes that need few effects, then scenes that need many. Real scenes come from ../shared/assets
 # next to the working directory's repository and are skipped, with a note, where it is absent.
@@ -80,27 +80,19 @@ def table(rows) -> str:
 
 
 def plot(rows, path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(9, 4.2))
-    y = np.arange(len(rows))
-    ax.barh(y + 0.2, [r["full_ms"] for r in rows], 0.4, label="every pass forced on")
-    ax.barh(y - 0.2, [r["pruned_ms"] for r in rows], 0.4, label="pruned plan")
-    for k, r in enumerate(rows):
-        ax.annotate(f"x{r['speedup']:.2f}, {r['passes_skipped']} skipped", (r["pruned_ms"], k - 0.2),
-                    textcoords="offset points", xytext=(4, -3), fontsize=8)
-    ax.set_yticks(y, [r["scene"] for r in rows])
-    ax.invert_yaxis()
-    ax.set_xlabel(f"frame ms (median, fenced) at {rows[0]['size'] if rows else ''}")
-    ax.set_title("what the scene-driven plan saves (the images are equal)")
-    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2, frameon=False)
-    ax.grid(True, axis="x", alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    with figure(path, figsize=(9, 4.2)) as (fig, ax):
+        y = np.arange(len(rows))
+        ax.barh(y + 0.2, [r["full_ms"] for r in rows], 0.4, label="every pass forced on")
+        ax.barh(y - 0.2, [r["pruned_ms"] for r in rows], 0.4, label="pruned plan")
+        for k, r in enumerate(rows):
+            ax.annotate(f"x{r['speedup']:.2f}, {r['passes_skipped']} skipped", (r["pruned_ms"], k - 0.2),
+                        textcoords="offset points", xytext=(4, -3), fontsize=8)
+        ax.set_yticks(y, [r["scene"] for r in rows])
+        ax.invert_yaxis()
+        ax.set_xlabel(f"frame ms (median, fenced) at {rows[0]['size'] if rows else ''}")
+        ax.set_title("what the scene-driven plan saves (the images are equal)")
+        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2, frameon=False)
+        ax.grid(True, axis="x", alpha=0.3)
 
 
 def main(args) -> int:

@@ -20,7 +20,7 @@ import dataclasses
 import moderngl
 import numpy as np
 
-from viewer.bench.common import markdown_table, progress, report
+from viewer.bench.common import figure, markdown_table, progress, report
 
 GL_RGB10_A2 = 0x8059
 OFFSET = (1e5, 1e5, -1e5)
@@ -228,34 +228,26 @@ def table(rows) -> str:
 
 
 def plot(rows, path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
-    for ax, kind, unit in ((axes[0], "position", "p99 |p - p_ref| / depth"), (axes[1], "normal", "p99 angle (degrees)")):
-        shown = sorted((r for r in rows if r["kind"] == kind), key=lambda r: (r["bytes"], -r["mid"]))
-        previous = None
-        for r in shown:
-            for key, marker in (("mid", "o"), ("far_from_origin", "x")):
-                ax.scatter(r["bytes"], max(r[key], 1e-12), marker=marker, s=40, color="tab:blue" if key == "mid" else "tab:red")
-            # Encodings of one size with nearly equal errors would print their labels on top of each other:
-            # step each such label down a line.
-            close = previous is not None and previous[0] == r["bytes"] and previous[1] / max(r["mid"], 1e-12) < 2.0
-            dy = previous[2] - 10 if close else 0
-            ax.annotate(r["key"], (r["bytes"], max(r["mid"], 1e-12)), textcoords="offset points",
-                        xytext=(8, dy - 3), fontsize=8)
-            previous = (r["bytes"], max(r["mid"], 1e-12), dy)
-        ax.set_yscale("log")
-        ax.margins(x=0.12, y=0.12)
-        ax.set_xlabel("bytes per pixel")
-        ax.set_ylabel(unit)
-        ax.set_title(f"{kind}: o = mid depth, x = 1e5 from the origin")
-        ax.grid(True, which="both", alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    with figure(path, 1, 2, figsize=(11, 4.2)) as (fig, axes):
+        for ax, kind, unit in ((axes[0], "position", "p99 |p - p_ref| / depth"), (axes[1], "normal", "p99 angle (degrees)")):
+            shown = sorted((r for r in rows if r["kind"] == kind), key=lambda r: (r["bytes"], -r["mid"]))
+            previous = None
+            for r in shown:
+                for key, marker in (("mid", "o"), ("far_from_origin", "x")):
+                    ax.scatter(r["bytes"], max(r[key], 1e-12), marker=marker, s=40, color="tab:blue" if key == "mid" else "tab:red")
+                # Encodings of one size with nearly equal errors would print their labels on top of each other:
+                # step each such label down a line.
+                close = previous is not None and previous[0] == r["bytes"] and previous[1] / max(r["mid"], 1e-12) < 2.0
+                dy = previous[2] - 10 if close else 0
+                ax.annotate(r["key"], (r["bytes"], max(r["mid"], 1e-12)), textcoords="offset points",
+                            xytext=(8, dy - 3), fontsize=8)
+                previous = (r["bytes"], max(r["mid"], 1e-12), dy)
+            ax.set_yscale("log")
+            ax.margins(x=0.12, y=0.12)
+            ax.set_xlabel("bytes per pixel")
+            ax.set_ylabel(unit)
+            ax.set_title(f"{kind}: o = mid depth, x = 1e5 from the origin")
+            ax.grid(True, which="both", alpha=0.3)
 
 
 def main(args) -> int:

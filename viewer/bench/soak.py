@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import time
 
-from viewer.bench.common import markdown_table, progress, report
+from viewer.bench.common import figure, markdown_table, progress, report
 
 VARIANTS = [
     {},
@@ -115,28 +115,20 @@ def table(result: dict) -> str:
 
 
 def plot(rows, path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     samples = rows[0]["samples"]
-    fig, ax = plt.subplots(figsize=(9, 3.6))
-    frames = [s["frame"] for s in samples]
-    rss = ax.plot(frames, [s["rss_mib"] for s in samples], color="tab:blue", label="RSS (MiB, left)")
-    ax.set_xlabel("frame (samples every 100; frame 0 is after the warm-up)")
-    ax.set_ylabel("RSS (MiB)", color="tab:blue")
-    ax2 = ax.twinx()
-    # The count moves with the settings variant (each plan allocates its own targets); what must hold
-    # is that the same variant at the same size comes back to the same count.
-    gl = ax2.plot(frames, [s["gl_objects"] for s in samples], color="tab:orange", label="GL objects (right)")
-    ax2.set_ylabel("GL objects", color="tab:orange")
-    ax.legend(rss + gl, [line.get_label() for line in rss + gl], loc="upper center", bbox_to_anchor=(0.5, -0.22),
-              ncol=2, fontsize=8, frameon=False)
-    ax.set_title("soak: memory and GL objects while toggling views, effects and sizes")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    with figure(path, figsize=(9, 3.6)) as (fig, ax):
+        frames = [s["frame"] for s in samples]
+        rss = ax.plot(frames, [s["rss_mib"] for s in samples], color="tab:blue", label="RSS (MiB, left)")
+        ax.set_xlabel("frame (samples every 100; frame 0 is after the warm-up)")
+        ax.set_ylabel("RSS (MiB)", color="tab:blue")
+        ax2 = ax.twinx()
+        # The count moves with the settings variant (each plan allocates its own targets); what must hold
+        # is that the same variant at the same size comes back to the same count.
+        gl = ax2.plot(frames, [s["gl_objects"] for s in samples], color="tab:orange", label="GL objects (right)")
+        ax2.set_ylabel("GL objects", color="tab:orange")
+        ax.legend(rss + gl, [line.get_label() for line in rss + gl], loc="upper center", bbox_to_anchor=(0.5, -0.22),
+                  ncol=2, fontsize=8, frameon=False)
+        ax.set_title("soak: memory and GL objects while toggling views, effects and sizes")
 
 
 def main(args) -> int:

@@ -25,7 +25,7 @@ from typing import Callable
 import numpy as np
 from scipy import ndimage
 
-from viewer.bench.common import progress
+from viewer.bench.common import figure, progress
 from viewer.scene import shapes, transforms
 from viewer.scene.demos import SceneBuilder, load_demo
 from viewer.scene.model import Camera, Scene
@@ -549,24 +549,16 @@ def table(rows) -> str:
 
 
 def plot(rows, path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     shown = [r for r in rows if np.isfinite(r["bound"])]
-    fig, ax = plt.subplots(figsize=(9, 0.32 * len(shown) + 1.2))
-    ratio = [max(r["error"] / r["bound"], 1e-4) if r["bound"] > 0 else (0.0 if r["error"] == 0 else 10.0) for r in shown]
-    ax.barh(range(len(shown)), [max(v, 1e-4) for v in ratio], color=["tab:green" if r["ok"] == "yes" else "tab:red" for r in shown])
-    ax.axvline(1.0, color="k", linestyle=":")
-    ax.set_xscale("log")
-    ax.set_yticks(range(len(shown)), [r["case"] for r in shown], fontsize=8)
-    ax.invert_yaxis()
-    ax.set_xlabel("error / bound (at or left of the line passes; an error of 0 is drawn at 1e-4)")
-    ax.set_title("hard cases: error against each case's bound")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    with figure(path, figsize=(9, 0.32 * len(shown) + 1.2)) as (fig, ax):
+        ratio = [max(r["error"] / r["bound"], 1e-4) if r["bound"] > 0 else (0.0 if r["error"] == 0 else 10.0) for r in shown]
+        ax.barh(range(len(shown)), [max(v, 1e-4) for v in ratio], color=["tab:green" if r["ok"] == "yes" else "tab:red" for r in shown])
+        ax.axvline(1.0, color="k", linestyle=":")
+        ax.set_xscale("log")
+        ax.set_yticks(range(len(shown)), [r["case"] for r in shown], fontsize=8)
+        ax.invert_yaxis()
+        ax.set_xlabel("error / bound (at or left of the line passes; an error of 0 is drawn at 1e-4)")
+        ax.set_title("hard cases: error against each case's bound")
 
 
 def main(args) -> int:

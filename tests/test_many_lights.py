@@ -217,6 +217,21 @@ def test_gltf_light_follows_its_animated_node(light_file):
     assert lamp.position == pytest.approx((1.0, 2.0, 0.0), abs=1e-6)
 
 
+def test_light_columns_follow_the_animated_node_frame_after_frame(light_file):
+    """The renderer reads lights as columns, cached for static lights. Asked at one time after
+    another with nothing kept alive in between (as the frame loop does), the animated lamp must
+    move each time: a cache keyed by a freed list's id() once handed back the first frame's."""
+    from viewer.scene import load_scene
+    from viewer.scene.gltf_writer import LAMP_PATH, LAMP_TIMES
+
+    sc = load_scene(str(light_file))
+    lamp = next(i for i, l in enumerate(sc.lights) if l.type != "directional" and l.name == "lamp")
+    row = sum(1 for l in sc.lights[:lamp] if l.type != "directional")
+    for _ in range(3):
+        for t, p in zip(LAMP_TIMES, LAMP_PATH):
+            assert sc.punctual_at(t).position[row] == pytest.approx(tuple(p), abs=1e-6)
+
+
 def test_gltf_light_scene_renders_with_all_techniques(make_renderer, light_file):
     from viewer.scene import load_scene
 

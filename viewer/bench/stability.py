@@ -227,7 +227,6 @@ def transformed(scene: Scene, scale: float, offset=(0.0, 0.0, 0.0)) -> Scene:
             moved.intensity = l.intensity * scale ** 2
         out.lights.append(moved)
     out.camera = None  # the automatic camera frames it
-    out.__dict__.pop("_columns", None)
     out.__dict__.pop("_material_traits", None)
     return out
 

@@ -252,11 +252,13 @@ class Scene:
         from viewer.scene.lightset import LightColumns
 
         lights = self.lights_at(t)
-        key = (id(lights), len(lights))
+        # Static lights: built once, not every frame. The cache holds the list itself and compares
+        # by identity: lights moved by animation come as a new list each frame, and a key made of
+        # id() would match a freed list whose address Python has handed to the next one.
         cache = self.__dict__.get("_columns")
-        if cache is None or cache[0] != key:  # static lights: built once, not every frame
-            cache = self.__dict__["_columns"] = (key, LightColumns.from_lights(lights))
-        return [cache[1]] + ([self.light_rig.at(t)] if self.light_rig is not None else [])
+        if cache is None or cache[0] is not lights or cache[1] != len(lights):
+            cache = self.__dict__["_columns"] = (lights, len(lights), LightColumns.from_lights(lights))
+        return [cache[2]] + ([self.light_rig.at(t)] if self.light_rig is not None else [])
 
     def punctual_at(self, t: float = 0.0):
         """Every point and spot light at time t as one viewer.scene.lightset.LightColumns."""

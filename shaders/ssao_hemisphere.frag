@@ -54,11 +54,7 @@ void main() {
         if (q.z - s.w > u_radius) continue;  // range check: a surface more than R in front is another object
         vec3 D = s.xyz - P;
         if (dot(D, Ng) <= u_bias * u_radius) continue;  // the surface's own plane
-#ifdef WEIGHTED
-        occlusion += falloff(length(D) / u_radius);
-#else
-        occlusion += 1.0;
-#endif
+        occlusion += 1.0;  // W is in the kernel's radius distribution (see above)
     }
     out_ao = clamp(1.0 - occlusion / float(max(u_samples, 1)), 0.0, 1.0);
 }

@@ -1,6 +1,7 @@
 // Geometric edges from the G-buffer: where depth or normals are discontinuous. Depth is tested
 // on 1/z, which is linear across a plane in screen space, so a floor seen at a grazing angle is
-// not an edge; a change from geometry to sky always is. The AA mask and its debug view share it.
+// not an edge; a change from geometry to sky always is. The AA mask computes it; the aa_mask view
+// shows that mask.
 
 uniform float u_depth_edge;   // relative jump of the second difference of 1/z
 uniform float u_normal_edge;  // a neighbour whose normal's cosine falls below this makes an edge

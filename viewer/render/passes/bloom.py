@@ -51,7 +51,7 @@ class BloomPass(Pass):
         exposure = float(frame.settings.render.exposure)
 
         def run(program, source, target, scale=1.0, blend=False):
-            tex = frame.pool.texture(target) if target != "hdr" else frame.pool.texture("hdr")
+            tex = frame.pool.texture(target)
             frame.pool.framebuffer((target,)).use()
             src = frame.pool.texture(source)
             src.filter = (moderngl.LINEAR, moderngl.LINEAR)

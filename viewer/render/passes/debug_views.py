@@ -48,7 +48,7 @@ def _prepare(frame: FrameContext, fbo) -> moderngl.Program:
     bind_gbuffer(frame, program)
     from viewer.render.passes.ssao import ao_output
 
-    from viewer.render.passes.antialias import aa_output, edge_uniforms
+    from viewer.render.passes.antialias import aa_output
 
     target_or(frame, aa_output(frame.settings) if frame.pool.has(aa_output(frame.settings)) else "ldr").use(0)
     target_or(frame, "light_count").use(1)
@@ -66,7 +66,7 @@ def _prepare(frame: FrameContext, fbo) -> moderngl.Program:
     r = frame.settings.render
     apply(program, frame.camera.uniforms(), {
         "u_final": 0, "u_count": 1, "u_tiles": 6, "u_bloom": 7, "u_edges": 16,
-        "u_max_length": float(frame.settings.motion_blur.max_length), **edge_uniforms(frame.settings), "u_ao_raw": 2, "u_ao_blurred": 3, "u_ao_reference": 4, "u_ao_used": 5,
+        "u_max_length": float(frame.settings.motion_blur.max_length), "u_ao_raw": 2, "u_ao_blurred": 3, "u_ao_reference": 4, "u_ao_used": 5,
         "u_error_range": float(frame.settings.debug.error_range), "u_src_size": frame.size,
         "u_bounds_min": tuple(lo - frame.camera.position), "u_bounds_size": tuple(size),
         "u_exposure": float(r.exposure), "u_tonemap": TONEMAPS[r.tonemap], "u_heat_max": float(frame.settings.debug.heat_max),

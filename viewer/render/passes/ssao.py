@@ -7,6 +7,8 @@ Targets: `ao` (raw), `ao_blurred`, both one channel at full or half resolution. 
 
 from __future__ import annotations
 
+import functools
+
 import moderngl
 import numpy as np
 
@@ -39,14 +41,11 @@ def ssao_active(settings) -> bool:
 def gtao_layout(samples: int) -> tuple[int, int]:
     """(slices, steps) with slices x steps x 2 sides ~= samples."""
     # Steps matter more than slices: the 4x4 blur averages 16 slice rotations anyway.
-    table = {1: (1, 1), 2: (1, 1), 4: (1, 2), 8: (1, 4), 16: (1, 8), 32: (1, 16), 64: (2, 16)}
-    if samples in table:
-        return table[samples]
     slices = 1 if samples < 64 else 2
     return slices, max(1, int(round(samples / (2 * slices))))
 
 
-def hemisphere_kernel(samples: int, weighted: bool = False) -> np.ndarray:
+def hemisphere_kernel(samples: int) -> np.ndarray:
     """(64, 4) kernel: cosine-distributed unit directions about +z (Hammersley points) and radius
     fractions t = sqrt(u) (density 2t; see shaders/ssao_hemisphere.frag), shuffled with a fixed
     seed so that consecutive samples are not neighbours."""
@@ -58,11 +57,16 @@ def hemisphere_kernel(samples: int, weighted: bool = False) -> np.ndarray:
     phi = 2 * np.pi * u2
     dirs = np.stack([r * np.cos(phi), r * np.sin(phi), np.sqrt(1 - u1)], axis=1)
     rng = np.random.default_rng(11)
-    radius = np.ones(n) if weighted else np.sqrt(rng.permutation((i + 0.5) / n))
+    radius = np.sqrt(rng.permutation((i + 0.5) / n))
     kernel = np.zeros((MAX_KERNEL, 4), np.float32)
     kernel[:n, :3] = dirs[rng.permutation(n)]
     kernel[:n, 3] = radius
     return kernel
+
+
+@functools.lru_cache(maxsize=8)
+def _kernel_bytes(samples: int) -> bytes:
+    return hemisphere_kernel(samples).tobytes()  # the kernel depends on the sample count alone
 
 
 def noise_texture(ctx: moderngl.Context) -> moderngl.Texture:
@@ -107,7 +111,7 @@ class SSAOPass(Pass):
             extra = {"u_slices": slices, "u_steps": steps, "u_bias": float(s.bias)}
         else:
             program = frame.shaders.program("fullscreen.vert", "ssao_hemisphere.frag")
-            program["u_kernel"].write(hemisphere_kernel(s.samples).tobytes())
+            program["u_kernel"].write(_kernel_bytes(int(s.samples)))
             extra = {"u_samples": min(int(s.samples), MAX_KERNEL), "u_bias": float(s.bias)}
         fbo = frame.pool.framebuffer(("ao",))
         fbo.use()

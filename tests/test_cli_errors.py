@@ -81,6 +81,20 @@ def test_bad_options(capsys, tmp_path, argv, needle):
     assert not (tmp_path / "x.png").exists()
 
 
+@pytest.mark.parametrize("argv,needle", [
+    (["render", "-o", "x.png", "--ref-samples", "0"], "--ref-samples"),
+    (["render", "-o", "x.png", "--stats", "--stats-frames", "-1"], "--stats-frames"),
+    (["view", "--frames", "0"], "--frames"),
+    (["bench", "lights", "--frames", "0"], "--frames"),
+    (["bench", "soak", "--toggle-every", "0"], "--toggle-every"),
+    (["bench", "soak", "--resize-every", "x"], "--resize-every"),
+])
+def test_counts_must_be_positive(capsys, argv, needle):
+    """Counts are checked when parsed: a zero once divided by zero deep in a benchmark."""
+    code, _, err = run_cli(capsys, *argv)
+    assert_one_line_error(code, err, needle, "expected a whole number >= 1")
+
+
 def test_bad_demo_name_and_option(capsys, tmp_path):
     code, _, err = run_cli(capsys, "info", "demo:nowhere")
     assert_one_line_error(code, err, "demo:nowhere", "unknown demo")

@@ -56,10 +56,14 @@ def parse_vec3(text: str, what: str) -> tuple[float, float, float]:
     return values
 
 
-def build_settings(args):
+def build_settings(args, base=None):
+    """--settings FILE (or `base`, or the defaults), then --set and --view on top."""
     from viewer.render.settings import Settings, apply_override, set_value
 
-    settings = Settings.load(args.settings) if getattr(args, "settings", None) else Settings()
+    if getattr(args, "settings", None):
+        settings = Settings.load(args.settings)
+    else:
+        settings = base if base is not None else Settings()
     for text in getattr(args, "set", None) or []:
         apply_override(settings, text)
     if getattr(args, "view", None):
@@ -99,6 +103,8 @@ def cmd_render(args) -> int:
     out = Path(args.output)
     if out.suffix.lower() != ".png":
         raise ViewerError("the output must be a .png file", str(out))
+    if args.shutter is not None and not (np.isfinite(args.shutter) and args.shutter >= 0):
+        raise ViewerError(f"bad --shutter {args.shutter}: expected seconds >= 0")
     scene = load_scene(args.scene)
     for w in scene.warnings:
         print(f"viewer: warning: {scene.name}: {w}", file=sys.stderr)
@@ -107,8 +113,6 @@ def cmd_render(args) -> int:
     ctx = create_headless_context()
     renderer = Renderer(ctx, size)
     try:
-        if args.shutter is not None and not (np.isfinite(args.shutter) and args.shutter >= 0):
-            raise ViewerError(f"bad --shutter {args.shutter}: expected seconds >= 0")
         frame = renderer.render(scene, camera, settings, time=args.time, inputs=inputs, shutter=args.shutter)
         try:
             frame.save_png(out)
@@ -116,9 +120,11 @@ def cmd_render(args) -> int:
             raise ViewerError(f"cannot write the image ({exc.strerror})", str(out)) from None
         print(f"wrote {out} ({size[0]}x{size[1]}, view {settings.render.view})")
         if args.stats:
+            from viewer.bench.common import timed_frames
+
             # The first frame pays for shader compilation and first-use uploads; time warm ones.
-            timed = [renderer.render(scene, camera, settings, time=args.time, inputs=inputs, shutter=args.shutter)
-                     for _ in range(args.stats_frames)]
+            timed = timed_frames(renderer, scene, camera, settings, args.stats_frames, warmup=0,
+                                 time=args.time, inputs=inputs, shutter=args.shutter)
             print_stats(renderer, frame, settings, timed)
         if args.gbuffer_out:
             from viewer.render.passes.ssao import ao_output, ssao_active
@@ -141,23 +147,24 @@ def cmd_render(args) -> int:
 
 def reference_inputs(scene, camera, size, settings, samples: int) -> dict:
     """The ray-traced AO for the views that show it (the renderer takes it as an input)."""
-    if settings.render.view not in ("ao_reference", "ao_error"):
+    from viewer.render.passes.ssao import REFERENCE_VIEWS, ssao_radius
+
+    if settings.render.view not in REFERENCE_VIEWS:
         return {}
     from viewer.reference.ao import reference_ao
-    from viewer.render.passes.ssao import ssao_radius
 
     ref = reference_ao(scene, camera, size, ssao_radius(scene, settings), samples)
     return {"ao_reference": ref.ao}
 
 
 def print_stats(renderer, frame, settings, timed: list) -> None:
+    from viewer.bench.common import median_of
     from viewer.render import gbuffer
 
     print(f"timing: {renderer.timer.label}, median of {len(timed)} frames after the first")
     for name in frame.timings:
-        ms = float(np.median([f.timings.get(name, 0.0) for f in timed]))
-        print(f"  {name:<18} {ms:8.2f} ms")
-    print(f"  {'total':<18} {float(np.median([f.total_ms for f in timed])):8.2f} ms")
+        print(f"  {name:<18} {median_of(timed, (name,)):8.2f} ms")
+    print(f"  {'total':<18} {median_of(timed):8.2f} ms")
     print(f"  {'first frame':<18} {frame.total_ms:8.2f} ms")
     w, h = frame.size
     print(f"G-buffer at {w}x{h}:")
@@ -173,21 +180,12 @@ def print_stats(renderer, frame, settings, timed: list) -> None:
 def cmd_view(args) -> int:
     from viewer.app.settings_store import SettingsStore
     from viewer.app.window import ViewerApp
-    from viewer.render.settings import apply_override, set_value
-
     scripted = args.frames is not None
-    if scripted and args.frames < 1:
-        raise ViewerError(f"bad --frames {args.frames}: expected at least 1")
     if args.screenshot and Path(args.screenshot).suffix.lower() != ".png":
         raise ViewerError("the screenshot must be a .png file", args.screenshot)
     store = SettingsStore()
     # Scripted runs start from defaults so that their pictures do not depend on the user's file.
-    settings = build_settings(args) if (scripted or args.settings) else store.load()
-    if not scripted and not args.settings:
-        for text in args.set or []:
-            apply_override(settings, text)
-        if args.view:
-            set_value(settings, "render.view", args.view, "--view")
+    settings = build_settings(args, None if (scripted or args.settings) else store.load())
     app = ViewerApp(args.scene, settings, parse_size(args.size), args.window, store=store, scripted=scripted)
     try:
         app.run(frames=args.frames, screenshot=args.screenshot)
@@ -267,14 +265,14 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--stats", action="store_true", help="print ms per pass and the G-buffer's memory")
     r.add_argument("--stats-frames", type=positive_int, default=5, metavar="N",
                    help="with --stats: time N frames after the first and print the medians")
-    r.add_argument("--ref-samples", type=int, default=256, help="rays per pixel of the reference AO (views ao_reference, ao_error)")
+    r.add_argument("--ref-samples", type=positive_int, default=256, help="rays per pixel of the reference AO (views ao_reference, ao_error)")
     r.epilog = "views: " + ", ".join(VIEWS)
     r.set_defaults(func=cmd_render)
 
     v = sub.add_parser("view", help="open the interactive viewer (the default command)")
     _common(v)
     v.set_defaults(size="1280x800")
-    v.add_argument("--frames", type=int, help="run this many frames, then exit (for scripts and tests)")
+    v.add_argument("--frames", type=positive_int, help="run this many frames, then exit (for scripts and tests)")
     v.add_argument("--screenshot", metavar="FILE", help="with --frames: save the window, panel included, as PNG")
     v.add_argument("--window", default="pyglet", choices=("pyglet", "glfw"), help="moderngl-window backend")
     v.set_defaults(func=cmd_view)
@@ -292,7 +290,7 @@ def build_parser() -> argparse.ArgumentParser:
     ao = _bench_parser(bsub, "ao", "SSAO methods x samples x blur against ray-traced AO")
     ao.add_argument("scenes", nargs="*", help="scenes (default demo:atrium demo:cornell)")
     ao.add_argument("--samples", help="comma-separated sample counts (default 4,8,16,32,64)")
-    ao.add_argument("--ref-samples", type=int, default=256, help="rays per pixel of the reference")
+    ao.add_argument("--ref-samples", type=positive_int, default=256, help="rays per pixel of the reference")
     ao.add_argument("--resolutions", default="full", help="comma-separated: full, half")
     li = _bench_parser(bsub, "lights", "frame ms against light count for volumes, tiled and forward")
     li.add_argument("scene", nargs="?", default="demo:atrium", help="a demo that takes ?lights=N (default demo:atrium)")
@@ -305,8 +303,8 @@ def build_parser() -> argparse.ArgumentParser:
     pr.add_argument("scene", nargs="?", default="demo:atrium")
     so = _bench_parser(bsub, "soak", "a long run toggling views, effects and sizes: GL object and memory drift")
     so.add_argument("scene", nargs="?", default="demo:atrium?lights=256")
-    so.add_argument("--toggle-every", type=int, default=100, help="frames between settings changes")
-    so.add_argument("--resize-every", type=int, default=500, help="frames between size changes")
+    so.add_argument("--toggle-every", type=positive_int, default=100, help="frames between settings changes")
+    so.add_argument("--resize-every", type=positive_int, default=500, help="frames between size changes")
     so.set_defaults(frames=10000)
     al = bsub.add_parser("all", help="every benchmark into one report.md with its tables and plots")
     al.add_argument("--out", required=True, metavar="DIR", help="where report.md, the JSON and the plots go")
@@ -321,7 +319,7 @@ def _bench_parser(bsub, name: str, help: str, size: str = "1280x720"):
     """A `viewer bench NAME` parser with the options every benchmark takes."""
     b = bsub.add_parser(name, help=help)
     b.add_argument("--size", default=size)
-    b.add_argument("--frames", type=int, default=5, help="timed frames per row (median)")
+    b.add_argument("--frames", type=positive_int, default=5, help="timed frames per row (median)")
     b.add_argument("--json", metavar="FILE")
     b.add_argument("--plot", metavar="FILE.png")
     b.set_defaults(func=lambda a: _bench(name, a))

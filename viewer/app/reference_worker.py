@@ -11,8 +11,9 @@ import threading
 
 import numpy as np
 
+from viewer.render.passes.ssao import REFERENCE_VIEWS
+
 INTERACTIVE_SAMPLES = 64
-VIEWS = ("ao_reference", "ao_error")
 
 
 class ReferenceWorker:
@@ -25,7 +26,7 @@ class ReferenceWorker:
 
     def inputs(self, view: str, scene, camera, size, radius: float) -> dict:
         """{"ao_reference": array} when ready for exactly this view of the scene, else {}."""
-        if view not in VIEWS:
+        if view not in REFERENCE_VIEWS:
             return {}
         key = (id(scene), camera.position, camera.target, camera.fov_y, camera.near, camera.far, tuple(size), radius)
         if key == self._key and self._result is not None:

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from viewer.errors import SceneError, ViewerError
+from viewer.render.passes.ssao import REFERENCE_VIEWS
 from viewer.render.renderer import Renderer
 from viewer.render.settings import Settings
 from viewer.scene import load_scene
@@ -258,7 +259,7 @@ class ViewerApp:
         state = PanelState(self.settings, self.scene, self.frame.plan if self.frame else r.plan(self.scene, self.settings),
                            self.frame.timings if self.frame else {}, r.timer.label, self.frame_ms, self.controller.mode,
                            self.time, self.playing, self.error, 1000.0 / np.mean(self.frame_ms[-30:]) if self.frame_ms else 0.0,
-                           self.reference.status if self.settings.render.view in ("ao_reference", "ao_error") else "")
+                           self.reference.status if self.settings.render.view in REFERENCE_VIEWS else "")
         self.apply(self.panel.draw(state))
         imgui.render()
 

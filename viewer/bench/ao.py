@@ -12,6 +12,7 @@ import numpy as np
 
 from viewer.bench.common import figure, markdown_table, median_ms, pareto, progress, renderer_session, report
 from viewer.bench.views import ao_camera
+from viewer.render.export import upsample_nearest
 
 METHODS = ("hemisphere", "gtao")
 SAMPLES = (4, 8, 16, 32, 64)
@@ -30,20 +31,14 @@ def ao_errors(ao: np.ndarray, ref: np.ndarray, covered: np.ndarray) -> dict:
             "trivial_mae": trivial, "ratio": mae / trivial if trivial > 0 else float("inf"), "pixels": int(m.sum())}
 
 
-def upsample_nearest(a: np.ndarray, shape) -> np.ndarray:
-    ys = np.minimum(((np.arange(shape[0]) + 0.5) * a.shape[0] / shape[0]).astype(int), a.shape[0] - 1)
-    xs = np.minimum(((np.arange(shape[1]) + 0.5) * a.shape[1] / shape[1]).astype(int), a.shape[1] - 1)
-    return a[ys][:, xs]
-
-
 def ssao_frame(renderer, scene, camera, settings, frames: int):
     """Median ms of the AO passes, and the AO that lighting used (row 0 = top)."""
     from viewer.render.passes.ssao import ao_output
 
     s = settings.copy()
-    s.render.view = "ao_blurred" if s.ssao.blur else "ao"
+    s.render.view = ao_output(s)
     ms, frame = median_ms(renderer, scene, camera, s, ("ssao", "ssao_blur"), frames)
-    ao = frame.target(ao_output(s)).astype(np.float32)
+    ao = frame.target(s.render.view).astype(np.float32)
     covered = frame.target("vdepth") > 0
     return ms, ao, covered
 

@@ -29,17 +29,23 @@ def renderer_session(size):
         ctx.release()
 
 
+def timed_frames(renderer, scene, camera, settings, frames: int, warmup: int = 1, **kw) -> list:
+    """`frames` renders after `warmup` untimed ones (the first pays for shader compilation and
+    uploads); kw goes to Renderer.render: time, inputs, aspect, shutter..."""
+    out = [renderer.render(scene, camera, settings, **kw) for _ in range(warmup + frames)]
+    return out[warmup:]
+
+
+def median_of(frames: list, passes=None) -> float:
+    """Median over frames of the summed ms of `passes` (all passes if None)."""
+    return float(np.median([sum(f.timings.get(p, 0.0) for p in passes) if passes else f.total_ms for f in frames]))
+
+
 def median_ms(renderer, scene, camera, settings, passes, frames: int, warmup: int = 1, **kw) -> tuple[float, object]:
     """Median over `frames` of the summed fenced ms of `passes` (all passes if None), and the
     last frame."""
-    samples = []
-    frame = None
-    for i in range(warmup + frames):
-        frame = renderer.render(scene, camera, settings, **kw)  # kw: time, inputs, aspect...
-        if i >= warmup:
-            t = frame.timings
-            samples.append(sum(t.get(p, 0.0) for p in passes) if passes else sum(t.values()))
-    return float(np.median(samples)), frame
+    timed = timed_frames(renderer, scene, camera, settings, frames, warmup, **kw)
+    return median_of(timed, passes), timed[-1]
 
 
 def markdown_table(rows: list[dict], columns: list[tuple[str, str, str]]) -> str:

@@ -15,8 +15,8 @@ from __future__ import annotations
 import numpy as np
 from scipy import ndimage
 
-from viewer.bench.common import figure, markdown_table, median_ms, progress, renderer_session, report
-from viewer.bench.references import interpolate_camera, plain, shutter_average, supersampled
+from viewer.bench.common import figure, markdown_table, median_ms, median_of, progress, renderer_session, report, timed_frames
+from viewer.bench.references import box_downsample, interpolate_camera, plain, shutter_average, supersampled
 from viewer.reference.tonemap import display
 
 COLUMNS = [("filter", "filter", ""), ("mode", "mode", ""), ("ms", "ms", ".2f"), ("frame_ms", "frame ms", ".1f"),
@@ -95,18 +95,16 @@ def aa_rows(ctx_renderers, scene, camera, size, frames) -> list[dict]:
     none_ms = None
     for mode in ("none", "fxaa", "mask"):
         s = isolated(mode=mode)
-        frame_ms, frame = median_ms(make(size), scene, camera, s, None, frames)
-        aa_ms = frame.timings.get("antialias", 0.0)
+        timed = timed_frames(make(size), scene, camera, s, frames)
+        frame, frame_ms, aa_ms = timed[-1], median_of(timed), median_of(timed, ("antialias",))
         none_ms = frame_ms if mode == "none" else none_ms
         rows.append({"filter": "aa", "mode": mode, "ms": aa_ms, "frame_ms": frame_ms,
                      **errors(frame.image() / 255.0, ref, edges), "note": ""})
     # SSAA 2x: two samples per pixel, side by side (the projection keeps the image's aspect).
     s = plain(isolated())
     aspect = size[0] / size[1]
-    big_ms, _ = median_ms(make((size[0] * 2, size[1])), scene, camera, s, None, frames, aspect=aspect)
-    from viewer.bench.references import box_downsample
-
-    img = box_downsample(make((size[0] * 2, size[1])).render(scene, camera, s, aspect=aspect).image(), 2, 1)
+    big_ms, big = median_ms(make((size[0] * 2, size[1])), scene, camera, s, None, frames, aspect=aspect)
+    img = box_downsample(big.image(), 2, 1)
     rows.append({"filter": "aa", "mode": "ssaa 2x", "ms": big_ms - none_ms, "frame_ms": big_ms,
                  **errors(img, ref, edges), "note": "2 x 1 samples; ms is the frame's extra cost"})
     rows.append({"filter": "aa", "mode": "reference", "ms": float("nan"), "frame_ms": float("nan"), "mae_all": 0.0,
@@ -139,12 +137,8 @@ def motion_rows(ctx_renderers, scene, camera, size, frames, subframes: int = 32)
         s = isolated(mode="none")
         s.motion_blur.enabled = n > 0
         s.motion_blur.samples = max(n, 1)
-        times, frame = [], None
-        for _ in range(frames + 1):
-            frame = r.render(scene, camera, s, shutter=shutter, previous_camera=prev)
-            times.append((frame.timings.get("motion_blur", 0.0), frame.total_ms))
-        ms = float(np.median([t[0] for t in times[1:]]))
-        frame_ms = float(np.median([t[1] for t in times[1:]]))
+        timed = timed_frames(r, scene, camera, s, frames, shutter=shutter, previous_camera=prev)
+        frame, ms, frame_ms = timed[-1], median_of(timed, ("motion_blur",)), median_of(timed)
         img = display(frame.target("hdr")[..., :3].astype(np.float64), s.render.exposure, s.render.tonemap)
         vel = np.linalg.norm(frame.target("velocity").astype(np.float32), axis=-1) if n else None
         rows.append({"filter": "motion_blur", "mode": f"{n} samples" if n else "off", "ms": ms, "frame_ms": frame_ms,
@@ -170,10 +164,11 @@ def bloom_rows(ctx_renderers, scene, camera, size, frames) -> list[dict]:
         base = r.render(scene, camera, off)
         hdr = base.target("hdr")[..., :3].astype(np.float64)
         emissive = base.target("emissive")[..., :3].astype(np.float64)
-        ms, frame = median_ms(r, scene, camera, s, ("bloom",), frames)
+        timed = timed_frames(r, scene, camera, s, frames)
+        frame, ms = timed[-1], median_of(timed, ("bloom",))
         ref = display(hdr + bloom_reference(hdr, emissive, s.bloom, s.render.exposure), s.render.exposure, s.render.tonemap)
         img = display(frame.target("hdr")[..., :3].astype(np.float64), s.render.exposure, s.render.tonemap)
-        rows.append({"filter": "bloom", "mode": f"{levels} levels", "ms": ms, "frame_ms": frame.total_ms,
+        rows.append({"filter": "bloom", "mode": f"{levels} levels", "ms": ms, "frame_ms": median_of(timed),
                      **errors(img, ref, np.zeros(img.shape[:2], bool)), "note": "reference: the same chain in float64 on the CPU"})
     return rows
 

@@ -48,7 +48,8 @@ def measure(renderer, scene, frames: int) -> dict:
             frame = renderer.render(scene, camera, settings)
             if i:
                 ms[name].append(frame.total_ms)
-            images[name], plans[name] = frame.image().copy(), frame.plan
+            if i == frames:  # read back before the other plan renders over the targets
+                images[name], plans[name] = frame.image(), frame.plan
     skipped = [s.name for s in plans["pruned"].skipped if plans["full"].step(s.name).runs]
     pruned_ms, full_ms = float(np.median(ms["pruned"])), float(np.median(ms["full"]))
     return {"pruned_ms": pruned_ms, "full_ms": full_ms, "speedup": full_ms / max(pruned_ms, 1e-9),

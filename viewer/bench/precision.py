@@ -21,14 +21,15 @@ import moderngl
 import numpy as np
 
 from viewer.bench.common import figure, markdown_table, progress, report
+from viewer.render.export import decode_octahedral
 
 GL_RGB10_A2 = 0x8059
 OFFSET = (1e5, 1e5, -1e5)
-# name -> (components, dtype, internal format, bytes per pixel it would cost in a G-buffer)
+# name -> (components, dtype, internal format); what each costs is in POSITION_ROWS / NORMAL_ROWS
 ATTACHMENTS = {
-    "pos_rel32": (4, "f4", None, 16), "pos_rel16": (4, "f2", None, 8), "pos_world32": (4, "f4", None, 16),
-    "vdepth": (1, "f4", None, 4), "n32": (4, "f4", None, 16), "n16f": (4, "f2", None, 8),
-    "n_oct": (2, "nu2", None, 4), "n10": (4, "f4", GL_RGB10_A2, 4),
+    "pos_rel32": (4, "f4", None), "pos_rel16": (4, "f2", None), "pos_world32": (4, "f4", None),
+    "vdepth": (1, "f4", None), "n32": (4, "f4", None), "n16f": (4, "f2", None),
+    "n_oct": (2, "nu2", None), "n10": (4, "f4", GL_RGB10_A2),
 }
 POSITION_ROWS = [
     ("pos_rel32", "RGBA32F camera-relative position", 16),
@@ -46,21 +47,11 @@ NORMAL_ROWS = [
 ]
 
 
-def decode_octahedral(e: np.ndarray) -> np.ndarray:
-    """[0, 1]^2 -> unit vector (Cigolle et al. 2014), in float64."""
-    f = e * 2.0 - 1.0
-    n = np.stack([f[..., 0], f[..., 1], 1.0 - np.abs(f[..., 0]) - np.abs(f[..., 1])], axis=-1)
-    t = np.clip(-n[..., 2], 0.0, 1.0)
-    n[..., 0] += np.where(n[..., 0] >= 0, -t, t)
-    n[..., 1] += np.where(n[..., 1] >= 0, -t, t)
-    return n / np.linalg.norm(n, axis=-1, keepdims=True)
-
-
 def _read(tex, components, dtype) -> np.ndarray:
     np_type = {"f4": np.float32, "f2": np.float16, "nu2": np.uint16}[dtype]
     w, h = tex.size
-    a = np.frombuffer(tex.read(alignment=1), np_type).reshape(h, w, components)[::-1].astype(np.float64)
-    return a / 65535.0 if dtype == "nu2" else a
+    a = np.frombuffer(tex.read(alignment=1), np_type).reshape(h, w, components)[::-1]
+    return a if dtype == "nu2" else a.astype(np.float64)  # unorm stays raw for decode_octahedral
 
 
 def study_pass(ctx, scene, camera, size, reversed_z: bool) -> dict:
@@ -79,7 +70,7 @@ def study_pass(ctx, scene, camera, size, reversed_z: bool) -> dict:
     shaders = ShaderLibrary(ctx)
     gpu = GpuScene(ctx, scene)
     textures = {}
-    for name, (comps, dtype, internal, _) in ATTACHMENTS.items():
+    for name, (comps, dtype, internal) in ATTACHMENTS.items():
         kw = {"internal_format": internal} if internal else {}
         textures[name] = ctx.texture(size, comps, dtype=dtype, **kw)
     depth = ctx.depth_texture(size)
@@ -100,7 +91,7 @@ def study_pass(ctx, scene, camera, size, reversed_z: bool) -> dict:
                                "u_camera_position": tuple(float(c) for c in fcam.position)})
         gpu.draw(program, fcam, settings, scene.instance_matrices(0.0), OPAQUE_MODES)
         ctx.finish()
-        out = {name: _read(textures[name], c, d) for name, (c, d, _, _) in ATTACHMENTS.items()}
+        out = {name: _read(textures[name], c, d) for name, (c, d, _) in ATTACHMENTS.items()}
         w, h = size
         out["depth"] = np.frombuffer(depth.read(alignment=1), np.float32).reshape(h, w)[::-1].astype(np.float64)
     finally:

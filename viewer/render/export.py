@@ -60,6 +60,13 @@ def gbuffer_arrays(frame) -> dict[str, np.ndarray]:
     }
 
 
+def upsample_nearest(a: np.ndarray, shape) -> np.ndarray:
+    """`a` at `shape` (rows, columns), each pixel taking the texel its centre falls in."""
+    ys = np.minimum(((np.arange(shape[0]) + 0.5) * a.shape[0] / shape[0]).astype(int), a.shape[0] - 1)
+    xs = np.minimum(((np.arange(shape[1]) + 0.5) * a.shape[1] / shape[1]).astype(int), a.shape[1] - 1)
+    return a[ys][:, xs]
+
+
 def lit_ao(frame) -> np.ndarray:
     """The AO lighting multiplied by, at frame resolution: 1 - intensity x (1 - ao)."""
     from viewer.render.passes.ssao import ao_output, ssao_active
@@ -70,9 +77,7 @@ def lit_ao(frame) -> np.ndarray:
         return np.ones((h, w))
     ao = frame.target(name).astype(np.float64)
     if ao.shape != (h, w):  # half resolution: nearest texel
-        ys = np.minimum((np.arange(h) + 0.5) * ao.shape[0] / h, ao.shape[0] - 1).astype(int)
-        xs = np.minimum((np.arange(w) + 0.5) * ao.shape[1] / w, ao.shape[1] - 1).astype(int)
-        ao = ao[ys][:, xs]
+        ao = upsample_nearest(ao, (h, w))
     return np.clip(1.0 - frame.settings.ssao.intensity * (1.0 - ao), 0.0, 1.0)
 
 

@@ -32,6 +32,10 @@ def ao_output(settings) -> str:
     return "ao_blurred" if settings.ssao.blur else "ao"
 
 
+# The views that show the ray-traced AO, which the renderer takes as an input (it is slow).
+REFERENCE_VIEWS = ("ao_reference", "ao_error")
+
+
 def ssao_active(settings) -> bool:
     """Whether lighting multiplies by an AO target (the AO passes may still be skipped)."""
     s = settings.ssao

@@ -86,11 +86,18 @@ class Mesh:
         return int(self.indices.shape[0])
 
     def local_bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        if len(self.positions) == 0:
-            z = np.zeros(3)
-            return z, z
-        p = self.positions.astype(np.float64)
-        return p.min(axis=0), p.max(axis=0)
+        # Asked several times a frame (SSAO radius, panel, debug views): scanned once per
+        # positions array. Nothing edits positions in place; repairs make new arrays.
+        cache = self.__dict__.get("_bounds")
+        if cache is None or cache[0] is not self.positions:
+            if len(self.positions) == 0:
+                lo = hi = np.zeros(3)
+            else:
+                p = self.positions.astype(np.float64)
+                lo, hi = p.min(axis=0), p.max(axis=0)
+            lo.flags.writeable = hi.flags.writeable = False
+            cache = self.__dict__["_bounds"] = (self.positions, lo, hi)
+        return cache[1], cache[2]
 
 
 @dataclass(eq=False)
@@ -218,8 +225,15 @@ class Scene:
         return any(i.gltf_node in moving for i in self.instances if i.gltf_node is not None)
 
     def _world(self, t: float):
+        """World matrices of the node graph at t; a frame asks for them for instances, punctual
+        and directional lights at the same t, so the last answer is kept."""
         g = self.node_graph
-        return g.world(t) if (g is not None and g.animated) else None
+        if g is None or not g.animated:
+            return None
+        cache = self.__dict__.get("_world_at")
+        if cache is None or cache[0] is not g or cache[1] != t:
+            cache = self.__dict__["_world_at"] = (g, t, g.world(t))
+        return cache[2]
 
     def instance_matrices(self, t: float = 0.0) -> list[np.ndarray]:
         world = self._world(t)

@@ -142,20 +142,14 @@ def normals(study: dict) -> dict:
 
 def measure(ctx, scene, camera, size) -> dict:
     """{encoding: {"near"|"mid"|"far": p99 error}} for one placement of the scene."""
-    from scipy import ndimage
-
-    from viewer.reference.raycast import raycast_gbuffer
+    from viewer.reference.raycast import interior, raycast_gbuffer
 
     ref = raycast_gbuffer(scene, camera, size)
     eye = np.asarray(camera.position, np.float64)
     ref_pos = ref["position"] - eye
     hit = ref["hit"]
-    inner = hit & ~ndimage.binary_dilation(hit != ndimage.binary_erosion(hit), iterations=1)
-    tri = ref["triangle"]
-    seams = (np.diff(tri, axis=0, prepend=tri[:1]) != 0) | (np.diff(tri, axis=1, prepend=tri[:, :1]) != 0)
+    inner = interior(hit, ref["triangle"], ref["depth"], depth_step=0.01)
     d = np.where(hit, ref["depth"], np.nan)
-    step = np.maximum(np.abs(np.diff(d, axis=0, prepend=d[:1])), np.abs(np.diff(d, axis=1, prepend=d[:, :1])))
-    inner &= ~ndimage.binary_dilation(seams & (np.nan_to_num(step) > 0.01 * np.nan_to_num(d)), iterations=1)
     standard, reverse = study_pass(ctx, scene, camera, size, False), study_pass(ctx, scene, camera, size, True)
     inner &= (standard["vdepth"][..., 0] > 0) & (reverse["vdepth"][..., 0] > 0)
     pos = positions(standard)

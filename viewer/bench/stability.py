@@ -23,9 +23,8 @@ from pathlib import Path
 from typing import Callable
 
 import numpy as np
-from scipy import ndimage
-
 from viewer.bench.common import figure, progress
+from viewer.reference.raycast import interior
 from viewer.scene import shapes, transforms
 from viewer.scene.demos import SceneBuilder, load_demo
 from viewer.scene.model import Camera, Scene
@@ -136,12 +135,6 @@ def forward_error(session: Session, scene, camera, size=SIZE, techniques=("volum
     return float(worst)
 
 
-def interior(hit: np.ndarray, triangle: np.ndarray | None = None, grow: int = 1) -> np.ndarray:
-    """Covered pixels away from silhouettes (and, given triangles, from depth discontinuities)."""
-    edge = hit != ndimage.binary_erosion(hit)
-    return hit & ~ndimage.binary_dilation(edge, iterations=grow)
-
-
 def oracle_errors(session: Session, scene, camera, size=SIZE, **changes) -> dict:
     """The G-buffer against the ray-cast one: p99 normal angle (degrees), p99 position error / depth,
     and the fraction of covered pixels where the two see surfaces more than 0.1 % of depth apart."""
@@ -169,18 +162,10 @@ def cpu_relative_error(session: Session, scene, camera, size=SIZE, **changes) ->
     s = isolated(**changes)
     hdr = session.render(scene, camera, s, size).target("hdr")[..., :3].astype(np.float64)
     ref = shade(scene, camera, size, s)
-    tri = ref["triangle"]
-    seams = (np.diff(tri, axis=0, prepend=tri[:1]) != 0) | (np.diff(tri, axis=1, prepend=tri[:, :1]) != 0)
-    m = interior(ref["hit"]) & ~ndimage.binary_dilation(seams & _depth_steps(ref["depth"]), iterations=1)
+    m = interior(ref["hit"], ref["triangle"], ref["depth"], depth_step=0.02)
     peak = np.maximum(ref["hdr"].max(axis=-1), 1e-30)
     rel = np.abs(hdr - ref["hdr"]).max(axis=-1) / peak
     return float(np.percentile(rel[m], 99))
-
-
-def _depth_steps(d):
-    d = np.where(np.isfinite(d), d, 0.0)
-    g = np.maximum(np.abs(np.diff(d, axis=0, prepend=d[:1])), np.abs(np.diff(d, axis=1, prepend=d[:, :1])))
-    return g > 0.02 * np.maximum(d, 1e-30)
 
 
 # ---- scenes ---------------------------------------------------------------------------------

@@ -135,3 +135,19 @@ def raycast_gbuffer(scene: Scene, camera: Camera, size: tuple[int, int], world: 
 def _forward(camera: Camera) -> np.ndarray:
     f = np.asarray(camera.target, dtype=np.float64) - np.asarray(camera.position, dtype=np.float64)
     return f / np.linalg.norm(f)
+
+
+def interior(hit: np.ndarray, triangle: np.ndarray | None = None, depth: np.ndarray | None = None,
+             depth_step: float = 0.01, grow: int = 1) -> np.ndarray:
+    """Covered pixels away from silhouettes (`grow` px), where a pixel and its neighbours can see
+    different surfaces. Given the oracle's triangle ids and depths, also away from seams between
+    triangles where depth jumps by more than depth_step x depth: creases and overlaps."""
+    from scipy import ndimage
+
+    inner = hit & ~ndimage.binary_dilation(hit != ndimage.binary_erosion(hit), iterations=grow)
+    if triangle is None:
+        return inner
+    seams = (np.diff(triangle, axis=0, prepend=triangle[:1]) != 0) | (np.diff(triangle, axis=1, prepend=triangle[:, :1]) != 0)
+    d = np.where(hit, depth, 0.0)
+    step = np.maximum(np.abs(np.diff(d, axis=0, prepend=d[:1])), np.abs(np.diff(d, axis=1, prepend=d[:, :1])))
+    return inner & ~ndimage.binary_dilation(seams & (step > depth_step * d), iterations=1)

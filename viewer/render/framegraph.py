@@ -132,7 +132,8 @@ class PlanStep:
     detail: str  # a sentence saying why, for people
     reads: tuple[str, ...]
     writes: tuple[str, ...]
-    bytes: int = 0
+    bytes: int = 0  # its targets' and buffers' memory
+    buffer_bytes: int = 0  # the buffers' part (light lists): targets are shared between steps, buffers not
     terms: dict = field(default_factory=dict)  # see Pass.terms
 
     @property
@@ -169,9 +170,7 @@ class Plan:
     @property
     def total_bytes(self) -> int:
         """Targets, each counted once, plus the buffers running passes fill."""
-        buffers = sum(s.bytes - sum(self.targets[t].bytes_at(self.size) for t in s.writes if t in self.targets)
-                      for s in self.running)
-        return sum(d.bytes_at(self.size) for d in self.targets.values()) + buffers
+        return sum(d.bytes_at(self.size) for d in self.targets.values()) + sum(s.buffer_bytes for s in self.running)
 
     def step(self, name: str) -> PlanStep:
         return next(s for s in self.steps if s.name == name)
@@ -214,8 +213,8 @@ def plan_frame(passes: list[Pass], traits: SceneTraits, settings, output: str, s
     targets = {t: descriptors[t] for s in steps if s.runs for t in s.reads + s.writes if t in produced and t in descriptors}
     for p, s in zip(passes, steps):
         if s.runs:
-            s.bytes = int(sum(descriptors[t].bytes_at(size) for t in s.writes if t in descriptors))
-            s.bytes += int(p.buffer_bytes(settings, size, set(s.writes)))
+            s.buffer_bytes = int(p.buffer_bytes(settings, size, set(s.writes)))
+            s.bytes = int(sum(descriptors[t].bytes_at(size) for t in s.writes if t in descriptors)) + s.buffer_bytes
     return Plan(settings.render.view, output, size, steps, targets)
 
 

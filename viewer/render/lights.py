@@ -45,8 +45,7 @@ class LightArrays:
             z3, z = np.zeros((0, 3)), np.zeros(0)
             return cls(z3, z3, z, np.zeros(0, bool), z3, z, z)
         rad = c.color * (c.intensity * intensity_scale)[:, None]
-        n = np.linalg.norm(c.direction, axis=1, keepdims=True)
-        d = np.where(n > 0, c.direction / np.where(n > 0, n, 1.0), [[0.0, 0.0, -1.0]])
+        d = unit_directions(c.direction)
         outer = np.clip(c.outer, 1e-4, np.pi / 2)
         inner = np.clip(c.inner, 0.0, outer)
         return cls(np.asarray(c.position, np.float64), rad, effective_range(rad.max(axis=1), np.asarray(c.range, np.float64)),
@@ -105,10 +104,15 @@ class LightPacker:
             entry = self._templates[key] = (c.color, template)  # holding c.color keeps its id unique
         rec = entry[1].copy()
         rec[:, 0:3] = np.asarray(c.position, np.float64) - camera_position
-        d = np.asarray(c.direction, np.float64)
-        n = np.linalg.norm(d, axis=1, keepdims=True)
-        rec[:, 8:11] = np.where(n > 0, d / np.where(n > 0, n, 1.0), [[0.0, 0.0, -1.0]])
+        rec[:, 8:11] = unit_directions(c.direction)
         return rec
+
+
+def unit_directions(d) -> np.ndarray:
+    """(N, 3) directions normalised; a zero direction becomes -Z, glTF's default for spots."""
+    d = np.asarray(d, np.float64)
+    n = np.linalg.norm(d, axis=1, keepdims=True)
+    return np.where(n > 0, d / np.where(n > 0, n, 1.0), [[0.0, 0.0, -1.0]])
 
 
 def frustum_planes(view_proj: np.ndarray) -> np.ndarray:

@@ -19,14 +19,14 @@ import math
 from pathlib import Path
 
 from viewer.errors import SceneError
+from viewer.scene.animation import INTERPOLATIONS
+from viewer.scene.gltf_json import COMPONENTS as TYPE_COMPONENTS
 
 MAX_FILE_BYTES = 2 << 30
 MAX_ACCESSOR_ELEMENTS = 1 << 27
 MISSING = -1
 COMPONENT_BYTES = {5120: 1, 5121: 1, 5122: 2, 5123: 2, 5125: 4, 5126: 4}
-TYPE_COMPONENTS = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT2": 4, "MAT3": 9, "MAT4": 16}
 ALPHA_MODES = ("OPAQUE", "MASK", "BLEND")
-INTERPOLATIONS = ("LINEAR", "STEP", "CUBICSPLINE")
 TARGET_PATHS = ("translation", "rotation", "scale", "weights")
 LIGHT_TYPES = ("point", "spot", "directional")
 ARRAYS = ("scenes", "nodes", "meshes", "accessors", "bufferViews", "buffers", "images", "textures", "samplers",

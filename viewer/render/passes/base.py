@@ -132,13 +132,19 @@ def light_uniforms(frame: FrameContext) -> dict:
     }
 
 
-def upload_records(ctx: moderngl.Context, buffer: moderngl.Buffer | None, records: np.ndarray) -> moderngl.Buffer:
-    """Light records into a storage buffer, grown (never shrunk) as needed; returns the buffer."""
-    data = np.ascontiguousarray(records if len(records) else np.zeros((1, 16), np.float32)).tobytes()
-    if buffer is None or buffer.size < len(data):
+def grow_buffer(ctx: moderngl.Context, buffer: moderngl.Buffer | None, size: int, minimum: int = 64) -> moderngl.Buffer:
+    """`buffer` if it holds `size` bytes, else a new one (the old one released): grown, never shrunk."""
+    if buffer is None or buffer.size < size:
         if buffer is not None:
             buffer.release()
-        buffer = ctx.buffer(reserve=max(len(data), 4096))
+        buffer = ctx.buffer(reserve=max(size, minimum))
+    return buffer
+
+
+def upload_records(ctx: moderngl.Context, buffer: moderngl.Buffer | None, records: np.ndarray) -> moderngl.Buffer:
+    """Light records into a storage buffer (see grow_buffer); returns the buffer."""
+    data = np.ascontiguousarray(records if len(records) else np.zeros((1, 16), np.float32)).tobytes()
+    buffer = grow_buffer(ctx, buffer, len(data), 4096)
     buffer.write(data)
     return buffer
 

@@ -141,11 +141,7 @@ class SSAOBlurPass(Pass):
         return ("ao", "vdepth", "normal"), ("ao_blurred", "ao_blur_tmp")
 
     def disabled(self, settings):
-        if not settings.ssao.enabled:
-            return "ssao.enabled = false"
-        if settings.lighting.technique == "forward":
-            return "lighting.technique = forward has no G-buffer to sample"
-        return None if settings.ssao.blur else "ssao.blur = false"
+        return SSAOPass.disabled(self, settings) or (None if settings.ssao.blur else "ssao.blur = false")
 
     def not_needed(self, traits, settings):
         return SSAOPass.not_needed(self, traits, settings)  # no AO to blur

@@ -10,10 +10,9 @@ running pass reads.
 from __future__ import annotations
 
 import moderngl
-import numpy as np
 
 from viewer.render.framegraph import Pass
-from viewer.render.passes.base import FrameContext, apply, bind_ao, bind_gbuffer, light_uniforms
+from viewer.render.passes.base import FrameContext, apply, bind_ao, bind_gbuffer, grow_buffer, light_uniforms, upload_records
 from viewer.render.passes.ssao import ao_output, ssao_active
 
 TILE = 16
@@ -45,27 +44,18 @@ class TileBins:
         self.tiles = (0, 0)
         self.light_count = 0
 
-    def _buffer(self, ctx, buf, size):
-        if buf is None or buf.size < size:
-            if buf is not None:
-                buf.release()
-            buf = ctx.buffer(reserve=max(size, 64))
-        return buf
-
     def upload(self, frame: FrameContext, opaque: bool, transparent: bool) -> None:
         records = frame.light_records[:MAX_LIGHTS]
         frame.stats["lights_dropped"] = max(0, len(frame.light_records) - MAX_LIGHTS)
-        data = np.ascontiguousarray(records if len(records) else np.zeros((1, 16), np.float32)).tobytes()
         tx, ty = tile_grid(frame.size)
         ctx = frame.ctx
-        self.lights = self._buffer(ctx, self.lights, len(data))
-        self.lights.write(data)
+        self.lights = upload_records(ctx, self.lights, records)
         if opaque:
-            self.lists = self._buffer(ctx, self.lists, 2 * tx * ty * TILE_CAPACITY * 4)  # near and far halves
-            self.counts = self._buffer(ctx, self.counts, 3 * tx * ty * 4)  # near count, far count, split depth
+            self.lists = grow_buffer(ctx, self.lists, 2 * tx * ty * TILE_CAPACITY * 4)  # near and far halves
+            self.counts = grow_buffer(ctx, self.counts, 3 * tx * ty * 4)  # near count, far count, split depth
         if transparent:
-            self.transparent_lists = self._buffer(ctx, self.transparent_lists, tx * ty * TILE_CAPACITY * 4)
-            self.transparent_counts = self._buffer(ctx, self.transparent_counts, tx * ty * 4)
+            self.transparent_lists = grow_buffer(ctx, self.transparent_lists, tx * ty * TILE_CAPACITY * 4)
+            self.transparent_counts = grow_buffer(ctx, self.transparent_counts, tx * ty * 4)
         self.tiles = (tx, ty)
         self.light_count = len(records)
 

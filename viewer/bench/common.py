@@ -41,6 +41,32 @@ def median_of(frames: list, passes=None) -> float:
     return float(np.median([sum(f.timings.get(p, 0.0) for p in passes) if passes else f.total_ms for f in frames]))
 
 
+class Session:
+    """Renderers per size on one context, made when first asked for and released together."""
+
+    default_size: tuple[int, int] | None = None
+
+    def __init__(self, ctx, timing: str = "auto"):
+        self.ctx = ctx
+        self.timing = timing
+        self._renderers = {}
+
+    def renderer(self, size):
+        from viewer.render.renderer import Renderer
+
+        if size not in self._renderers:
+            self._renderers[size] = Renderer(self.ctx, size, timing=self.timing)
+        return self._renderers[size]
+
+    def render(self, scene, camera, settings, size=None, **kw):
+        return self.renderer(size or self.default_size).render(scene, camera, settings, **kw)
+
+    def release(self) -> None:
+        for r in self._renderers.values():
+            r.release()
+        self._renderers.clear()
+
+
 def median_ms(renderer, scene, camera, settings, passes, frames: int, warmup: int = 1, **kw) -> tuple[float, object]:
     """Median over `frames` of the summed fenced ms of `passes` (all passes if None), and the
     last frame."""

@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 from scipy import ndimage
 
-from viewer.bench.common import figure, markdown_table, median_ms, median_of, progress, renderer_session, report, timed_frames
+from viewer.bench.common import Session, figure, markdown_table, median_ms, median_of, progress, report, timed_frames
 from viewer.bench.references import box_downsample, interpolate_camera, plain, shutter_average, supersampled
 from viewer.reference.tonemap import display
 
@@ -59,17 +59,6 @@ def errors(image: np.ndarray, ref: np.ndarray, edges: np.ndarray) -> dict:
             "psnr_all": psnr(d), "psnr_edges": psnr(d[edges]) if edges.any() else float("inf"), "edge_pixels": int(edges.sum())}
 
 
-def _maker(renderers):
-    def make(size):
-        from viewer.render.renderer import Renderer
-
-        if size not in renderers:
-            renderers[size] = Renderer(renderers["ctx"], size, timing="fence")
-        return renderers[size]
-
-    return make
-
-
 def isolated(**changes):
     """Settings with AO and glow off: both change with resolution, which would blur the
     comparison of AA against a supersampled reference."""
@@ -84,8 +73,7 @@ def isolated(**changes):
     return s
 
 
-def aa_rows(ctx_renderers, scene, camera, size, frames) -> list[dict]:
-    make = _maker(ctx_renderers)
+def aa_rows(make, scene, camera, size, frames) -> list[dict]:
     base = isolated()
     ref = supersampled(make, scene, camera, base, size, 2, 2)
     probe = plain(base)
@@ -113,10 +101,9 @@ def aa_rows(ctx_renderers, scene, camera, size, frames) -> list[dict]:
     return rows
 
 
-def motion_rows(ctx_renderers, scene, camera, size, frames, subframes: int = 32) -> list[dict]:
+def motion_rows(make, scene, camera, size, frames, subframes: int = 32) -> list[dict]:
     from viewer.render.settings import Settings
 
-    make = _maker(ctx_renderers)
     r = make(size)
     view = np.asarray(camera.target, float) - np.asarray(camera.position, float)
     distance = float(np.linalg.norm(view))
@@ -147,11 +134,10 @@ def motion_rows(ctx_renderers, scene, camera, size, frames, subframes: int = 32)
     return rows
 
 
-def bloom_rows(ctx_renderers, scene, camera, size, frames) -> list[dict]:
+def bloom_rows(make, scene, camera, size, frames) -> list[dict]:
     from viewer.reference.bloom import bloom_reference
     from viewer.render.settings import Settings
 
-    make = _maker(ctx_renderers)
     r = make(size)
     rows = []
     for levels in (4, 6, 8):
@@ -177,19 +163,20 @@ def run(spec="demo:atrium", size=(1280, 720), frames=5, log=progress) -> list[di
     from viewer.scene import load_scene
 
     scene = load_scene(spec)
-    with renderer_session(size) as first:
-        renderers = {"ctx": first.ctx, size: first}
-        camera = scene.default_camera(size[0] / size[1])
-        try:
-            rows = aa_rows(renderers, scene, camera, size, frames)
-            log("aa done")
-            rows += motion_rows(renderers, scene, camera, size, frames)
-            log("motion blur done")
-            rows += bloom_rows(renderers, scene, camera, size, frames)
-        finally:
-            for key, r in renderers.items():
-                if key not in ("ctx", size):
-                    r.release()
+    from viewer.render.context import create_headless_context
+
+    camera = scene.default_camera(size[0] / size[1])
+    ctx = create_headless_context()
+    session = Session(ctx, timing="fence")
+    try:
+        rows = aa_rows(session.renderer, scene, camera, size, frames)
+        log("aa done")
+        rows += motion_rows(session.renderer, scene, camera, size, frames)
+        log("motion blur done")
+        rows += bloom_rows(session.renderer, scene, camera, size, frames)
+    finally:
+        session.release()
+        ctx.release()
     for row in rows:
         row["scene"] = spec
         row["size"] = f"{size[0]}x{size[1]}"

@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import Callable
 
 import numpy as np
+from viewer.bench import common
 from viewer.bench.common import figure, progress
 from viewer.reference.raycast import interior
 from viewer.scene import shapes, transforms
@@ -58,24 +59,8 @@ class Result:
         return not self.nonfinite and self.error <= self.bound
 
 
-class Session:
-    """Renderers per size on one context, released together."""
-
-    def __init__(self, ctx):
-        self.ctx = ctx
-        self._renderers = {}
-
-    def render(self, scene, camera, settings, size=SIZE, **kw):
-        from viewer.render.renderer import Renderer
-
-        if size not in self._renderers:
-            self._renderers[size] = Renderer(self.ctx, size)
-        return self._renderers[size].render(scene, camera, settings, **kw)
-
-    def release(self) -> None:
-        for r in self._renderers.values():
-            r.release()
-        self._renderers.clear()
+class Session(common.Session):
+    default_size = SIZE
 
 
 # ---- settings -------------------------------------------------------------------------------

@@ -16,7 +16,7 @@ import numpy as np
 from scipy import ndimage
 
 from viewer.bench.common import Session, figure, markdown_table, median_ms, median_of, progress, report, timed_frames
-from viewer.bench.references import box_downsample, interpolate_camera, plain, shutter_average, supersampled
+from viewer.bench.references import box_downsample, plain, shutter_average, supersampled
 from viewer.reference.tonemap import display
 
 COLUMNS = [("filter", "filter", ""), ("mode", "mode", ""), ("ms", "ms", ".2f"), ("frame_ms", "frame ms", ".1f"),
@@ -105,15 +105,12 @@ def motion_rows(make, scene, camera, size, frames, subframes: int = 32) -> list[
     from viewer.render.settings import Settings
 
     r = make(size)
-    view = np.asarray(camera.target, float) - np.asarray(camera.position, float)
-    distance = float(np.linalg.norm(view))
-    right = np.cross(view / distance, [0.0, 1.0, 0.0])
+    distance = float(np.linalg.norm(np.subtract(camera.target, camera.position)))
+    right = np.cross(camera.forward, [0.0, 1.0, 0.0])
     right /= np.linalg.norm(right)
     focal_px = 0.5 * size[1] / np.tan(np.radians(camera.fov_y) / 2)
     step = right * (SHUTTER_SPEED * size[0]) * distance / focal_px  # pixels at the target's depth
-    prev = interpolate_camera(camera, camera, 0.0)
-    prev.position = tuple(np.asarray(camera.position) - step)
-    prev.target = tuple(np.asarray(camera.target) - step)
+    prev = camera.translated(-step)
     shutter = 1.0 / 30.0
     ref = shutter_average(r, scene, camera, isolated(), 0.0, shutter, prev, subframes)
     probe = plain(Settings())

@@ -15,8 +15,6 @@ angle in degrees.
 
 from __future__ import annotations
 
-import dataclasses
-
 import moderngl
 import numpy as np
 
@@ -122,14 +120,9 @@ def unproject(depth_value: np.ndarray, fcam, reversed_z: bool) -> np.ndarray:
 def positions(study: dict) -> dict:
     """Camera-relative positions (H, W, 3) from each position encoding."""
     fcam = study["fcam"]
-    rays = fcam.pixel_rays()  # view space, z = -1
-    to_world = fcam.view_rot.T
-
-    def from_depth(d):
-        return (rays * d[..., None]) @ to_world.T
-
     return {"pos_rel32": study["pos_rel32"][..., :3], "pos_rel16": study["pos_rel16"][..., :3],
-            "pos_world32": study["pos_world32"][..., :3] - fcam.position, "vdepth": from_depth(study["vdepth"][..., 0])}
+            "pos_world32": study["pos_world32"][..., :3] - fcam.position,
+            "vdepth": fcam.relative_positions(study["vdepth"][..., 0])}
 
 
 def normals(study: dict) -> dict:
@@ -155,7 +148,7 @@ def measure(ctx, scene, camera, size) -> dict:
     pos = positions(standard)
     for name, study, rev in (("depth_d24", standard, False), ("depth_f32r", reverse, True)):
         lin = unproject(study["depth"], study["fcam"], rev)
-        pos[name] = (study["fcam"].pixel_rays() * lin[..., None]) @ study["fcam"].view_rot
+        pos[name] = study["fcam"].relative_positions(lin)
     nrm = normals(standard)
     lo, hi = np.nanpercentile(d[inner], [0, 100])
     edges = np.linspace(lo, hi, 4)
@@ -181,7 +174,7 @@ def run(spec="demo:atrium", size=(640, 360), log=progress) -> list[dict]:
     scene = load_scene(spec)
     camera = scene.default_camera(size[0] / size[1])
     moved = transformed(scene, 1.0, OFFSET)
-    moved_cam = dataclasses.replace(camera, position=tuple(np.add(camera.position, OFFSET)), target=tuple(np.add(camera.target, OFFSET)))
+    moved_cam = camera.translated(OFFSET)
     ctx = create_headless_context()
     try:
         at_origin = measure(ctx, scene, camera, size)

@@ -340,8 +340,7 @@ def _far_from_origin(session):
     base = load_demo("demo:cornell")
     moved = transformed(base, 1.0, (1e5, -1e5, 1e5))
     cam0 = framed(transformed(base, 1.0))
-    cam = dataclasses.replace(cam0, position=tuple(np.add(cam0.position, (1e5, -1e5, 1e5))),
-                              target=tuple(np.add(cam0.target, (1e5, -1e5, 1e5))))
+    cam = cam0.translated((1e5, -1e5, 1e5))
     from viewer.render.settings import Settings
 
     s = Settings()

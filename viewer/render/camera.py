@@ -96,6 +96,10 @@ class FrameCamera:
         ndc_x, ndc_y = np.meshgrid(xs, ys[::-1])
         return np.stack([(ndc_x + p02) / p00, (ndc_y + p12) / p11, -np.ones_like(ndc_x)], axis=-1)
 
+    def relative_positions(self, view_depth: np.ndarray) -> np.ndarray:
+        """(H, W, 3) camera-relative world positions from (H, W) positive linear view depth."""
+        return (self.pixel_rays() * view_depth[..., None]) @ self.view_rot  # view -> world is the transpose
+
     def world_rays(self) -> np.ndarray:
         """(H, W, 3) unit world-space ray directions through pixel centres, row 0 = top."""
         d = self.pixel_rays() @ self.view_rot  # view -> world is the transpose

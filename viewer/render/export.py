@@ -42,8 +42,7 @@ def gbuffer_arrays(frame) -> dict[str, np.ndarray]:
     vdepth = frame.target("vdepth").astype(np.float64)
     bg = ~(vdepth > 0.0)
     cam = frame.camera
-    rel = (cam.pixel_rays() * vdepth[..., None]) @ cam.view_rot
-    position = cam.position + rel
+    position = cam.position + cam.relative_positions(vdepth)
     normal = decode_octahedral(frame.target("normal"))
     albedo = srgb_to_linear(frame.target("albedo")[..., :3])
     for a in (position, normal, albedo):

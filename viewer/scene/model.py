@@ -151,6 +151,12 @@ class Camera:
         d = np.asarray(self.target, float) - np.asarray(self.position, float)
         return d / max(np.linalg.norm(d), 1e-300)
 
+    def translated(self, offset) -> "Camera":
+        """The same camera moved by `offset` (eye and target together)."""
+        from dataclasses import replace
+
+        return replace(self, position=tuple(np.add(self.position, offset)), target=tuple(np.add(self.target, offset)))
+
     @classmethod
     def framing(
         cls,

@@ -22,14 +22,16 @@ NORMALIZE = {5120: 127.0, 5121: 255.0, 5122: 32767.0, 5123: 65535.0, 5125: 42949
 class GltfDocument:
     """JSON and binary buffers of one glTF 2.0 file; only URIs inside its folder are read."""
 
-    def __init__(self, path: Path):
+    def __init__(self, path: Path, tree: dict | None = None, binary: bytes | None = None):
+        """Reads the file, unless its JSON tree (and a GLB's binary chunk) are given already parsed."""
         self.path = Path(path)
-        data = self.path.read_bytes()
-        self.bin: bytes | None = None
-        if self.path.suffix.lower() == ".glb":
-            self.tree, self.bin = _split_glb(data, self.path)
+        self.bin: bytes | None = binary
+        if tree is not None:
+            self.tree = tree
+        elif self.path.suffix.lower() == ".glb":
+            self.tree, self.bin = _split_glb(self.path.read_bytes(), self.path)
         else:
-            self.tree = json.loads(data.decode("utf-8"))
+            self.tree = json.loads(self.path.read_bytes().decode("utf-8"))
         self._buffers: dict[int, bytes] = {}
 
     def fail(self, message: str):

@@ -108,9 +108,9 @@ def _check_uri(uri: str, source) -> None:
 
 def _load_file(path: Path) -> Scene:
     warnings: list[str] = []
-    _precheck(path)
+    doc = _precheck(path)  # the glTF document, read once for everything below; None for OBJ
     try:
-        loaded = _trimesh_load(path, warnings)
+        loaded = _trimesh_load(path, warnings, doc)
     except SceneError:
         raise
     except Exception as exc:  # trimesh raises many kinds on corrupt input; all mean the same here
@@ -122,7 +122,7 @@ def _load_file(path: Path) -> Scene:
     materials: dict[int, int] = {}
     textures: dict[int, Texture] = {}
     bound_texture = _obj_texture_without_mtl(path, warnings) if path.suffix.lower() == ".obj" else None
-    gltf = _gltf_structure(path, warnings) if path.suffix.lower() in (".gltf", ".glb") else None
+    gltf = _gltf_structure(doc, warnings) if doc is not None else None
 
     for node in loaded.graph.nodes_geometry:
         matrix, geom_name = loaded.graph[node]
@@ -157,22 +157,22 @@ def _load_file(path: Path) -> Scene:
     if gltf is not None:
         graph, names, rest = gltf
         scene.node_graph = graph
-        scene.lights = gltf_extras.lights(GltfDocument(path), rest)
+        scene.lights = gltf_extras.lights(doc, rest)
     if not scene.lights:
         scene.lights = _default_rig(scene)
     return scene
 
 
-def _gltf_structure(path: Path, warnings: list[str]):
+def _gltf_structure(doc: GltfDocument, warnings: list[str]):
     """The node tree, trimesh's names for it and the rest pose (None where it cannot be read)."""
-    doc = GltfDocument(path)
     graph = gltf_extras.node_graph(doc, warnings)
     return graph, gltf_extras.trimesh_node_names(doc), graph.world_rest()
 
 
-def _precheck(path: Path) -> None:
+def _precheck(path: Path) -> GltfDocument | None:
     """Structural checks before trimesh sees the file: sizes, encodings, and for glTF the whole
-    document (viewer/scene/gltf_validate.py), so that a bad file gets a message naming its problem."""
+    document (viewer/scene/gltf_validate.py), so that a bad file gets a message naming its problem.
+    Returns the validated glTF document (None for OBJ)."""
     suffix = path.suffix.lower()
     size = path.stat().st_size
     if size > MAX_FILE_BYTES:
@@ -188,6 +188,7 @@ def _precheck(path: Path) -> None:
             raise SceneError(f"is truncated or padded: the header says {length} bytes, the file has {len(data)}", str(path))
         tree, binary = _split_glb(data, path)
         validate_gltf(tree, path, len(binary) if binary is not None else None)
+        return GltfDocument(path, tree, binary)
     elif suffix in (".gltf", ".obj"):
         try:
             text = data.decode("utf-8")
@@ -203,36 +204,37 @@ def _precheck(path: Path) -> None:
             if not isinstance(tree, dict) or not isinstance(tree.get("asset"), dict):
                 raise SceneError("is not glTF: the JSON has no 'asset' object", str(path))
             validate_gltf(tree, path)
+            return GltfDocument(path, tree)
+    return None
 
 
-def _trimesh_load(path: Path, warnings: list[str]):
+def _trimesh_load(path: Path, warnings: list[str], doc: GltfDocument | None):
     resolver = SceneFolderResolver(str(path), warnings)
     # trimesh logs (and numpy warns about) every oddity it survives; keep the user's terminal to
     # our own one-liners.
     logging.getLogger("trimesh").setLevel(logging.ERROR)
     with py_warnings.catch_warnings(), np.errstate(all="ignore"):
         py_warnings.simplefilter("ignore")
-        loaded = _trimesh_read(path, warnings, resolver)
+        loaded = _trimesh_read(path, warnings, resolver, doc)
     if resolver.refused:
         raise resolver.refused[0]
     return loaded
 
 
-def _trimesh_read(path: Path, warnings: list[str], resolver):
+def _trimesh_read(path: Path, warnings: list[str], resolver, doc: GltfDocument | None):
     if path.suffix.lower() == ".obj":
         text = obj_absolute_indices(path.read_bytes().decode("utf-8"))
         return trimesh.load(io.BytesIO(text.encode("utf-8")), file_type="obj", force="scene", process=False, resolver=resolver)
-    patched = _gltf_with_placeholders(path, warnings)
+    patched = _gltf_with_placeholders(doc, warnings)
     if patched is not None:
         data, kind = patched
         return trimesh.load(io.BytesIO(data), file_type=kind, force="scene", process=False, resolver=resolver)
     return trimesh.load(str(path), force="scene", process=False, resolver=resolver)
 
 
-def _gltf_with_placeholders(path: Path, warnings: list[str]) -> tuple[bytes, str] | None:
+def _gltf_with_placeholders(doc: GltfDocument, warnings: list[str]) -> tuple[bytes, str] | None:
     """The glTF document with its missing or unreadable images replaced by placeholders (as
     data: URIs), re-encoded for trimesh; None when every image is fine."""
-    doc = GltfDocument(path)
     slots = doc.image_slots()
     broken = {}
     for i in range(len(doc.list("images"))):

@@ -128,6 +128,24 @@ def test_two_layers_in_one_mesh_are_sorted_per_triangle(make_renderer, near_firs
     assert close(got[overlap], expected[overlap]), np.abs(got[overlap] - expected[overlap]).max()
 
 
+def test_each_instance_keeps_its_triangle_order_while_the_camera_is_still(make_renderer, monkeypatch):
+    """One two-layer BLEND mesh drawn twice, side by side: each instance is sorted for its own eye,
+    once, and a still camera re-sorts nothing (one shared order made them re-sort every frame)."""
+    wall = (quad(0, 0, -1.0, 3.0), WALL)
+    sc = build([wall, (merge([NEAR, FAR]), glass((0.6, 0.6, 0.1), 0.5))])
+    sc.instances.append(Instance(1, np.array([[1, 0, 0, -1.2], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1.0]])))
+    sc.instances[1].matrix = np.array([[1, 0, 0, 1.2], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1.0]])
+    calls = []
+    real = blend_order.triangle_order
+    monkeypatch.setattr(blend_order, "triangle_order", lambda *a: calls.append(1) or real(*a))
+    r = make_renderer(SIZE)
+    first = r.render(sc, CAMERA, lighting_settings()).target("hdr")
+    assert len(calls) == 2
+    second = r.render(sc, CAMERA, lighting_settings()).target("hdr")
+    assert len(calls) == 2
+    assert np.array_equal(first, second)
+
+
 def test_triangle_order_is_farthest_first():
     p = np.array([[0, 0, -5], [1, 0, -5], [0, 1, -5], [0, 0, -1], [1, 0, -1], [0, 1, -1]], float)
     order = blend_order.triangle_order(p, np.array([3, 4, 5, 0, 1, 2]), np.zeros(3))

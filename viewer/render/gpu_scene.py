@@ -29,9 +29,9 @@ class GpuMesh:
         self._vaos: dict[int, moderngl.VertexArray] = {}
         self.ctx = ctx
         self.mesh = mesh
-        self.sorted_ibo: moderngl.Buffer | None = None  # triangles back to front, for blending
-        self._sorted_vaos: dict[int, moderngl.VertexArray] = {}
-        self._sorted_eye: bytes | None = None  # the eye the sorted order was made for
+        # Triangles back to front, for blending, per instance (each sees the mesh from its own
+        # eye): instance -> [eye the order was made for, index buffer, {program: VAO}].
+        self._sorted: dict[int, list] = {}
 
     def vao(self, program: moderngl.Program) -> moderngl.VertexArray | None:
         if self.vbo is None or self.ibo is None:
@@ -42,30 +42,32 @@ class GpuMesh:
                                                     index_buffer=self.ibo, index_element_size=4)
         return self._vaos[key]
 
-    def sorted_vao(self, program: moderngl.Program, eye: np.ndarray) -> moderngl.VertexArray | None:
-        """A VAO that draws the triangles farthest first from `eye` (mesh space), re-sorted only
-        when the eye moved; None for a mesh too big to sort (blend_order.triangle_order)."""
+    def sorted_vao(self, program: moderngl.Program, eye: np.ndarray, instance: int) -> moderngl.VertexArray | None:
+        """A VAO that draws the triangles farthest first from `eye` (mesh space) for one instance,
+        re-sorted only when that instance's eye moved; None for a mesh too big to sort
+        (blend_order.triangle_order)."""
         if self.vbo is None or self.ibo is None:
             return None
-        if eye.tobytes() != self._sorted_eye:
+        entry = self._sorted.get(instance)
+        if entry is None or eye.tobytes() != entry[0]:
             triangles = blend_order.triangle_order(self.mesh.positions, self.mesh.indices, eye)
             if triangles is None:
                 return None
-            if self.sorted_ibo is None:
-                self.sorted_ibo = self.ctx.buffer(reserve=triangles.nbytes)
-            self.sorted_ibo.write(triangles.tobytes())
-            self._sorted_eye = eye.tobytes()
-        key = program.glo
-        if key not in self._sorted_vaos:
-            self._sorted_vaos[key] = self.ctx.vertex_array(
+            if entry is None:
+                entry = self._sorted[instance] = [None, self.ctx.buffer(reserve=triangles.nbytes), {}]
+            entry[1].write(triangles.tobytes())
+            entry[0] = eye.tobytes()
+        vaos = entry[2]
+        if program.glo not in vaos:
+            vaos[program.glo] = self.ctx.vertex_array(
                 program, [(self.vbo, *buffer_layout(program, VERTEX_FORMAT, VERTEX_ATTRIBUTES))],
-                index_buffer=self.sorted_ibo, index_element_size=4)
-        return self._sorted_vaos[key]
+                index_buffer=entry[1], index_element_size=4)
+        return vaos[program.glo]
 
     def release(self) -> None:
-        for vao in list(self._vaos.values()) + list(self._sorted_vaos.values()):
+        for vao in list(self._vaos.values()) + [v for e in self._sorted.values() for v in e[2].values()]:
             vao.release()
-        for b in (self.vbo, self.ibo, self.sorted_ibo):
+        for b in [self.vbo, self.ibo] + [e[1] for e in self._sorted.values()]:
             if b is not None:
                 b.release()
 
@@ -166,20 +168,20 @@ class GpuScene:
         Returns counts for the frame's stats."""
         set_uniforms(program, {"u_view_proj": transforms.gl_bytes(camera.gl_view_proj_rel)})
         picked = []
-        for inst, matrix in zip(self.scene.instances, matrices):
+        for index, (inst, matrix) in enumerate(zip(self.scene.instances, matrices)):
             gmesh = self.meshes[inst.mesh]
             if gmesh.vbo is None or gmesh.ibo is None or self.scene.materials[gmesh.material].alpha_mode != "BLEND":
                 continue
             model = camera.relative(matrix)
             lo, hi = gmesh.mesh.local_bounds()
             centre = model[:3, :3] @ ((np.asarray(lo) + np.asarray(hi)) * 0.5) + model[:3, 3]
-            picked.append((gmesh, model, centre))
+            picked.append((gmesh, model, centre, index))
         stats = {"blended_draws": len(picked), "blended_sorted": 0}
         if not picked:
             return stats
-        for k in blend_order.instance_order(np.array([c for _, _, c in picked])):
-            gmesh, model, _ = picked[k]
-            vao = gmesh.sorted_vao(program, blend_order.local_eye(model))
+        for k in blend_order.instance_order(np.array([c for _, _, c, _ in picked])):
+            gmesh, model, _, index = picked[k]
+            vao = gmesh.sorted_vao(program, blend_order.local_eye(model), index)
             stats["blended_sorted"] += vao is not None
             vao = vao or gmesh.vao(program)
             self._draw_one(program, vao, gmesh, self.scene.materials[gmesh.material], model, settings, None)

@@ -35,6 +35,7 @@ class GBufferTarget:
     glsl_type: str
     channels: str
     optional_setting: str | None = None  # settings key that switches an optional target on
+    on_demand: bool = False  # written only where the frame plan keeps it alive (Pass.optional_writes)
 
 
 GBUFFER: tuple[GBufferTarget, ...] = (
@@ -43,7 +44,8 @@ GBUFFER: tuple[GBufferTarget, ...] = (
     GBufferTarget("material", TargetDesc(2, "nu2"), "vec2", "r: metallic, g: roughness"),
     GBufferTarget("emissive", TargetDesc(4, "f2"), "vec4", "rgb: emitted radiance (linear HDR)"),
     GBufferTarget("vdepth", TargetDesc(1, "f4"), "float", "r: linear view depth in world units, 0 = background"),
-    GBufferTarget("velocity", TargetDesc(2, "f2"), "vec2", "rg: screen motion since the last frame, pixels", "motion"),
+    GBufferTarget("velocity", TargetDesc(2, "f2"), "vec2", "rg: screen motion since the last frame, pixels",
+                  on_demand=True),
     GBufferTarget("position", TargetDesc(4, "f4"), "vec4", "xyz: camera-relative world position", "gbuffer.position_target"),
 )
 DEPTH = GBufferTarget("depth", TargetDesc(1, "f4", depth=True), "float", "hardware depth, for depth testing only")
@@ -61,19 +63,16 @@ BY_NAME = {t.name: t for t in GBUFFER + (DEPTH,)}
 
 def active_targets(settings, live: set | None = None) -> list[GBufferTarget]:
     """The colour targets the geometry pass writes, in location order. Optional targets are
-    written where their setting is on, or (velocity, "motion") where the frame plan keeps them
-    alive; `live` is the plan's set of live targets (None: every optional target that can be)."""
+    written where their setting is on, or (velocity) on demand where the frame plan keeps them
+    alive; `live` is the plan's set of live targets (None: every on-demand target)."""
     from viewer.render.settings import get_value
 
     out = []
     for t in GBUFFER:
-        opt = t.optional_setting
-        if opt is None:
-            out.append(t)
-        elif opt == "motion":
+        if t.on_demand:
             if live is None or t.name in live:
                 out.append(t)
-        elif get_value(settings, opt):
+        elif t.optional_setting is None or get_value(settings, t.optional_setting):
             out.append(t)
     return out
 

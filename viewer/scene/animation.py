@@ -96,8 +96,15 @@ class NodeGraph:
     def animated(self) -> bool:
         return bool(self.channels)
 
-    def moving_nodes(self) -> set[int]:
-        """Nodes whose world transform animates: the animated ones and their descendants."""
+    def moving_nodes(self) -> frozenset[int]:
+        """Nodes whose world transform animates: the animated ones and their descendants. The
+        frame plan asks every frame; the answer changes only with the channels."""
+        cache = self.__dict__.get("_moving")
+        if cache is None or cache[0] is not self.channels or cache[1] != len(self.channels):
+            cache = self.__dict__["_moving"] = (self.channels, len(self.channels), frozenset(self._find_moving()))
+        return cache[2]
+
+    def _find_moving(self) -> set[int]:
         direct = {c.node for c in self.channels}
         moving = set()
         for i in range(len(self.parents)):

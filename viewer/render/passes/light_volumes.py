@@ -16,14 +16,12 @@ import moderngl
 import numpy as np
 
 from viewer.render import lights as light_data
-from viewer.render.framegraph import Pass
 from viewer.render.gpu_scene import buffer_layout
 from viewer.render.passes.base import FrameContext, apply, bind_ao, bind_gbuffer, light_uniforms
-from viewer.render.passes.ssao import ao_output, ssao_active
+from viewer.render.passes.punctual import PunctualLightingPass
 from viewer.scene import transforms
 
 GL_DEPTH_CLAMP = 0x864F
-GBUFFER_READS = ("albedo", "normal", "material", "vdepth")
 INSTANCE_FORMAT = "4f 4f 4f 4f/i"
 INSTANCE_ATTRIBUTES = ("in_pos_range", "in_color_type", "in_dir_scale", "in_spot_offset")
 
@@ -109,25 +107,14 @@ def draw_volumes(frame: FrameContext, program: moderngl.Program, meshes: VolumeM
         ctx.depth_func = frame.camera.depth_nearer
 
 
-class LightVolumePass(Pass):
+class LightVolumePass(PunctualLightingPass):
     name = "light_volumes"
     summary = "point and spot lights as instanced volumes, blended additively"
+    technique = "volumes"
+    own_reads = ("depth",)
 
     def __init__(self):
         self.meshes: VolumeMeshes | None = None
-
-    def io(self, settings):
-        ao = (ao_output(settings),) if (ssao_active(settings) and settings.ssao.direct) else ()
-        return GBUFFER_READS + ("depth", "hdr") + ao, ("hdr",)
-
-    def disabled(self, settings):
-        t = settings.lighting.technique
-        if t != "volumes":
-            return f"lighting.technique = {t}"
-        return None if settings.lighting.punctual else "lighting.punctual = false"
-
-    def not_needed(self, traits, settings):
-        return "the scene has no point or spot lights" if traits.punctual_lights == 0 else None
 
     def execute(self, frame: FrameContext) -> None:
         self.meshes = self.meshes or VolumeMeshes(frame.ctx)

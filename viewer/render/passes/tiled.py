@@ -13,13 +13,12 @@ import moderngl
 
 from viewer.render.framegraph import Pass
 from viewer.render.passes.base import FrameContext, apply, bind_ao, bind_gbuffer, grow_buffer, light_uniforms, upload_records
-from viewer.render.passes.ssao import ao_output, ssao_active
+from viewer.render.passes.punctual import PunctualLightingPass
 
 TILE = 16
 TILE_CAPACITY = 1024  # lights one tile can list; the count view shows the true number
 MAX_LIGHTS = 65536  # lights one frame can bin (bitmask in shared memory: 8 KiB)
 DEFINES = {"TILE_CAPACITY": f"{TILE_CAPACITY}u", "MAX_LIGHTS": f"{MAX_LIGHTS}u"}
-GBUFFER_READS = ("albedo", "normal", "material", "vdepth")
 
 
 def tile_grid(size) -> tuple[int, int]:
@@ -115,25 +114,15 @@ class LightTilesPass(Pass):
                                  | moderngl.TEXTURE_FETCH_BARRIER_BIT)
 
 
-class TiledShadingPass(Pass):
+class TiledShadingPass(PunctualLightingPass):
     name = "tiled_lighting"
     summary = "shade each pixel with its tile's lights, blended additively"
 
+    technique = "tiled"
+    own_reads = ("tile_lists",)
+
     def __init__(self, bins: TileBins):
         self.bins = bins
-
-    def io(self, settings):
-        ao = (ao_output(settings),) if (ssao_active(settings) and settings.ssao.direct) else ()
-        return GBUFFER_READS + ("tile_lists", "hdr") + ao, ("hdr",)
-
-    def disabled(self, settings):
-        t = settings.lighting.technique
-        if t != "tiled":
-            return f"lighting.technique = {t}"
-        return None if settings.lighting.punctual else "lighting.punctual = false"
-
-    def not_needed(self, traits, settings):
-        return "the scene has no point or spot lights" if traits.punctual_lights == 0 else None
 
     def execute(self, frame: FrameContext) -> None:
         program = frame.shaders.program("fullscreen.vert", "tiled_lighting.frag", DEFINES)

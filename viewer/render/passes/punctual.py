@@ -1,0 +1,28 @@
+"""What the deferred point-and-spot techniques (light volumes, tiled shading) share: they add
+to the lit image from the G-buffer, run only when they are the chosen technique and punctual
+lighting is on, and have nothing to do in a scene without point or spot lights."""
+
+from __future__ import annotations
+
+from viewer.render.framegraph import Pass
+from viewer.render.passes.ssao import ao_output, ssao_active
+
+GBUFFER_READS = ("albedo", "normal", "material", "vdepth")
+
+
+class PunctualLightingPass(Pass):
+    technique = ""  # the lighting.technique that selects this pass
+    own_reads: tuple[str, ...] = ()  # what it reads besides the G-buffer and the lit image
+
+    def io(self, settings):
+        ao = (ao_output(settings),) if (ssao_active(settings) and settings.ssao.direct) else ()
+        return GBUFFER_READS + self.own_reads + ("hdr",) + ao, ("hdr",)
+
+    def disabled(self, settings):
+        t = settings.lighting.technique
+        if t != self.technique:
+            return f"lighting.technique = {t}"
+        return None if settings.lighting.punctual else "lighting.punctual = false"
+
+    def not_needed(self, traits, settings):
+        return "the scene has no point or spot lights" if traits.punctual_lights == 0 else None

@@ -1,6 +1,7 @@
 #version 430 core
-// Debug views of single targets, as display-ready colours. The gbuffer overlay draws this
-// shader once per tile with a different mode.
+// Debug views: one target as display-ready colours. `u_source` is the target the view shows
+// (viewer/render/views.py), `u_source2` a second one where a mode compares two. The gbuffer
+// overlay draws this shader once per tile, with that tile's view.
 
 #include "common/color.glsl"
 #include "common/gbuffer.glsl"
@@ -10,16 +11,9 @@
 uniform int u_mode;
 uniform ivec2 u_src_size;     // size of the source targets
 uniform ivec4 u_tile;         // xy: tile origin, zw: tile size, in pixels of the output
-uniform sampler2D u_final;    // the tone-mapped image (mode FINAL)
-uniform sampler2D u_count;    // light volumes per pixel (mode LIGHTS)
-uniform sampler2D u_tiles;    // lights per 16 x 16 tile (mode TILES)
-uniform sampler2D u_ao_raw;
-uniform sampler2D u_ao_blurred;
-uniform sampler2D u_ao_reference;
-uniform sampler2D u_ao_used;  // what lighting multiplies by: blurred or raw
+uniform sampler2D u_source;   // what the view shows
+uniform sampler2D u_source2;  // MODE_AO_ERROR: the AO lighting uses
 uniform float u_error_range;
-uniform sampler2D u_bloom;    // the upsampled glow (half resolution)
-uniform sampler2D u_edges;    // the AA mask (edge_mask.frag)
 uniform float u_max_length;   // motion blur's longest blur, pixels
 uniform vec3 u_bounds_min;    // scene bounds, camera-relative
 uniform vec3 u_bounds_size;
@@ -32,15 +26,16 @@ out vec4 out_color;
 void main() {
     vec2 local = (gl_FragCoord.xy - vec2(u_tile.xy)) / vec2(u_tile.zw);
     ivec2 px = clamp(ivec2(local * vec2(u_src_size)), ivec2(0), u_src_size - 1);
+    vec2 uv = (vec2(px) + 0.5) / vec2(u_src_size);  // for sources at another resolution (AO, bloom)
     float vdepth = texelFetch(gb_vdepth_tex, px, 0).r;
     bool bg = vdepth <= 0.0;
     vec3 c = vec3(0.0);
-    if (u_mode == MODE_FINAL) {
-        c = texelFetch(u_final, px, 0).rgb;
+    if (u_mode == MODE_COLOR) {
+        c = texelFetch(u_source, px, 0).rgb;
     } else if (u_mode == MODE_ALBEDO) {
-        c = bg ? vec3(0.0) : texelFetch(gb_albedo_tex, px, 0).rgb;
+        c = bg ? vec3(0.0) : texelFetch(u_source, px, 0).rgb;
     } else if (u_mode == MODE_NORMAL) {
-        c = bg ? vec3(0.0) : decode_normal(texelFetch(gb_normal_tex, px, 0).rg) * 0.5 + 0.5;
+        c = bg ? vec3(0.0) : decode_normal(texelFetch(u_source, px, 0).rg) * 0.5 + 0.5;
     } else if (u_mode == MODE_DEPTH) {
         c = vec3(bg ? 1.0 : clamp((vdepth - u_near) / (u_far - u_near), 0.0, 1.0));
     } else if (u_mode == MODE_POSITION) {
@@ -49,38 +44,34 @@ void main() {
         vec3 p = reconstruct_position(vec2(px) + 0.5, vdepth);
         c = bg ? vec3(0.0) : clamp((p - u_bounds_min) / u_bounds_size, 0.0, 1.0);
     } else if (u_mode == MODE_METALLIC) {
-        c = bg ? vec3(0.0) : vec3(texelFetch(gb_material_tex, px, 0).r);
+        c = bg ? vec3(0.0) : vec3(texelFetch(u_source, px, 0).r);
     } else if (u_mode == MODE_ROUGHNESS) {
-        c = bg ? vec3(0.0) : vec3(texelFetch(gb_material_tex, px, 0).g);
+        c = bg ? vec3(0.0) : vec3(texelFetch(u_source, px, 0).g);
     } else if (u_mode == MODE_EMISSIVE) {
-        c = bg ? vec3(0.0) : srgb_encode(tonemap(texelFetch(gb_emissive_tex, px, 0).rgb * u_exposure, u_tonemap));
+        c = bg ? vec3(0.0) : srgb_encode(tonemap(texelFetch(u_source, px, 0).rgb * u_exposure, u_tonemap));
     } else if (u_mode == MODE_LIGHTS) {
-        float n = texelFetch(u_count, px, 0).r;
+        float n = texelFetch(u_source, px, 0).r;
         c = n > 0.0 ? heat(n / u_heat_max) : vec3(0.0);
     } else if (u_mode == MODE_BLOOM) {
-        vec2 uv = (vec2(px) + 0.5) / vec2(u_src_size);
-        c = srgb_encode(tonemap(texture(u_bloom, uv).rgb, u_tonemap));
+        c = srgb_encode(tonemap(texture(u_source, uv).rgb, u_tonemap));
     } else if (u_mode == MODE_AA_MASK) {
-        c = vec3(texelFetch(u_edges, px, 0).r);
+        c = vec3(texelFetch(u_source, px, 0).r);
     } else if (u_mode == MODE_VELOCITY) {
         // Direction as hue, length (up to motion_blur.max_length) as brightness.
-        vec2 v = texelFetch(gb_velocity_tex, px, 0).rg;
+        vec2 v = texelFetch(u_source, px, 0).rg;
         float len = clamp(length(v) / u_max_length, 0.0, 1.0);
         float a = atan(v.y, v.x) / 6.28318530718 + 0.5;
         c = bg ? vec3(0.0) : len * clamp(abs(fract(a + vec3(0.0, 2.0, 1.0) / 3.0) * 6.0 - 3.0) - 1.0, 0.0, 1.0);
     } else if (u_mode == MODE_TILES) {
-        float n = texelFetch(u_tiles, px / 16, 0).r;
+        float n = texelFetch(u_source, px / 16, 0).r;
         c = n > 0.0 ? heat(n / (4.0 * u_heat_max)) : vec3(0.0);
         if (any(equal(px % 16, ivec2(0)))) c *= 0.6;  // tile borders
-    } else if (u_mode == MODE_AO || u_mode == MODE_AO_BLURRED || u_mode == MODE_AO_REFERENCE) {
-        vec2 uv = (vec2(px) + 0.5) / vec2(u_src_size);  // AO may be at half resolution
-        float ao = u_mode == MODE_AO ? texture(u_ao_raw, uv).r
-                 : u_mode == MODE_AO_BLURRED ? texture(u_ao_blurred, uv).r : texture(u_ao_reference, uv).r;
-        c = bg ? vec3(0.0) : vec3(clamp(ao, 0.0, 1.0));  // linear values as grey, as AO buffers are shown
+    } else if (u_mode == MODE_GREY) {
+        float v = texture(u_source, uv).r;
+        c = bg ? vec3(0.0) : vec3(clamp(v, 0.0, 1.0));  // linear values as grey, as AO buffers are shown
     } else if (u_mode == MODE_AO_ERROR) {
         // Signed: red where screen-space AO is lighter (misses occlusion), blue where darker.
-        vec2 uv = (vec2(px) + 0.5) / vec2(u_src_size);
-        float e = clamp((texture(u_ao_used, uv).r - texture(u_ao_reference, uv).r) / u_error_range, -1.0, 1.0);
+        float e = clamp((texture(u_source2, uv).r - texture(u_source, uv).r) / u_error_range, -1.0, 1.0);
         c = bg ? vec3(0.0) : (e > 0.0 ? mix(vec3(1.0), vec3(0.85, 0.1, 0.1), e) : mix(vec3(1.0), vec3(0.1, 0.25, 0.9), -e));
     }
     out_color = vec4(c, 1.0);

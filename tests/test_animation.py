@@ -88,9 +88,9 @@ def test_instance_follows_the_node_hierarchy():
     inst = next(i for i in sc.instances if i.gltf_node == 2)
     for t in (0.0, 1.8, 3.0):
         world = g.local(0, t) @ g.local(1, t) @ g.local(2, t)
-        got = sc.instance_matrices(t)[sc.instances.index(inst)]
+        got = sc.pose(t).matrices[sc.instances.index(inst)]
         assert np.allclose(got, world @ inst.offset, atol=1e-9)
-    assert not np.allclose(sc.instance_matrices(0.0)[0], sc.instance_matrices(2.0)[0])
+    assert not np.allclose(sc.pose(0.0).matrices[0], sc.pose(2.0).matrices[0])
 
 
 def test_step_holds_and_cubic_follows_hermite():
@@ -114,7 +114,7 @@ def test_animated_cube_turns():
     path = shared_asset("AnimatedCube/glTF/AnimatedCube.gltf")
     sc = scene(str(path))
     assert sc.animated and sc.node_graph.duration == pytest.approx(2.0)
-    a, b = sc.instance_matrices(0.0)[0], sc.instance_matrices(0.5)[0]
+    a, b = sc.pose(0.0).matrices[0], sc.pose(0.5).matrices[0]
     assert not np.allclose(a[:3, :3], b[:3, :3]) and np.allclose(np.linalg.det(b[:3, :3]), 1.0)
 
 

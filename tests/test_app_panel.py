@@ -11,7 +11,8 @@ from conftest import imgui_click, scene
 from viewer.app.imgui_renderer import ImGuiRenderer
 from viewer.app.panel import Panel, PanelState
 from viewer.render.framegraph import DISABLED
-from viewer.render.settings import VIEWS, Settings
+from viewer.render.settings import Settings
+from viewer.render.views import view_names
 
 SIZE = (900, 1400)
 
@@ -97,7 +98,7 @@ def test_toggling_a_setting_changes_settings_and_plan(driver):
 
 
 def test_view_selector_reaches_every_view(driver):
-    for view in VIEWS:
+    for view in view_names():
         driver.click(f"view.{view}")
         assert driver.settings.render.view == view
         assert driver.renderer.plan(driver.scene, driver.settings).view == view

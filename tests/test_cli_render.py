@@ -9,11 +9,11 @@ import pytest
 from PIL import Image
 
 from viewer.cli import main
-from viewer.render.settings import VIEWS
+from viewer.render.views import view_names
 
 
 def test_render_every_view(tmp_path, capsys):
-    for view in VIEWS:
+    for view in view_names():
         out = tmp_path / f"{view}.png"
         assert main(["render", "demo:cornell", "-o", str(out), "--size", "64x48", "--view", view]) == 0
         img = np.asarray(Image.open(out))

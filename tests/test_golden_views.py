@@ -14,7 +14,8 @@ import pytest
 from PIL import Image
 
 from conftest import diff_image, save_failure, scene
-from viewer.render.settings import VIEWS, Settings
+from viewer.render.settings import Settings
+from viewer.render.views import view_names
 
 GOLDEN = Path(__file__).resolve().parent / "golden"
 SIZE = (192, 108)
@@ -40,7 +41,7 @@ def check_golden(name: str, image: np.ndarray) -> None:
         pytest.fail(f"{name}: {share:.2%} of values differ by more than {OUTLIER}/255, mean {mean:.3f}/255; see {out}")
 
 
-@pytest.mark.parametrize("view", VIEWS)
+@pytest.mark.parametrize("view", view_names())
 def test_view_matches_golden(make_renderer, view):
     s = Settings()
     s.render.view = view
@@ -48,7 +49,7 @@ def test_view_matches_golden(make_renderer, view):
     inputs = {}
     if view in ("ao_reference", "ao_error"):
         from viewer.reference.ao import reference_ao
-        from viewer.render.passes.ssao import ssao_radius
+        from viewer.render.ao_params import ssao_radius
 
         cam = sc.default_camera(SIZE[0] / SIZE[1])
         inputs["ao_reference"] = reference_ao(sc, cam, SIZE, ssao_radius(sc, s), 64, use_cache=False, progress=False).ao

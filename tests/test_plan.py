@@ -11,7 +11,8 @@ import pytest
 from conftest import diff_image, save_failure, scene, shared_asset
 from viewer.render.brightness import ENV_BRDF_MAX, peak_radiance
 from viewer.render.diagnostics import gl_object_counts
-from viewer.render.framegraph import DISABLED, NOT_NEEDED, SceneTraits
+from viewer.render.framegraph import DISABLED, NOT_NEEDED
+from viewer.render.scene_traits import SceneTraits
 from viewer.render.pipeline import plan
 from viewer.render.settings import Settings
 from viewer.scene.model import Camera

@@ -16,7 +16,7 @@ from conftest import scene, shared_asset
 from viewer.bench.ao import ao_errors, ssao_frame
 from viewer.bench.views import ao_camera
 from viewer.reference.ao import reference_ao
-from viewer.render.passes.ssao import ssao_radius
+from viewer.render.ao_params import ssao_radius
 from viewer.render.settings import Settings
 from viewer.scene.geometry import build_mesh
 from viewer.scene.model import Camera, Instance, Material, Scene

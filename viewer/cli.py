@@ -100,6 +100,8 @@ def cmd_render(args) -> int:
 
     size = parse_size(args.size)
     settings = build_settings(args)
+    if args.stats:
+        settings.profile.fence = True  # time each pass on its own
     out = Path(args.output)
     if out.suffix.lower() != ".png":
         raise ViewerError("the output must be a .png file", str(out))
@@ -127,15 +129,19 @@ def cmd_render(args) -> int:
                                  time=args.time, inputs=inputs, shutter=args.shutter)
             print_stats(renderer, frame, settings, timed)
         if args.gbuffer_out:
-            from viewer.render.passes.ssao import ao_output, ssao_active
-
             gframe = frame
-            wants_ao = ssao_active(settings) and ao_output(settings) not in frame.plan.targets
-            if not frame.plan.step("gbuffer").runs or wants_ao:
+            ao = frame.plan.resolve("ao")  # the AO lighting uses, where AO runs
+            if not frame.plan.step("gbuffer").runs or (ao is not None and ao not in frame.plan.targets):
                 # Render the G-buffer (and the AO lighting uses) on their own, same camera and time.
+                from viewer.render.pipeline import plan
+                from viewer.render.views import view_showing
+
                 gsettings = settings.copy()
                 gsettings.lighting.technique = "volumes"
-                gsettings.render.view = ao_output(settings) if ssao_active(gsettings) else "albedo"
+                gsettings.render.view = "albedo"
+                ao = plan(scene, gsettings, size).resolve("ao")
+                if ao is not None:
+                    gsettings.render.view = view_showing(ao)
                 gframe = renderer.render(scene, camera, gsettings, time=args.time)
             files = write_gbuffer(gframe, args.gbuffer_out)
             print(f"wrote {len(files)} files to {args.gbuffer_out}")
@@ -147,9 +153,10 @@ def cmd_render(args) -> int:
 
 def reference_inputs(scene, camera, size, settings, samples: int) -> dict:
     """The ray-traced AO for the views that show it (the renderer takes it as an input)."""
-    from viewer.render.passes.ssao import REFERENCE_VIEWS, ssao_radius
+    from viewer.render.ao_params import ssao_radius
+    from viewer.render.views import views_needing
 
-    if settings.render.view not in REFERENCE_VIEWS:
+    if settings.render.view not in views_needing("ao_reference"):
         return {}
     from viewer.reference.ao import reference_ao
 
@@ -248,7 +255,7 @@ def _common(p: argparse.ArgumentParser, scene=True) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from viewer.render.settings import VIEWS
+    from viewer.render.views import view_names
 
     parser = _Parser(prog="viewer", description="A deferred-shading viewer for glTF 2.0 and OBJ scenes.")
     sub = parser.add_subparsers(dest="command", parser_class=_Parser)
@@ -266,7 +273,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--stats-frames", type=positive_int, default=5, metavar="N",
                    help="with --stats: time N frames after the first and print the medians")
     r.add_argument("--ref-samples", type=positive_int, default=256, help="rays per pixel of the reference AO (views ao_reference, ao_error)")
-    r.epilog = "views: " + ", ".join(VIEWS)
+    r.epilog = "views: " + ", ".join(view_names())
     r.set_defaults(func=cmd_render)
 
     v = sub.add_parser("view", help="open the interactive viewer (the default command)")

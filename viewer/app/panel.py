@@ -15,7 +15,8 @@ import numpy as np
 from imgui_bundle import imgui
 
 from viewer.errors import SettingsError
-from viewer.render.settings import VIEWS, Settings, set_value, walk
+from viewer.render.settings import Settings, set_value, walk
+from viewer.render.views import view_names
 
 PANEL_WIDTH = 410
 ITEM_WIDTH = 200
@@ -153,7 +154,7 @@ class Panel:
         if not imgui.collapsing_header("View"):
             return
         current = state.settings.render.view
-        for i, view in enumerate(VIEWS):
+        for i, view in enumerate(view_names()):
             if i % 3:
                 imgui.same_line(12 + (i % 3) * 110)
             label = "G-buffer overlay" if view == "gbuffer" else view

@@ -11,7 +11,7 @@ import threading
 
 import numpy as np
 
-from viewer.render.passes.ssao import REFERENCE_VIEWS
+from viewer.render.views import views_needing
 
 INTERACTIVE_SAMPLES = 64
 
@@ -26,7 +26,7 @@ class ReferenceWorker:
 
     def inputs(self, view: str, scene, camera, size, radius: float) -> dict:
         """{"ao_reference": array} when ready for exactly this view of the scene, else {}."""
-        if view not in REFERENCE_VIEWS:
+        if view not in views_needing("ao_reference"):
             return {}
         key = (id(scene), camera.position, camera.target, camera.fov_y, camera.near, camera.far, tuple(size), radius)
         if key == self._key and self._result is not None:

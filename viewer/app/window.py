@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from viewer.errors import SceneError, ViewerError
-from viewer.render.passes.ssao import REFERENCE_VIEWS
+from viewer.render.views import views_needing
 from viewer.render.renderer import Renderer
 from viewer.render.settings import Settings
 from viewer.scene import load_scene
@@ -259,12 +259,12 @@ class ViewerApp:
         state = PanelState(self.settings, self.scene, self.frame.plan if self.frame else r.plan(self.scene, self.settings),
                            self.frame.timings if self.frame else {}, r.timer.label, self.frame_ms, self.controller.mode,
                            self.time, self.playing, self.error, 1000.0 / np.mean(self.frame_ms[-30:]) if self.frame_ms else 0.0,
-                           self.reference.status if self.settings.render.view in REFERENCE_VIEWS else "")
+                           self.reference.status if self.settings.render.view in views_needing("ao_reference") else "")
         self.apply(self.panel.draw(state))
         imgui.render()
 
         r.resize((fb_w, fb_h))
-        from viewer.render.passes.ssao import ssao_radius
+        from viewer.render.ao_params import ssao_radius
 
         camera = self.controller.camera()
         inputs = self.reference.inputs(self.settings.render.view, self.scene, camera, (fb_w, fb_h),

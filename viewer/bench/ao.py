@@ -33,12 +33,14 @@ def ao_errors(ao: np.ndarray, ref: np.ndarray, covered: np.ndarray) -> dict:
 
 def ssao_frame(renderer, scene, camera, settings, frames: int):
     """Median ms of the AO passes, and the AO that lighting used (row 0 = top)."""
-    from viewer.render.passes.ssao import ao_output
+    from viewer.render.pipeline import plan
+    from viewer.render.views import view_showing
 
     s = settings.copy()
-    s.render.view = ao_output(s)
+    ao_target = plan(scene, s, renderer.size).resolve("ao")  # the AO lighting uses
+    s.render.view = view_showing(ao_target)
     ms, frame = median_ms(renderer, scene, camera, s, ("ssao", "ssao_blur"), frames)
-    ao = frame.target(s.render.view).astype(np.float32)
+    ao = frame.target(ao_target).astype(np.float32)
     covered = frame.target("vdepth") > 0
     return ms, ao, covered
 
@@ -46,7 +48,7 @@ def ssao_frame(renderer, scene, camera, settings, frames: int):
 def run(scene_specs, size=(1280, 720), methods=METHODS, samples=SAMPLES, blurs=(False, True), frames: int = 5,
         ref_samples: int = 256, resolutions=("full",), log=progress) -> list[dict]:
     from viewer.reference.ao import reference_ao
-    from viewer.render.passes.ssao import ssao_radius
+    from viewer.render.ao_params import ssao_radius
     from viewer.render.settings import Settings
     from viewer.scene import load_scene
 

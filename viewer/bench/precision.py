@@ -46,7 +46,9 @@ NORMAL_ROWS = [
 
 
 def _read(tex, components, dtype) -> np.ndarray:
-    np_type = {"f4": np.float32, "f2": np.float16, "nu2": np.uint16}[dtype]
+    from viewer.render.targets import FORMATS
+
+    np_type = FORMATS[dtype].numpy
     w, h = tex.size
     a = np.frombuffer(tex.read(alignment=1), np_type).reshape(h, w, components)[::-1]
     return a if dtype == "nu2" else a.astype(np.float64)  # unorm stays raw for decode_octahedral
@@ -57,7 +59,7 @@ def study_pass(ctx, scene, camera, size, reversed_z: bool) -> dict:
     from viewer.render.camera import FrameCamera
     from viewer.render.gl_raw import clip_control, make_depth_float32
     from viewer.render.gpu_scene import GpuScene
-    from viewer.render.passes.geometry import OPAQUE_MODES
+    from viewer.render.gpu_scene import OPAQUE_MODES
     from viewer.render.settings import Settings
     from viewer.render.shaders import ShaderLibrary
     from viewer.render.gpu_scene import set_uniforms
@@ -87,7 +89,7 @@ def study_pass(ctx, scene, camera, size, reversed_z: bool) -> dict:
             clip_control(True)
         set_uniforms(program, {"u_cam_forward": tuple(fcam.forward),
                                "u_camera_position": tuple(float(c) for c in fcam.position)})
-        gpu.draw(program, fcam, settings, scene.instance_matrices(0.0), OPAQUE_MODES)
+        gpu.draw(program, fcam, settings, scene.pose(0.0), OPAQUE_MODES)
         ctx.finish()
         out = {name: _read(textures[name], c, d) for name, (c, d, _) in ATTACHMENTS.items()}
         w, h = size

@@ -99,12 +99,8 @@ def nonfinite_targets(session: Session, scene, camera, size=SIZE) -> list[str]:
 
 def nonfinite_in(frame) -> list[str]:
     """The float targets of a frame's plan that hold NaN or Inf, read back from the GPU."""
-    from viewer.render import pipeline
-
-    descs = pipeline.descriptors(frame.settings)
     bad = []
-    for name in frame.plan.targets:
-        d = descs[name]
+    for name, d in frame.plan.targets.items():
         if (d.depth or d.dtype in FLOAT_DTYPES) and not np.isfinite(frame.target(name).astype(np.float64)).all():
             bad.append(name)
     return bad
@@ -262,7 +258,7 @@ def _grazing_gbuffer(session):
 
 def _grazing_ssao(session):
     from viewer.reference.ao import reference_ao
-    from viewer.render.passes.ssao import ssao_radius
+    from viewer.render.ao_params import ssao_radius
     from viewer.render.settings import Settings
 
     sc = _grazing_scene()

@@ -22,6 +22,7 @@ import numpy as np
 import trimesh
 
 from viewer.reference.raycast import WorldMesh, raycast_gbuffer
+from viewer.scene.pose import Pose
 from viewer.scene.model import Camera, Scene
 
 CACHE_VERSION = 3
@@ -38,19 +39,19 @@ def cache_dir() -> Path:
     return Path(base) / "ao_reference"
 
 
-def scene_fingerprint(scene: Scene) -> str:
+def scene_fingerprint(scene: Scene, pose: Pose) -> str:
     h = hashlib.sha1()
-    for inst in scene.instances:
+    for k, inst in enumerate(scene.instances):
         m = scene.meshes[inst.mesh]
-        h.update(np.ascontiguousarray(inst.matrix, dtype=np.float64).tobytes())
-        h.update(m.positions.tobytes())
+        h.update(np.ascontiguousarray(pose.matrices[k], dtype=np.float64).tobytes())
+        h.update(np.ascontiguousarray(pose.local_positions(scene, k)).tobytes())
         h.update(m.indices.tobytes())
         h.update(m.normals.tobytes())
     return h.hexdigest()
 
 
-def _key(scene: Scene, camera: Camera, size, radius: float, samples: int, seed: int) -> str:
-    h = hashlib.sha1(f"v{CACHE_VERSION}|{scene_fingerprint(scene)}|{size}|{radius!r}|{samples}|{seed}".encode())
+def _key(scene: Scene, pose: Pose, camera: Camera, size, radius: float, samples: int, seed: int) -> str:
+    h = hashlib.sha1(f"v{CACHE_VERSION}|{scene_fingerprint(scene, pose)}|{size}|{radius!r}|{samples}|{seed}".encode())
     cam = (camera.position, camera.target, camera.up, camera.fov_y, camera.near, camera.far)
     h.update(repr(tuple(tuple(map(float, c)) if isinstance(c, (tuple, list, np.ndarray)) else float(c) for c in cam)).encode())
     return h.hexdigest()[:24]
@@ -86,16 +87,18 @@ def _stratified_cosine(count: int, samples: int, rng: np.random.Generator) -> np
 
 
 def reference_ao(scene: Scene, camera: Camera, size: tuple[int, int], radius: float, samples: int = 256, seed: int = 0,
-                 use_cache: bool = True, progress: bool = True) -> ReferenceAO:
-    """The ray-traced AO for every pixel the camera sees (see the module docstring)."""
+                 use_cache: bool = True, progress: bool = True, pose: Pose | None = None) -> ReferenceAO:
+    """The ray-traced AO for every pixel the camera sees (see the module docstring), with the
+    scene in `pose` (default: scene.pose(0))."""
     import time
 
-    key = _key(scene, camera, tuple(size), float(radius), int(samples), int(seed))
+    pose = pose or scene.pose(0.0)
+    key = _key(scene, pose, camera, tuple(size), float(radius), int(samples), int(seed))
     path = cache_dir() / f"{key}.npy"
     if use_cache and path.exists():
         return ReferenceAO(np.load(path), float(radius), int(samples), 0.0, True)
     t0 = time.perf_counter()
-    world = WorldMesh.of(scene)
+    world = WorldMesh.of(scene, pose)
     g = raycast_gbuffer(scene, camera, size, world)
     hit = g["hit"]
     p = g["position"][hit]

@@ -16,11 +16,12 @@ import numpy as np
 import trimesh
 
 from viewer.scene.model import Camera, Scene
+from viewer.scene.pose import Pose
 
 
 @dataclass
 class WorldMesh:
-    """Every instance of a scene baked into one world-space triangle soup."""
+    """Every instance of a scene, in a pose, baked into one world-space triangle soup."""
 
     mesh: trimesh.Trimesh
     corner_normals: np.ndarray  # (F, 3, 3) world-space vertex normals per triangle corner
@@ -28,15 +29,17 @@ class WorldMesh:
     material: np.ndarray  # (F,) material index
 
     @classmethod
-    def of(cls, scene: Scene) -> "WorldMesh":
+    def of(cls, scene: Scene, pose: Pose | None = None) -> "WorldMesh":
+        """`pose`: the scene at a time (default: scene.pose(0), the time a render defaults to)."""
+        pose = pose or scene.pose(0.0)
         verts, faces, normals, sided, mats = [], [], [], [], []
         base = 0
-        for inst in scene.instances:
+        for k, inst in enumerate(scene.instances):
             m = scene.meshes[inst.mesh]
             if m.triangle_count == 0 or scene.materials[m.material].alpha_mode == "BLEND":
                 continue
-            M = np.asarray(inst.matrix, dtype=np.float64)
-            p = m.positions.astype(np.float64) @ M[:3, :3].T + M[:3, 3]
+            M = np.asarray(pose.matrices[k], dtype=np.float64)
+            p = pose.world_positions(scene, k)
             nm = np.linalg.inv(M[:3, :3]).T
             n = m.normals.astype(np.float64) @ nm.T
             n /= np.linalg.norm(n, axis=1, keepdims=True)
@@ -72,11 +75,12 @@ def camera_rays(camera: Camera, size: tuple[int, int]) -> tuple[np.ndarray, np.n
     return eye, d / np.linalg.norm(d, axis=-1, keepdims=True)
 
 
-def raycast_gbuffer(scene: Scene, camera: Camera, size: tuple[int, int], world: WorldMesh | None = None) -> dict:
+def raycast_gbuffer(scene: Scene, camera: Camera, size: tuple[int, int], world: WorldMesh | None = None,
+                    pose: Pose | None = None) -> dict:
     """position (H,W,3, NaN bg), normal (H,W,3, NaN bg), depth (H,W, +inf bg), hit (H,W) bool,
     triangle (H,W) int (-1 bg). Hits closer than the near plane or beyond far are discarded,
-    as clipping discards them."""
-    world = world or WorldMesh.of(scene)
+    as clipping discards them. The scene is in `pose` (default scene.pose(0)), or `world`."""
+    world = world or WorldMesh.of(scene, pose)
     w, h = size
     eye, dirs = camera_rays(camera, size)
     forward = _forward(camera)

@@ -14,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from viewer.reference.raycast import WorldMesh, raycast_gbuffer
+from viewer.scene.pose import Pose
 from viewer.scene.model import Camera, Scene
 
 MIN_ROUGHNESS = 0.03
@@ -87,9 +88,12 @@ def punctual_radiance(light, P, N, scale):
     return np.asarray(light.color, np.float64) * light.intensity * scale * att[:, None], L
 
 
-def shade(scene: Scene, camera: Camera, size: tuple[int, int], settings, world: WorldMesh | None = None) -> dict:
-    """{"hdr": (H, W, 3) float64 linear radiance, "hit": (H, W) bool, plus the ray-cast G-buffer}."""
-    world = world or WorldMesh.of(scene)
+def shade(scene: Scene, camera: Camera, size: tuple[int, int], settings, world: WorldMesh | None = None,
+          pose: Pose | None = None) -> dict:
+    """{"hdr": (H, W, 3) float64 linear radiance, "hit": (H, W) bool, plus the ray-cast G-buffer},
+    with the scene in `pose` (default: scene.pose(0)) and its lights at the pose's time."""
+    pose = pose or scene.pose(0.0)
+    world = world or WorldMesh.of(scene, pose)
     g = raycast_gbuffer(scene, camera, size, world)
     hit = g["hit"]
     out = np.zeros(hit.shape + (3,))
@@ -108,7 +112,8 @@ def shade(scene: Scene, camera: Camera, size: tuple[int, int], settings, world: 
         ambient = np.asarray(scene.ambient_color, np.float64) * scene.ambient_intensity * scale
         spec = env_brdf_approx(f0, np.maximum(rough, MIN_ROUGHNESS), np.clip(_dot(N, V), 1e-4, 1.0))
         screen = screen + (base * (1 - metallic[:, None]) + spec) * ambient
-    for l in scene.lights:
+    lights = scene.lights_at(pose.time)
+    for l in lights:
         if l.intensity <= 0:
             continue
         if l.type == "directional" and light.directional:
@@ -116,7 +121,7 @@ def shade(scene: Scene, camera: Camera, size: tuple[int, int], settings, world: 
             screen = screen + brdf_cos(base, metallic, rough, N, V, L) * (np.asarray(l.color) * l.intensity * scale)
     total = np.clip(screen, 0, clamp)
     if light.punctual:
-        for l in scene.lights:
+        for l in lights:
             if l.type in ("point", "spot") and l.intensity > 0:
                 radiance, L = punctual_radiance(l, P, N, scale)
                 total = total + np.clip(brdf_cos(base, metallic, rough, N, V, L) * radiance, 0, clamp)

@@ -68,11 +68,9 @@ def upsample_nearest(a: np.ndarray, shape) -> np.ndarray:
 
 def lit_ao(frame) -> np.ndarray:
     """The AO lighting multiplied by, at frame resolution: 1 - intensity x (1 - ao)."""
-    from viewer.render.passes.ssao import ao_output, ssao_active
-
     w, h = frame.size
-    name = ao_output(frame.settings)
-    if not (ssao_active(frame.settings) and name in frame.plan.targets):
+    name = frame.plan.produced("ao")  # the AO lighting used, if AO ran
+    if name is None:
         return np.ones((h, w))
     ao = frame.target(name).astype(np.float64)
     if ao.shape != (h, w):  # half resolution: nearest texel

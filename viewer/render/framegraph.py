@@ -1,101 +1,78 @@
-"""The frame graph: which passes run for a scene, settings and requested output, and why not.
+"""The frame graph: which passes run for a scene, settings and requested view, and why not.
 
-Each pass declares the targets it reads and writes for the current settings and says when it
-is disabled (by the settings) or not needed (by the scene). Planning starts from the target
-the requested view shows and walks the passes backwards: a pass runs only if something
-downstream reads what it writes. The result is a value, `Plan`: the ordered steps, each with
-its reason when skipped, the targets to allocate and their memory. Planning needs no GL.
+Each pass declares the descriptors of the targets it creates, what it reads and writes for the
+current settings, the names it publishes on the frame's blackboard (e.g. "ao": the AO that
+lighting uses, "final": the finished image), its viewable outputs, and when it is disabled (by
+the settings) or not needed (by the scene).
 
-Compare Filament's FrameGraph (passes declare reads and writes, compile() culls the
-unreferenced ones), in a couple of hundred lines of Python.
+Planning has two walks. Forwards, in frame order, each pass that is not disabled publishes its
+names, and each read of "@name" is resolved against what the passes before it published (a name
+nobody published is no read at all). A pass that the scene does not need publishes only names
+that no runnable pass holds yet: a reader then reads what it would read, gets the neutral stand-in
+(AO of 1), and the plan can say why the pass did not run; but a link of a chain that is not needed
+(say a filter of the finished image) leaves the chain's name to the link before it. Backwards, from the target the requested view ends in, a pass runs
+only if something downstream reads what it writes. The result is a value, `Plan`: the ordered
+steps, each with its reason when skipped, the targets to allocate and their memory, and the
+resolved names. Planning needs no GL.
+
+Compare Filament's FrameGraph (passes declare reads and writes, compile() culls the unreferenced
+ones) and its Blackboard (passes find each other's resources by name).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from viewer.render.scene_traits import SceneTraits
 from viewer.render.targets import TargetDesc
+from viewer.render.views import View
 
 DISABLED = "disabled"
 NOT_NEEDED = "not needed"
 NOT_CONSUMED = "not consumed"
+ALIAS = "@"
+OUTPUT = "output"  # the picture at the output size, which the present pass writes when it runs
 
 
-@dataclass(frozen=True)
-class SceneTraits:
-    """What a scene calls for, computed once per scene (and per time for animated lights)."""
+class Stage:
+    """Where a pass's `order` puts it; passes of one stage run in the order of their offsets."""
 
-    point_lights: int = 0
-    spot_lights: int = 0
-    directional_lights: int = 0
-    emissive: bool = False
-    blended: bool = False
-    triangles: int = 0
-    # For the bloom bound (viewer/render/brightness.py): max-channel light and material extremes.
-    directional_irradiance: float = 0.0  # sum over directional lights of colour * intensity
-    ambient_radiance: float = 0.0
-    albedo_max: float = 0.0
-    roughness_min: float = 1.0
-    animated: bool = False  # meshes move (animated nodes); moving lights alone do not count
-    camera_moving: bool = False  # the camera moved since the previous frame (or a shutter was given)
-    inputs: frozenset = frozenset()  # names of arrays handed to render(..., inputs=...)
-
-    @property
-    def moving(self) -> bool:
-        """Whether anything moves on screen: animated meshes, or the camera."""
-        return self.animated or self.camera_moving
-
-    @classmethod
-    def of(cls, scene, inputs=(), camera_moving: bool = False) -> "SceneTraits":
-        mats = _material_traits(scene)
-        rig = scene.light_rig
-        rig_spots = int(rig.is_spot.sum()) if rig is not None else 0
-        rig_points = len(rig) - rig_spots if rig is not None else 0
-        return cls(
-            point_lights=rig_points + sum(1 for l in scene.lights if l.type == "point" and l.intensity > 0),
-            spot_lights=rig_spots + sum(1 for l in scene.lights if l.type == "spot" and l.intensity > 0),
-            directional_lights=sum(1 for l in scene.lights if l.type == "directional" and l.intensity > 0),
-            directional_irradiance=sum(max(l.color) * l.intensity for l in scene.lights if l.type == "directional" and l.intensity > 0),
-            ambient_radiance=float(max(scene.ambient_color)) * float(scene.ambient_intensity),
-            triangles=scene.triangle_count,
-            animated=scene.geometry_animated,
-            camera_moving=bool(camera_moving),
-            inputs=frozenset(inputs),
-            **mats,
-        )
-
-    @property
-    def punctual_lights(self) -> int:
-        return self.point_lights + self.spot_lights
-
-
-def _material_traits(scene) -> dict:
-    """The material part of the traits, computed once per scene (it scans textures)."""
-    key = (len(scene.materials), len(scene.meshes), len(scene.instances))
-    cached = scene.__dict__.get("_material_traits")
-    if cached is None or cached[0] != key:
-        from viewer.render.brightness import material_bounds
-
-        used = [scene.materials[m] for m in {scene.meshes[i.mesh].material for i in scene.instances}]
-        albedo, rough = material_bounds(scene)
-        cached = scene.__dict__["_material_traits"] = (key, {
-            "emissive": any(m.is_emissive for m in used), "blended": any(m.alpha_mode == "BLEND" for m in used),
-            "albedo_max": albedo, "roughness_min": rough})
-    return cached[1]
+    GEOMETRY = 100
+    AO = 200
+    LIGHTING = 300
+    TRANSPARENCY = 400
+    HDR_EFFECTS = 500  # on linear radiance: motion blur, bloom
+    TONEMAP = 600
+    LDR_EFFECTS = 700  # on the displayed image: antialiasing, vignettes
+    DEBUG = 800
+    PRESENT = 900
 
 
 class Pass:
-    """A render pass: a name, reads and writes, the rules for when it runs, and `execute`.
+    """A render pass, declared in data and run by `execute(frame)`.
 
-    Subclasses override `io`, and where it applies `disabled` and `not_needed`, which return
-    a short explanation or None. `execute(frame)` does the GL work; `release()` frees what
-    the pass created. Declarations need no GL, so a plan can be made without a context."""
+    Declarations (no GL, so that a plan can be made without a context):
+    - `name`, `summary`, `order` (a Stage plus an offset) and `views` (what it offers to show);
+    - `targets(settings)`: descriptors of the targets it creates;
+    - `io(settings)`: (reads, writes); a read may be "@name", resolved on the blackboard;
+    - `publish(settings)`: {name: target} it puts on the blackboard when it can run;
+    - `disabled(settings)` and `not_needed(traits, settings)`: a short explanation, or None;
+    - `terms`, `optional_writes` and `buffer_bytes`, where they apply (see each).
+    `execute(frame)` does the GL work; `release()` frees what the pass created."""
 
     name = "pass"
     summary = ""
+    order: float = 0.0
+    views: tuple[View, ...] = ()
+
+    def targets(self, settings) -> dict[str, TargetDesc]:
+        return {}
 
     def io(self, settings) -> tuple[tuple[str, ...], tuple[str, ...]]:
         return (), ()
+
+    def publish(self, settings) -> dict[str, str]:
+        return {}
 
     def disabled(self, settings) -> str | None:
         return None
@@ -130,11 +107,12 @@ class PlanStep:
     runs: bool
     reason: str | None  # None when it runs, else DISABLED / NOT_NEEDED / NOT_CONSUMED
     detail: str  # a sentence saying why, for people
-    reads: tuple[str, ...]
+    reads: tuple[str, ...]  # resolved: target names
     writes: tuple[str, ...]
     bytes: int = 0  # its targets' and buffers' memory
     buffer_bytes: int = 0  # the buffers' part (light lists): targets are shared between steps, buffers not
     terms: dict = field(default_factory=dict)  # see Pass.terms
+    aliases: dict = field(default_factory=dict)  # the "@name" reads: name -> target (None: unpublished)
 
     @property
     def terms_on(self) -> tuple[str, ...]:
@@ -149,10 +127,15 @@ class PlanStep:
 @dataclass
 class Plan:
     view: str
-    output: str  # the target the view shows
-    size: tuple[int, int]
+    output: str  # the target the frame ends in
+    size: tuple[int, int]  # the output size
     steps: list[PlanStep]
     targets: dict[str, TargetDesc] = field(default_factory=dict)
+    names: dict[str, str] = field(default_factory=dict)  # the blackboard: published name -> target
+    render_size: tuple[int, int] | None = None  # the size the scene is rendered at (None: as `size`)
+
+    def __post_init__(self):
+        self.render_size = self.render_size or self.size
 
     @property
     def running(self) -> list[PlanStep]:
@@ -170,27 +153,73 @@ class Plan:
     @property
     def total_bytes(self) -> int:
         """Targets, each counted once, plus the buffers running passes fill."""
-        return sum(d.bytes_at(self.size) for d in self.targets.values()) + sum(s.buffer_bytes for s in self.running)
+        return (sum(d.bytes_at(self.render_size, self.size) for d in self.targets.values())
+                + sum(s.buffer_bytes for s in self.running))
 
     def step(self, name: str) -> PlanStep:
         return next(s for s in self.steps if s.name == name)
+
+    def resolve(self, name: str) -> str | None:
+        """The target a published name stands for in this frame (None: nothing published it)."""
+        return self.names.get(name.removeprefix(ALIAS))
+
+    def produced(self, name: str) -> str | None:
+        """The target a published name stands for, if a running pass writes it this frame."""
+        target = self.resolve(name)
+        return target if target in self.targets else None
 
     def to_dict(self) -> dict:
         return {"view": self.view, "output": self.output, "size": list(self.size),
                 "passes": [s.to_dict() for s in self.steps], "total_bytes": self.total_bytes}
 
 
-def plan_frame(passes: list[Pass], traits: SceneTraits, settings, output: str, size: tuple[int, int],
-               descriptors: dict[str, TargetDesc]) -> Plan:
-    """Walk the passes back from `output`; see the module docstring."""
+def collect_targets(passes: list[Pass], settings) -> dict[str, TargetDesc]:
+    """Every pass's target descriptors; two passes that create one target must agree on it."""
+    out: dict[str, TargetDesc] = {}
+    for p in passes:
+        for name, desc in p.targets(settings).items():
+            if out.setdefault(name, desc) != desc:
+                raise ValueError(f"passes disagree on target '{name}': {out[name]} and {desc} ({p.name})")
+    return out
+
+
+def _resolve(names, board: dict[str, str]) -> tuple[str, ...]:
+    out = []
+    for n in names:
+        target = board.get(n[1:]) if n.startswith(ALIAS) else n
+        if target is not None and target not in out:
+            out.append(target)
+    return tuple(out)
+
+
+def plan_frame(passes: list[Pass], traits: SceneTraits, settings, view: View, size: tuple[int, int],
+               render_size: tuple[int, int] | None = None) -> Plan:
+    """Walk the passes forwards (names) and back from the view's target; see the module docstring."""
     prune = settings.plan.prune
-    needed = {output}
-    decided: dict[str, PlanStep] = {}
-    for p in reversed(passes):
-        reads, writes = p.io(settings)
+    render_size = render_size or size
+    held: dict[str, tuple[str, bool]] = {}  # name -> (target, whether its publisher can run)
+    board: dict[str, str] = {}  # name -> target
+    decisions = []
+    for p in passes:  # forwards: who can run, what each read names
+        raw_reads, writes = p.io(settings)
+        if f"{ALIAS}view" in raw_reads:
+            board["view"] = _resolve((view.output,), board)[0]
         off = p.disabled(settings)
+        unneeded = p.not_needed(traits, settings) if (prune and not off) else None
+        aliases = {n[1:]: board.get(n[1:]) for n in raw_reads if n.startswith(ALIAS)}
+        decisions.append((p, _resolve(raw_reads, board), tuple(writes), off, unneeded, aliases))
+        if not off:
+            for name, target in p.publish(settings).items():
+                if not unneeded or name not in held or not held[name][1]:
+                    held[name] = (target, not unneeded)
+                    board[name] = target
+    view_target = _resolve((view.output,), board)
+    present = held.get(OUTPUT)
+    output = present[0] if present and present[1] else (view_target[0] if view_target else view.output)
+    needed = {output, OUTPUT}  # the present pass is asked for even where it need not run, to say why
+    decided: dict[str, PlanStep] = {}
+    for p, reads, writes, off, unneeded, aliases in reversed(decisions):  # backwards: who is consumed
         consumed = bool(set(writes) & needed) or (not prune and bool(writes))
-        unneeded = p.not_needed(traits, settings) if prune else None
         if off:
             step = PlanStep(p.name, False, DISABLED, off, reads, writes)
         elif not consumed:
@@ -202,6 +231,7 @@ def plan_frame(passes: list[Pass], traits: SceneTraits, settings, output: str, s
                      for t, why in p.terms(traits, settings).items()}
             step = PlanStep(p.name, True, None, p.summary, reads, writes, terms=terms)
             needed |= set(reads)
+        step.aliases = aliases
         decided[p.name] = step
     steps = [decided[p.name] for p in passes]
     read = {output} | {t for s in steps if s.runs for t in s.reads}
@@ -209,13 +239,14 @@ def plan_frame(passes: list[Pass], traits: SceneTraits, settings, output: str, s
         dropped = set(p.optional_writes(settings)) - read
         if dropped:
             s.writes = tuple(t for t in s.writes if t not in dropped)
+    descriptors = collect_targets(passes, settings)
     produced = {t for s in steps if s.runs for t in s.writes}
     targets = {t: descriptors[t] for s in steps if s.runs for t in s.reads + s.writes if t in produced and t in descriptors}
     for p, s in zip(passes, steps):
         if s.runs:
-            s.buffer_bytes = int(p.buffer_bytes(settings, size, set(s.writes)))
-            s.bytes = int(sum(descriptors[t].bytes_at(size) for t in s.writes if t in descriptors)) + s.buffer_bytes
-    return Plan(settings.render.view, output, size, steps, targets)
+            s.buffer_bytes = int(p.buffer_bytes(settings, render_size, set(s.writes)))
+            s.bytes = int(sum(descriptors[t].bytes_at(render_size, size) for t in s.writes if t in descriptors)) + s.buffer_bytes
+    return Plan(view.name, output, size, steps, targets, dict(board), render_size)
 
 
 def _unconsumed_detail(writes, output: str) -> str:
@@ -239,5 +270,8 @@ def format_plan(plan: Plan) -> str:
             lines.append(f"  {s.name} terms: {'; '.join(parts)}")
     for s in plan.skipped:
         lines.append(f"  {s.name}: {s.reason}: {s.detail}")
-    lines.append(f"targets: {', '.join(plan.targets)}  total {plan.total_bytes / 2**20:.2f} MiB at {plan.size[0]}x{plan.size[1]}")
+    size = f"{plan.size[0]}x{plan.size[1]}"
+    if plan.render_size != plan.size:
+        size += f" (rendered at {plan.render_size[0]}x{plan.render_size[1]})"
+    lines.append(f"targets: {', '.join(plan.targets)}  total {plan.total_bytes / 2**20:.2f} MiB at {size}")
     return "\n".join(lines)

@@ -9,10 +9,12 @@ from viewer.render import blend_order
 from viewer.render.camera import FrameCamera
 from viewer.scene import transforms
 from viewer.scene.model import Material, Scene, Texture
+from viewer.scene.pose import Pose
 
 VERTEX_FORMAT = "3f 3f 2f 4f"
 VERTEX_ATTRIBUTES = ("in_position", "in_normal", "in_uv", "in_tangent")
 ALPHA_MODE_INDEX = {"OPAQUE": 0, "MASK": 1, "BLEND": 2}
+OPAQUE_MODES = ("OPAQUE", "MASK")  # in the G-buffer; BLEND is drawn after lighting by the transparent pass
 GL_SRGB8_ALPHA8 = 0x8C43
 
 # Texture units used by common/material.glsl.
@@ -42,15 +44,15 @@ class GpuMesh:
                                                     index_buffer=self.ibo, index_element_size=4)
         return self._vaos[key]
 
-    def sorted_vao(self, program: moderngl.Program, eye: np.ndarray, instance: int) -> moderngl.VertexArray | None:
+    def sorted_vao(self, program: moderngl.Program, eye: np.ndarray, instance: int, positions: np.ndarray) -> moderngl.VertexArray | None:
         """A VAO that draws the triangles farthest first from `eye` (mesh space) for one instance,
-        re-sorted only when that instance's eye moved; None for a mesh too big to sort
-        (blend_order.triangle_order)."""
+        whose vertices are at `positions` in its pose, re-sorted only when that instance's eye
+        moved; None for a mesh too big to sort (blend_order.triangle_order)."""
         if self.vbo is None or self.ibo is None:
             return None
         entry = self._sorted.get(instance)
         if entry is None or eye.tobytes() != entry[0]:
-            triangles = blend_order.triangle_order(self.mesh.positions, self.mesh.indices, eye)
+            triangles = blend_order.triangle_order(positions, self.mesh.indices, eye)
             if triangles is None:
                 return None
             if entry is None:
@@ -145,13 +147,14 @@ class GpuScene:
         })
 
     # ---- drawing ------------------------------------------------------------------------
-    def draw(self, program: moderngl.Program, camera: FrameCamera, settings, matrices: list[np.ndarray],
-             alpha_modes=("OPAQUE", "MASK", "BLEND"), previous: list[np.ndarray] | None = None) -> int:
-        """Draw every instance whose material's alpha mode is listed; returns the draw count.
-        `previous` are the instances' matrices one frame ago, for the velocity target."""
+    def draw(self, program: moderngl.Program, camera: FrameCamera, settings, pose: Pose,
+             alpha_modes=("OPAQUE", "MASK", "BLEND"), previous: Pose | None = None) -> int:
+        """Draw every instance in `pose` whose material's alpha mode is listed; returns the draw
+        count. `previous` is the pose one frame ago, for the velocity target."""
         set_uniforms(program, {"u_view_proj": transforms.gl_bytes(camera.gl_view_proj_rel)})
         draws = 0
-        for k, (inst, matrix) in enumerate(zip(self.scene.instances, matrices)):
+        previous = previous.matrices if previous is not None else None
+        for k, (inst, matrix) in enumerate(zip(self.scene.instances, pose.matrices)):
             gmesh = self.meshes[inst.mesh]
             mat = self.scene.materials[gmesh.material]
             vao = gmesh.vao(program)
@@ -163,12 +166,12 @@ class GpuScene:
         self.ctx.front_face = "ccw"
         return draws
 
-    def draw_blended(self, program: moderngl.Program, camera: FrameCamera, settings, matrices: list[np.ndarray]) -> dict:
-        """Draw the alpha-BLEND instances back to front, each small mesh's triangles too.
+    def draw_blended(self, program: moderngl.Program, camera: FrameCamera, settings, pose: Pose) -> dict:
+        """Draw the alpha-BLEND instances of `pose` back to front, each small mesh's triangles too.
         Returns counts for the frame's stats."""
         set_uniforms(program, {"u_view_proj": transforms.gl_bytes(camera.gl_view_proj_rel)})
         picked = []
-        for index, (inst, matrix) in enumerate(zip(self.scene.instances, matrices)):
+        for index, (inst, matrix) in enumerate(zip(self.scene.instances, pose.matrices)):
             gmesh = self.meshes[inst.mesh]
             if gmesh.vbo is None or gmesh.ibo is None or self.scene.materials[gmesh.material].alpha_mode != "BLEND":
                 continue
@@ -181,7 +184,7 @@ class GpuScene:
             return stats
         for k in blend_order.instance_order(np.array([c for _, _, c, _ in picked])):
             gmesh, model, _, index = picked[k]
-            vao = gmesh.sorted_vao(program, blend_order.local_eye(model), index)
+            vao = gmesh.sorted_vao(program, blend_order.local_eye(model), index, pose.local_positions(self.scene, index))
             stats["blended_sorted"] += vao is not None
             vao = vao or gmesh.vao(program)
             self._draw_one(program, vao, gmesh, self.scene.materials[gmesh.material], model, settings, None)

@@ -1,9 +1,13 @@
 """The headless core: `Renderer(ctx, size).render(scene, camera, settings, time) -> Frame`.
 
 The CLI, the window and the tests all call this. It uploads a scene once, plans the frame
-(re-planning only when the scene, the settings or the size change), allocates the targets
-the plan needs, runs the passes in order with per-pass timing, and returns a Frame whose
-targets read back as numpy arrays (row 0 = top of the image).
+(re-planning only when what the frame calls for, the settings or the sizes change), allocates
+the targets the plan needs, runs the passes in order with per-pass timing when profiling, and
+returns a Frame whose targets read back as numpy arrays (row 0 = top of the image).
+
+Two sizes: the output size (what the caller asked for: the window, the PNG) and the render size
+(what the scene is rendered at; the output size unless `render_size` says otherwise). The present
+pass resamples from one to the other.
 """
 
 from __future__ import annotations
@@ -17,19 +21,25 @@ import numpy as np
 from viewer.errors import ViewerError
 from viewer.render import gbuffer, pipeline
 from viewer.render.camera import FrameCamera
-from viewer.render.framegraph import Plan, SceneTraits, plan_frame
+from viewer.render.frame_context import FrameContext, MotionState
+from viewer.render.framegraph import Plan, plan_frame
+from viewer.render.fullscreen import ScreenResources
 from viewer.render.gl_raw import clip_control, has_clip_control
 from viewer.render.gpu_scene import GpuScene
+from viewer.render.lighting_inputs import LightingInputs
 from viewer.render.lights import LightPacker, visible
-from viewer.render.passes.base import FrameContext, MotionState, PassHelpers
+from viewer.render.scene_traits import SceneTraits
 from viewer.render.settings import Settings
 from viewer.render.shaders import ShaderLibrary
-from viewer.render.targets import TargetPool
+from viewer.render.targets import TargetPool, read_target
 from viewer.render.timing import PassTimer
+from viewer.render.views import find_view
 from viewer.scene import transforms
 from viewer.scene.model import Camera, Scene
 
 MAX_SIZE = 16384
+# Settings groups that change no pass, target or shader: changing them does not re-plan.
+PLAN_NEUTRAL_GROUPS = ("profile",)
 
 
 def check_size(size) -> tuple[int, int]:
@@ -40,15 +50,18 @@ def check_size(size) -> tuple[int, int]:
 
 
 class Renderer:
-    def __init__(self, ctx: moderngl.Context, size: tuple[int, int] = (1280, 720), timing: str = "auto"):
+    def __init__(self, ctx: moderngl.Context, size: tuple[int, int] = (1280, 720), timing: str = "auto",
+                 render_size: tuple[int, int] | None = None):
         self.ctx = ctx
-        self.size = check_size(size)
+        self.size = check_size(size)  # the output size
+        self.render_size = check_size(render_size or size)
         self.shaders = ShaderLibrary(ctx)
         self.shaders.register("gbuffer_samplers", gbuffer.glsl_samplers())
         self.pool = TargetPool(ctx)
-        self.pool.resize(self.size)
+        self.pool.resize(self.render_size, self.size)
         self.passes = pipeline.standard_passes()
-        self.helpers = PassHelpers(ctx)
+        self.screen = ScreenResources(ctx)
+        self.lighting = LightingInputs(ctx)
         self.timer = PassTimer(ctx, timing)
         self.packer = LightPacker()
         self.reversed_z_ok = has_clip_control(ctx)  # else gbuffer.depth = reversed falls back to standard
@@ -56,17 +69,18 @@ class Renderer:
         self._plan_key = None
         self._plan: Plan | None = None
         self.plans_made = 0  # how often the frame was re-planned (tests check it stays put)
-        self._previous = None  # (scene id, size, FrameCamera, instance matrices) of the last frame
+        self._previous = None  # (scene id, render size, FrameCamera, Pose) of the last frame
         self.frame_index = 0
 
     # ---- planning ---------------------------------------------------------------------
     def plan(self, scene: Scene, settings: Settings, inputs=(), camera_moving: bool = False) -> Plan:
-        """Re-planned only when what the scene calls for, the settings or the size change."""
-        traits = SceneTraits.of(scene, inputs, camera_moving)
-        key = (traits, json.dumps(settings.to_dict(), sort_keys=True), self.size)
+        """Re-planned only when what the frame calls for, the settings or the sizes change."""
+        traits = SceneTraits.of(scene, inputs, camera_moving, upscaled=self.render_size != self.size)
+        planned = {k: v for k, v in settings.to_dict().items() if k not in PLAN_NEUTRAL_GROUPS}
+        key = (traits, json.dumps(planned, sort_keys=True), self.size, self.render_size)
         if key != self._plan_key:
-            self._plan = plan_frame(self.passes, traits, settings, pipeline.view_output(settings.render.view, settings), self.size,
-                                    pipeline.descriptors(settings))
+            self._plan = plan_frame(self.passes, traits, settings, find_view(settings.render.view), self.size,
+                                    self.render_size)
             self._plan_key = key
             self.plans_made += 1
             for p, step in zip(self.passes, self._plan.steps):
@@ -74,11 +88,13 @@ class Renderer:
                     p.release()  # buffers and meshes of passes the plan dropped; re-made on demand
         return self._plan
 
-    def resize(self, size: tuple[int, int]) -> None:
+    def resize(self, size: tuple[int, int], render_size: tuple[int, int] | None = None) -> None:
+        """A new output size, and render size (default: the output size)."""
         size = check_size(size)
-        if size != self.size:
-            self.size = size
-            self.pool.resize(size)
+        render_size = check_size(render_size or size)
+        if (size, render_size) != (self.size, self.render_size):
+            self.size, self.render_size = size, render_size
+            self.pool.resize(render_size, size)
             self._plan_key = None
 
     # ---- rendering --------------------------------------------------------------------
@@ -90,16 +106,17 @@ class Renderer:
         Motion (the velocity target, motion blur) is measured against the previous frame this
         renderer drew of the same scene, or, with `shutter` S, against the scene at time - S
         seen by `previous_camera` (default: the same camera): the frame at T with motion since
-        T - S. `aspect` overrides the projection's width / height (non-square pixels)."""
+        T - S. `aspect` overrides the projection's width / height (non-square pixels); by default
+        it is the output's, whatever the render size."""
         settings = settings or Settings()
         inputs = inputs or {}
         w, h = self.size
         camera = camera or scene.default_camera(w / h)
         gpu = self._upload(scene)
         reversed_z = settings.gbuffer.depth == "reversed" and self.reversed_z_ok
-        fcam = FrameCamera.build(camera, self.size, aspect, reversed_z)
-        matrices = scene.instance_matrices(time)
-        motion = self._motion(scene, fcam, matrices, time, shutter, previous_camera, aspect)
+        fcam = FrameCamera.build(camera, self.render_size, aspect or w / h, reversed_z)
+        pose = scene.pose(time)
+        motion = self._motion(scene, fcam, pose, time, shutter, previous_camera, aspect or w / h)
         plan = self.plan(scene, settings, tuple(inputs), motion.camera_moved)
         self.pool.realize(plan.targets)
         t0 = perf_counter()
@@ -107,42 +124,56 @@ class Renderer:
         all_records = self.packer.records(scene.punctual_parts(time), fcam.position, settings.lighting.intensity_scale)
         records = all_records[visible(all_records, fcam.view_proj_rel)]
         light_ms = (perf_counter() - t0) * 1e3
-        frame = FrameContext(self.ctx, self.shaders, self.pool, gpu, fcam, settings, records, matrices, float(time),
-                             self.size, self.helpers, inputs, directional=scene.directional_at(time), motion=motion,
-                             live=plan.live, plan=plan)
+        frame = FrameContext(self.ctx, self.shaders, self.pool, gpu, fcam, settings, records, pose, float(time),
+                             self.render_size, self.screen, self.lighting, inputs, directional=scene.directional_at(time),
+                             motion=motion, live=plan.live, plan=plan, output_size=self.size)
         frame.stats["light_cpu_ms"] = light_ms
-        self.timer.begin_frame()
-        self.ctx.viewport = (0, 0, w, h)
+        self.timer.begin_frame(settings.profile.fence)
         if reversed_z:
             clip_control(True)
         try:
             for step in plan.running:
                 p = next(p for p in self.passes if p.name == step.name)
+                frame.current_step = step
+                self._default_state(fcam)
                 with self.timer.measure(step.name):
                     p.execute(frame)
+            self._default_state(fcam)
         finally:
             if reversed_z:
                 clip_control(False)  # the window's UI and anyone else sharing the context expect GL's default
+        self.timer.end_frame()
         self.frame_index += 1
-        self._previous = (id(scene), self.size, fcam, matrices)
+        self._previous = (id(scene), self.render_size, fcam, pose)
         frame.stats["lights_visible"] = len(records)
         frame.stats["lights_total"] = len(all_records)
         frame.stats["light_cpu_ms"] += frame.stats.pop("light_upload_ms", 0.0)
         return Frame(self, plan, fcam, settings, dict(self.timer.ms), frame.stats, self.frame_index)
 
-    def _motion(self, scene, fcam: FrameCamera, matrices, time, shutter, previous_camera, aspect) -> MotionState:
+    def _default_state(self, camera: FrameCamera) -> None:
+        """The GL state every pass starts from (and the frame ends with): no depth test, blending
+        or culling, counter-clockwise fronts, the camera's nearer-wins depth function."""
+        ctx = self.ctx
+        ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND | moderngl.CULL_FACE)
+        ctx.depth_func = camera.depth_nearer
+        ctx.cull_face = "back"
+        ctx.front_face = "ccw"
+        ctx.blend_func = moderngl.ONE, moderngl.ONE
+        ctx.blend_equation = moderngl.FUNC_ADD
+
+    def _motion(self, scene, fcam: FrameCamera, pose, time, shutter, previous_camera, aspect) -> MotionState:
         if shutter is not None:
-            prev_cam = FrameCamera.build(previous_camera or fcam.camera, self.size, aspect)
-            prev_matrices = scene.instance_matrices(time - shutter)
-        elif self._previous is not None and self._previous[:2] == (id(scene), self.size):
-            prev_cam, prev_matrices = self._previous[2], self._previous[3]
+            prev_cam = FrameCamera.build(previous_camera or fcam.camera, self.render_size, aspect)
+            prev_pose = scene.pose(time - shutter)
+        elif self._previous is not None and self._previous[:2] == (id(scene), self.render_size):
+            prev_cam, prev_pose = self._previous[2], self._previous[3]
         else:
-            prev_cam, prev_matrices = fcam, matrices
+            prev_cam, prev_pose = fcam, pose
         prev_vp = prev_cam.projection @ prev_cam.view @ transforms.translation(fcam.position)
         # Compared as matrices, not through prev_vp: view @ translation(position) is only equal
         # to the rotation up to rounding.
         moved = not (np.array_equal(prev_cam.view, fcam.view) and np.array_equal(prev_cam.projection, fcam.projection))
-        return MotionState(prev_vp, prev_matrices, moved)
+        return MotionState(prev_vp, prev_pose, moved)
 
     def _upload(self, scene: Scene) -> GpuScene:
         if self._gpu is None or self._gpu.scene is not scene:
@@ -153,7 +184,7 @@ class Renderer:
         return self._gpu
 
     def gbuffer_bytes(self, settings: Settings, live=frozenset()) -> int:
-        return sum(r["bytes"] for r in gbuffer.layout_table(settings, self.size, live))
+        return sum(r["bytes"] for r in gbuffer.layout_table(settings, self.render_size, live))
 
     def release(self) -> None:
         for p in self.passes:
@@ -162,7 +193,8 @@ class Renderer:
             self._gpu.release()
             self._gpu = None
         self.pool.release_all()
-        self.helpers.release()
+        self.screen.release()
+        self.lighting.release()
         self.timer.release()
         self.shaders.release()
 
@@ -182,7 +214,12 @@ class Frame:
 
     @property
     def size(self) -> tuple[int, int]:
+        """The render size (the G-buffer's and every effect's)."""
         return self.camera.size
+
+    @property
+    def output_size(self) -> tuple[int, int]:
+        return self.plan.size
 
     @property
     def total_ms(self) -> float:
@@ -198,20 +235,10 @@ class Frame:
     def target(self, name: str) -> np.ndarray:
         """A target as stored: (H, W, C) (or (H, W) for one channel), row 0 = top."""
         tex = self._texture(name)
-        desc = pipeline.descriptors(self.settings)[name]
-        if desc.depth:
-            data = np.frombuffer(tex.read(alignment=1), dtype=np.float32)
-            comps, dtype = 1, np.float32
-        else:
-            dtype = {"f1": np.uint8, "nu2": np.uint16, "f2": np.float16, "f4": np.float32}[desc.dtype]
-            data = np.frombuffer(tex.read(alignment=1), dtype=dtype)
-            comps = desc.components
-        w, h = tex.size
-        arr = data.reshape(h, w, comps)[::-1]
-        return np.ascontiguousarray(arr[..., 0] if comps == 1 else arr)
+        return read_target(tex, self.plan.targets[name])
 
     def image(self) -> np.ndarray:
-        """The view's picture, (H, W, 3) uint8 sRGB."""
+        """The view's picture at the output size, (H, W, 3) uint8 sRGB."""
         return self.target(self.plan.output)[..., :3]
 
     def save_png(self, path) -> None:

@@ -17,44 +17,50 @@ from pathlib import Path
 from typing import Any, Iterator
 
 from viewer.errors import SettingsError
+from viewer.render import views
 
 
 def _opt(default, help: str, *, choices=None, lo=None, hi=None, log=False):
     """A settings leaf: default, help text, allowed choices or [lo, hi] range."""
-    meta = {"help": help, "choices": tuple(choices) if choices else None, "min": lo, "max": hi, "log": log}
+    if choices is not None and not callable(choices):
+        choices = tuple(choices)
+    meta = {"help": help, "choices": choices, "min": lo, "max": hi, "log": log}
     return field(default=default, metadata=meta)
 
 
-VIEWS = (
-    "final",
-    "albedo",
-    "normal",
-    "depth",
-    "position",
-    "metallic",
-    "roughness",
-    "emissive",
-    "lights",
-    "tiles",
-    "ao",
-    "ao_blurred",
-    "ao_reference",
-    "ao_error",
-    "bloom",
-    "aa_mask",
-    "velocity",
-    "gbuffer",
-)
+_GROUPS: dict[str, type] = {}  # name -> dataclass of its leaves, in the order the panel shows them
 
 
+def settings_group(name: str):
+    """Class decorator: a dataclass of `_opt` leaves becomes the settings group `name` of every
+    Settings made from now on (a pass module can declare its own group this way). A group with a
+    `switch_off()` method is a filter: `without_filters` turns it off."""
+
+    def register(cls: type) -> type:
+        _GROUPS[name] = cls
+        return cls
+
+    return register
+
+
+def remove_settings_group(name: str) -> None:
+    _GROUPS.pop(name, None)
+
+
+def _view_names() -> tuple[str, ...]:
+    return views.view_names()
+
+
+@settings_group("render")
 @dataclass
 class RenderSettings:
-    view: str = _opt("final", "what the frame shows: the lit image or one debug view", choices=VIEWS)
+    view: str = _opt("final", "what the frame shows: the lit image or one debug view", choices=_view_names)
     exposure: float = _opt(1.0, "linear exposure multiplier before tone mapping", lo=1e-6, hi=1e6, log=True)
     tonemap: str = _opt("aces", "tone-mapping operator", choices=("aces", "reinhard", "none"))
     background: tuple = _opt((0.55, 0.70, 0.90), "linear HDR colour where no geometry is")
 
 
+@settings_group("lighting")
 @dataclass
 class LightingSettings:
     technique: str = _opt("volumes", "how point and spot lights are shaded: light volumes, tiled (compute-binned), "
@@ -68,13 +74,13 @@ class LightingSettings:
     )
 
 
+@settings_group("animation")
 @dataclass
-class MaterialSettings:
-    textures: bool = _opt(True, "sample material textures (off: factors only)")
-    normal_maps: bool = _opt(True, "perturb shading normals with normal maps")
-    anisotropy: float = _opt(1.0, "anisotropic filtering (cheap on GPUs, doubles the G-buffer pass on llvmpipe)", lo=1.0, hi=16.0)
+class AnimationSettings:
+    speed: float = _opt(1.0, "animation time per second of wall time (Space pauses)", lo=0.0, hi=10.0)
 
 
+@settings_group("ssao")
 @dataclass
 class SSAOSettings:
     enabled: bool = _opt(True, "screen-space ambient occlusion")
@@ -88,7 +94,11 @@ class SSAOSettings:
     resolution: str = _opt("full", "AO target resolution", choices=("full", "half"))
     direct: bool = _opt(False, "look-dev: AO also scales direct light, not only ambient")
 
+    def switch_off(self) -> None:
+        self.enabled = False
 
+
+@settings_group("bloom")
 @dataclass
 class BloomSettings:
     enabled: bool = _opt(True, "glow: bright light and emission bleed into their surroundings")
@@ -97,7 +107,11 @@ class BloomSettings:
     intensity: float = _opt(0.06, "how much of the blurred bright pass is added", lo=0.0, hi=10.0)
     levels: int = _opt(6, "downsample levels: the glow's radius doubles with each", lo=1, hi=10)
 
+    def switch_off(self) -> None:
+        self.enabled = False
 
+
+@settings_group("aa")
 @dataclass
 class AASettings:
     mode: str = _opt("mask", "fxaa: luma-edge AA everywhere (FXAA 3.11); mask: only on geometric edges found in "
@@ -105,19 +119,30 @@ class AASettings:
     depth_edge: float = _opt(0.05, "mask: relative depth step that counts as an edge", lo=1e-4, hi=1.0)
     normal_edge: float = _opt(0.5, "mask: normals that differ more (cosine below this) make an edge", lo=-1.0, hi=1.0)
 
+    def switch_off(self) -> None:
+        self.mode = "none"
 
+
+@settings_group("motion_blur")
 @dataclass
 class MotionBlurSettings:
     enabled: bool = _opt(True, "blur moving things along their screen velocity (McGuire et al. 2012)")
     samples: int = _opt(8, "samples along the velocity", lo=1, hi=64)
     max_length: float = _opt(32.0, "longest blur in pixels", lo=1.0, hi=256.0)
 
+    def switch_off(self) -> None:
+        self.enabled = False
 
+
+@settings_group("materials")
 @dataclass
-class AnimationSettings:
-    speed: float = _opt(1.0, "animation time per second of wall time (Space pauses)", lo=0.0, hi=10.0)
+class MaterialSettings:
+    textures: bool = _opt(True, "sample material textures (off: factors only)")
+    normal_maps: bool = _opt(True, "perturb shading normals with normal maps")
+    anisotropy: float = _opt(1.0, "anisotropic filtering (cheap on GPUs, doubles the G-buffer pass on llvmpipe)", lo=1.0, hi=16.0)
 
 
+@settings_group("gbuffer")
 @dataclass
 class GBufferSettings:
     depth: str = _opt("reversed", "depth buffer: reversed = 32-bit float, near at 1 (precise at any near/far); "
@@ -125,43 +150,61 @@ class GBufferSettings:
     position_target: bool = _opt(False, "also write world position to an RGBA32F target (precision study)")
 
 
+@settings_group("debug")
 @dataclass
 class DebugSettings:
     heat_max: float = _opt(16.0, "light count shown as the hottest colour in the lights view", lo=1.0, hi=4096.0)
     error_range: float = _opt(0.25, "AO difference shown at full red or blue in the ao_error view", lo=1e-3, hi=1.0)
 
 
+@settings_group("plan")
 @dataclass
 class PlanSettings:
     prune: bool = _opt(True, "skip passes the scene does not need or the output does not consume")
 
 
+@settings_group("profile")
 @dataclass
 class ProfileSettings:
-    fence: bool = _opt(True, "fence each pass with finish() so its wall time is its own (software GL)")
+    fence: bool = _opt(False, "time each pass on its own: fence it with finish() (software GL; costs 3-7 % of a "
+                       "frame). Off: only whole frames are timed. viewer render --stats turns it on")
 
 
-@dataclass
 class Settings:
-    render: RenderSettings = field(default_factory=RenderSettings)
-    lighting: LightingSettings = field(default_factory=LightingSettings)
-    animation: AnimationSettings = field(default_factory=AnimationSettings)
-    ssao: SSAOSettings = field(default_factory=SSAOSettings)
-    bloom: BloomSettings = field(default_factory=BloomSettings)
-    aa: AASettings = field(default_factory=AASettings)
-    motion_blur: MotionBlurSettings = field(default_factory=MotionBlurSettings)
-    materials: MaterialSettings = field(default_factory=MaterialSettings)
-    gbuffer: GBufferSettings = field(default_factory=GBufferSettings)
-    debug: DebugSettings = field(default_factory=DebugSettings)
-    plan: PlanSettings = field(default_factory=PlanSettings)
-    profile: ProfileSettings = field(default_factory=ProfileSettings)
+    """The whole tree: one attribute per registered group (`settings.ssao.samples`)."""
+
+    render: RenderSettings
+    lighting: LightingSettings
+    animation: AnimationSettings
+    ssao: SSAOSettings
+    bloom: BloomSettings
+    aa: AASettings
+    motion_blur: MotionBlurSettings
+    materials: MaterialSettings
+    gbuffer: GBufferSettings
+    debug: DebugSettings
+    plan: PlanSettings
+    profile: ProfileSettings
+
+    def __init__(self):
+        for name, cls in _GROUPS.items():
+            setattr(self, name, cls())
+
+    def group_names(self) -> list[str]:
+        return list(vars(self))
+
+    def __eq__(self, other) -> bool:
+        return isinstance(other, Settings) and self.to_dict() == other.to_dict()
+
+    def __repr__(self) -> str:
+        return f"Settings({self.to_dict()})"
 
     def copy(self) -> "Settings":
         return copy.deepcopy(self)
 
     # ---- dictionary / JSON form -------------------------------------------------------
     def to_dict(self) -> dict:
-        return {g.name: _group_to_dict(getattr(self, g.name)) for g in dataclasses.fields(self)}
+        return {name: _group_to_dict(getattr(self, name)) for name in self.group_names()}
 
     @classmethod
     def from_dict(cls, data: dict, source: str = "settings") -> "Settings":
@@ -194,6 +237,20 @@ class Settings:
         return cls.from_dict(data, str(path))
 
 
+def without_filters(base: Settings | None = None, keep: tuple[str, ...] = (), changes: dict | None = None) -> Settings:
+    """A copy of `base` (default: the defaults) with every filter group (one with `switch_off`:
+    AO, bloom, AA, motion blur, ...) switched off but those named in `keep`, then `changes`
+    ({"group.key": value}) applied: what a reference that has no such filter renders."""
+    s = base.copy() if base is not None else Settings()
+    for name in s.group_names():
+        group = getattr(s, name)
+        if name not in keep and hasattr(group, "switch_off"):
+            group.switch_off()
+    for key, value in (changes or {}).items():
+        set_value(s, key, value, "settings")
+    return s
+
+
 @dataclass(frozen=True)
 class Leaf:
     """One setting: its dotted key, current value, type and metadata."""
@@ -210,12 +267,12 @@ class Leaf:
 
 def walk(settings: Settings) -> Iterator[Leaf]:
     """Every leaf of the tree in declaration order (the panel is generated from this)."""
-    for g in dataclasses.fields(settings):
-        group = getattr(settings, g.name)
+    for name in settings.group_names():
+        group = getattr(settings, name)
         for f in dataclasses.fields(group):
             m = f.metadata
             value = getattr(group, f.name)
-            yield Leaf(f"{g.name}.{f.name}", value, type(f.default), m["help"], m["choices"], m["min"], m["max"], m["log"])
+            yield Leaf(f"{name}.{f.name}", value, type(f.default), m["help"], _choices(f), m["min"], m["max"], m["log"])
 
 
 def get_value(settings: Settings, key: str) -> Any:
@@ -251,8 +308,13 @@ def _group_to_dict(group) -> dict:
     return out
 
 
+def _choices(f: dataclasses.Field) -> tuple | None:
+    choices = f.metadata["choices"]
+    return tuple(choices()) if callable(choices) else choices
+
+
 def _group(settings: Settings, name: str, source: str):
-    names = [g.name for g in dataclasses.fields(settings)]
+    names = settings.group_names()
     if name not in names:
         raise SettingsError(f"unknown settings group '{name}' (groups: {', '.join(names)})", source)
     return getattr(settings, name)
@@ -321,7 +383,7 @@ def _validate(key: str, f: dataclasses.Field, value: Any, source: str):
         return out
     if not isinstance(value, str):
         raise bad
-    if m["choices"] and value not in m["choices"]:
+    if m["choices"] and value not in _choices(f):
         raise bad
     return value
 
@@ -330,7 +392,7 @@ def _describe(f: dataclasses.Field) -> str:
     m = f.metadata
     kind = type(f.default)
     if m["choices"]:
-        return "one of " + ", ".join(m["choices"])
+        return "one of " + ", ".join(_choices(f))
     if kind is bool:
         return "true or false"
     if kind in (int, float):

@@ -17,6 +17,7 @@ from __future__ import annotations
 import numpy as np
 from trimesh.util import unique_name
 
+from viewer.scene import transforms
 from viewer.scene.animation import INTERPOLATIONS, PATHS, Channel, NodeGraph, Sampler
 from viewer.scene.gltf_json import GltfDocument
 from viewer.scene.model import Light
@@ -131,16 +132,9 @@ def light_from(doc, d: dict, matrix: np.ndarray, node: int) -> Light:
         doc.fail(f"light has a bad range {rng!r}")
     if kind == "spot" and not (0 <= inner < outer <= np.pi / 2):
         doc.fail(f"spot light cone angles inner {inner} and outer {outer} are not 0 <= inner < outer <= pi/2")
-    pos, direction = placement(matrix)
+    pos, direction = transforms.placement(matrix)
     return Light(kind, color, intensity / LUMENS_PER_WATT, tuple(pos), tuple(direction),
                  float(rng) if rng is not None else float("inf"), inner, outer, d.get("name", f"light{node}"), node=node)
-
-
-def placement(matrix: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """A light node's world position and the direction it shines (the node's -Z)."""
-    d = -np.asarray(matrix[:3, 2], dtype=np.float64)
-    n = np.linalg.norm(d)
-    return np.asarray(matrix[:3, 3], dtype=np.float64), (d / n if n > 0 else np.array([0.0, 0.0, -1.0]))
 
 
 def instance_nodes(loaded, name_index: dict[str, int], geometry_node: str) -> int | None:

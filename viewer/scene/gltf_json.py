@@ -13,9 +13,13 @@ from pathlib import Path
 import numpy as np
 
 from viewer.errors import SceneError
+from viewer.scene.uris import check_uri
 
 COMPONENTS = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT2": 4, "MAT3": 9, "MAT4": 16}
 DTYPES = {5120: np.int8, 5121: np.uint8, 5122: np.int16, 5123: np.uint16, 5125: np.uint32, 5126: np.float32}
+# Where a material names a texture: (group or None for the material itself, slot).
+TEXTURE_SLOTS = (("pbrMetallicRoughness", "baseColorTexture"), ("pbrMetallicRoughness", "metallicRoughnessTexture"),
+                 (None, "normalTexture"), (None, "occlusionTexture"), (None, "emissiveTexture"))
 NORMALIZE = {5120: 127.0, 5121: 255.0, 5122: 32767.0, 5123: 65535.0, 5125: 4294967295.0}
 
 
@@ -66,8 +70,6 @@ class GltfDocument:
 
     def image_slots(self) -> dict[int, str]:
         """Image index -> the first material slot that uses it (baseColor, normal, ...)."""
-        from viewer.scene.gltf_validate import TEXTURE_SLOTS
-
         textures = self.list("textures")
         slots: dict[int, str] = {}
         for m in self.list("materials"):
@@ -99,9 +101,7 @@ class GltfDocument:
             except (IndexError, ValueError):
                 self.fail(f"buffer {index} has a malformed data: URI")
         else:
-            from viewer.scene.loader import _check_uri
-
-            _check_uri(uri, self.path)
+            check_uri(uri, self.path)
             try:
                 data = (self.path.parent / uri).read_bytes()
             except OSError:

@@ -19,8 +19,9 @@ import math
 from pathlib import Path
 
 from viewer.errors import SceneError
+from viewer.scene.uris import check_uri
 from viewer.scene.animation import INTERPOLATIONS
-from viewer.scene.gltf_json import COMPONENTS as TYPE_COMPONENTS
+from viewer.scene.gltf_json import COMPONENTS as TYPE_COMPONENTS, TEXTURE_SLOTS
 
 MAX_FILE_BYTES = 2 << 30
 MAX_ACCESSOR_ELEMENTS = 1 << 27
@@ -31,8 +32,6 @@ TARGET_PATHS = ("translation", "rotation", "scale", "weights")
 LIGHT_TYPES = ("point", "spot", "directional")
 ARRAYS = ("scenes", "nodes", "meshes", "accessors", "bufferViews", "buffers", "images", "textures", "samplers",
           "materials", "animations", "skins", "cameras")
-TEXTURE_SLOTS = (("pbrMetallicRoughness", "baseColorTexture"), ("pbrMetallicRoughness", "metallicRoughnessTexture"),
-                 (None, "normalTexture"), (None, "occlusionTexture"), (None, "emissiveTexture"))
 
 
 class Checker:
@@ -155,9 +154,7 @@ class Checker:
 
     def uri_bytes(self, where: str, uri: str) -> int | None:
         """How many bytes a URI holds, without reading it (None: cannot say cheaply)."""
-        from viewer.scene.loader import _check_uri
-
-        _check_uri(uri, self.path)
+        check_uri(uri, self.path)
         if uri.startswith("data:"):
             head, _, data = uri.partition(",")
             if not _:

@@ -29,6 +29,7 @@ from viewer.scene.demos import load_demo
 from viewer.scene.gltf_json import GltfDocument, _split_glb
 from viewer.scene.gltf_validate import MAX_FILE_BYTES, validate as validate_gltf
 from viewer.scene.placeholders import IMAGE_SUFFIXES, PLACEHOLDERS, image_problem
+from viewer.scene.uris import check_uri
 from viewer.scene.geometry import build_mesh
 from viewer.scene.model import Instance, Material, Mesh, Scene, Texture
 
@@ -80,7 +81,7 @@ class SceneFolderResolver(trimesh.resolvers.FilePathResolver):
 
     def get(self, name: str):
         try:
-            _check_uri(name, self.scene_file)
+            check_uri(name, self.scene_file)
         except SceneError as exc:
             self.refused.append(exc)
             raise
@@ -95,15 +96,6 @@ class SceneFolderResolver(trimesh.resolvers.FilePathResolver):
             self.warnings.append(f"texture '{name[:60]}' {problem}: a placeholder is used")
             return PLACEHOLDERS["baseColor"]
         return data
-
-
-def _check_uri(uri: str, source) -> None:
-    text = uri.strip()
-    if re.match(r"^[a-zA-Z][a-zA-Z0-9+.-]*:", text) and not text.startswith("data:"):
-        raise SceneError(f"refuses the external URI '{text[:60]}' (only files in the scene's folder and data: URIs)", str(source))
-    parts = Path(text.replace("\\", "/")).parts
-    if text.startswith(("/", "\\")) or ".." in parts:
-        raise SceneError(f"refuses the path '{text[:60]}' outside the scene's folder", str(source))
 
 
 def _load_file(path: Path) -> Scene:

@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from viewer.scene import transforms
+from viewer.scene.pose import Pose
 
 ALPHA_MODES = ("OPAQUE", "MASK", "BLEND")
 LIGHT_TYPES = ("point", "spot", "directional")
@@ -241,11 +242,13 @@ class Scene:
             cache = self.__dict__["_world_at"] = (g, t, g.world(t))
         return cache[2]
 
-    def instance_matrices(self, t: float = 0.0) -> list[np.ndarray]:
+    def pose(self, t: float = 0.0) -> Pose:
+        """The scene at time t as a frame draws it (viewer/scene/pose.py)."""
         world = self._world(t)
         if world is None:
-            return [i.matrix for i in self.instances]
-        return [world[i.gltf_node] @ i.offset if i.gltf_node is not None else i.matrix for i in self.instances]
+            return Pose(float(t), tuple(i.matrix for i in self.instances))
+        return Pose(float(t), tuple(world[i.gltf_node] @ i.offset if i.gltf_node is not None else i.matrix
+                                    for i in self.instances))
 
     def lights_at(self, t: float = 0.0) -> list["Light"]:
         """The scene's own lights (not the procedural rig), moved by their nodes' animation."""
@@ -254,14 +257,12 @@ class Scene:
             return self.lights
         from dataclasses import replace
 
-        from viewer.scene.gltf_extras import placement
-
         out = []
         for light in self.lights:
             if light.node is None:
                 out.append(light)
                 continue
-            pos, direction = placement(world[light.node])
+            pos, direction = transforms.placement(world[light.node])
             out.append(replace(light, position=tuple(pos), direction=tuple(direction)))
         return out
 

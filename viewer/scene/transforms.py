@@ -99,3 +99,10 @@ def decompose(m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     r = a / np.where(s == 0, 1.0, s)
     q = glm.quat_cast(glm.dmat3(*[glm.dvec3(*r[:, i]) for i in range(3)]))
     return t, np.array([q.x, q.y, q.z, q.w]), s
+
+
+def placement(matrix: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A node's world position and the direction its -Z axis points (where a light shines)."""
+    d = -np.asarray(matrix[:3, 2], dtype=np.float64)
+    n = np.linalg.norm(d)
+    return np.asarray(matrix[:3, 3], dtype=np.float64), (d / n if n > 0 else np.array([0.0, 0.0, -1.0]))

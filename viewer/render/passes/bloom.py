@@ -8,19 +8,27 @@ the HDR image times `bloom.intensity`.
 
 from __future__ import annotations
 
-import moderngl
-
+from viewer.render.bindings import linear
 from viewer.render.brightness import peak_radiance
-from viewer.render.framegraph import Pass
-from viewer.render.passes.base import FrameContext, apply, target_or
+from viewer.render.framegraph import Pass, Stage
+from viewer.render.fullscreen import ADDITIVE, draw_fullscreen
+from viewer.render.registry import register_pass
+from viewer.render.targets import TargetDesc
+from viewer.render.views import View
 
 MAX_LEVELS = 10
 LEVELS = tuple(f"bloom_{k}" for k in range(MAX_LEVELS))
 
 
+@register_pass
 class BloomPass(Pass):
     name = "bloom"
     summary = "bright pass, downsample and upsample chains, added to the HDR image"
+    order = Stage.HDR_EFFECTS + 10
+    views = (View("bloom", "the glow added to the image (half resolution)", "bloom_0", "MODE_BLOOM"),)
+
+    def targets(self, settings):
+        return {name: TargetDesc(4, "f2", scale=0.5 ** (k + 1)) for k, name in enumerate(LEVELS)}
 
     def io(self, settings):
         emissive = () if settings.lighting.technique == "forward" else ("emissive",)
@@ -43,41 +51,25 @@ class BloomPass(Pass):
         return (f"no emission, no point or spot light, and no pixel can be brighter than {bright:.3g} "
                 f"(bound, after exposure), under the bright pass's knee at {knee:.3g}")
 
-    def execute(self, frame: FrameContext) -> None:
+    def execute(self, frame) -> None:
         b = frame.settings.bloom
-        ctx = frame.ctx
-        ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE | moderngl.BLEND)
         levels = LEVELS[: b.levels]
         exposure = float(frame.settings.render.exposure)
 
-        def run(program, source, target, scale=1.0, blend=False):
-            tex = frame.pool.texture(target)
-            frame.pool.framebuffer((target,)).use()
+        def run(variant, source, target, scale=1.0, blend=None, inputs=None, uniforms=None):
             src = frame.pool.texture(source)
-            src.filter = (moderngl.LINEAR, moderngl.LINEAR)
-            src.use(0)
-            if blend:
-                ctx.enable(moderngl.BLEND)
-                ctx.blend_func = moderngl.ONE, moderngl.ONE
-                ctx.blend_equation = moderngl.FUNC_ADD
-            apply(program, {"u_source": 0, "u_texel": (1.0 / src.size[0], 1.0 / src.size[1]),
-                            "u_target_size": tuple(float(v) for v in tex.size), "u_scale": float(scale)})
-            frame.helpers.fullscreen(program)
-            ctx.disable(moderngl.BLEND)
+            draw_fullscreen(frame, "bloom.frag", defines={variant: 1}, inputs={"u_source": linear(source), **(inputs or {})},
+                            outputs=(target,), blend=blend,
+                            uniforms={"u_texel": (1.0 / src.size[0], 1.0 / src.size[1]),
+                                      "u_target_size": tuple(float(v) for v in frame.pool.texture(target).size),
+                                      "u_scale": float(scale), **(uniforms or {})})
 
-        pre = frame.shaders.program("fullscreen.vert", "bloom.frag", {"PREFILTER": 1})
-        emissive = target_or(frame, "emissive")
-        emissive.filter = (moderngl.LINEAR, moderngl.LINEAR)  # sampled where the HDR image is
-        emissive.use(1)
-        apply(pre, {"u_emissive": 1, "u_exposure": exposure, "u_threshold": float(b.threshold), "u_knee": float(b.knee)})
-        run(pre, "hdr", levels[0])
-        down = frame.shaders.program("fullscreen.vert", "bloom.frag", {"DOWNSAMPLE": 1})
+        # Emission is sampled where the HDR image is (bilinear), and always glows.
+        run("PREFILTER", "hdr", levels[0], inputs={"u_emissive": linear("emissive")},
+            uniforms={"u_exposure": exposure, "u_threshold": float(b.threshold), "u_knee": float(b.knee)})
         for k in range(1, len(levels)):
-            run(down, levels[k - 1], levels[k])
-        up = frame.shaders.program("fullscreen.vert", "bloom.frag", {"UPSAMPLE": 1})
+            run("DOWNSAMPLE", levels[k - 1], levels[k])
         for k in range(len(levels) - 2, -1, -1):
-            run(up, levels[k + 1], levels[k], blend=True)
+            run("UPSAMPLE", levels[k + 1], levels[k], blend=ADDITIVE)
         # Each level holds about the bright pass's mean; their sum over the levels is averaged.
-        run(up, levels[0], "hdr", scale=b.intensity / (len(levels) * exposure), blend=True)
-        for tex in [frame.pool.texture(n) for n in levels + ("hdr",)] + [emissive]:
-            tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
+        run("UPSAMPLE", levels[0], "hdr", scale=b.intensity / (len(levels) * exposure), blend=ADDITIVE)

@@ -1,122 +1,120 @@
-"""Debug views of single targets, and the overlay that tiles all of them beside the final image."""
+"""Debug views of single targets, and the overlay that tiles them beside the final image.
+
+Which views exist, what each shows and how, is declared by the passes that make the targets
+(`Pass.views`, gathered by viewer/render/views.py); this module only draws them with
+shaders/debug_view.frag."""
 
 from __future__ import annotations
 
-import moderngl
 import numpy as np
 
-from viewer.render.framegraph import Pass
-from viewer.render.passes.base import FrameContext, apply, bind_gbuffer, target_or
+from viewer.render.bindings import Sampled
+from viewer.render.framegraph import Pass, Stage
+from viewer.render.fullscreen import draw_fullscreen
 from viewer.render.passes.tonemap import TONEMAPS
+from viewer.render.registry import register_pass
+from viewer.render.targets import TargetDesc
+from viewer.render.views import FINAL, View, all_views, find_view
 
-# View name -> (shader mode, targets it reads).
-DEBUG_VIEWS = {
-    "albedo": ("MODE_ALBEDO", ("albedo", "vdepth")),
-    "normal": ("MODE_NORMAL", ("normal", "vdepth")),
-    "depth": ("MODE_DEPTH", ("vdepth",)),
-    "position": ("MODE_POSITION", ("vdepth",)),
-    "metallic": ("MODE_METALLIC", ("material", "vdepth")),
-    "roughness": ("MODE_ROUGHNESS", ("material", "vdepth")),
-    "emissive": ("MODE_EMISSIVE", ("emissive", "vdepth")),
-    "lights": ("MODE_LIGHTS", ("light_count", "vdepth")),
-    "tiles": ("MODE_TILES", ("tile_count", "vdepth")),
-    "ao": ("MODE_AO", ("ao", "vdepth")),
-    "ao_blurred": ("MODE_AO_BLURRED", ("ao_blurred", "vdepth")),
-    "ao_reference": ("MODE_AO_REFERENCE", ("ao_reference", "vdepth")),
-    "ao_error": ("MODE_AO_ERROR", ("ao_reference", "vdepth")),  # + the AO lighting uses, see io()
-    "bloom": ("MODE_BLOOM", ("bloom_0", "vdepth")),
-    "aa_mask": ("MODE_AA_MASK", ("aa_edges", "vdepth")),
-    "velocity": ("MODE_VELOCITY", ("velocity", "vdepth")),
+# Display mode -> (bilinear sampling, stand-in where the target was not made). Modes that sample
+# with texture() read sources at another resolution (half-resolution AO, the bloom chain).
+MODES = {
+    "MODE_COLOR": (False, "black"), "MODE_ALBEDO": (False, "black"), "MODE_NORMAL": (False, "black"),
+    "MODE_DEPTH": (False, "black"), "MODE_POSITION": (False, "black"), "MODE_METALLIC": (False, "black"),
+    "MODE_ROUGHNESS": (False, "black"), "MODE_EMISSIVE": (False, "black"), "MODE_LIGHTS": (False, "black"),
+    "MODE_BLOOM": (True, "black"), "MODE_AA_MASK": (False, "black"), "MODE_VELOCITY": (False, "black"),
+    "MODE_TILES": (False, "black"), "MODE_GREY": (True, "white"), "MODE_AO_ERROR": (True, "white"),
 }
-MODES = ["MODE_FINAL"] + [m for m, _ in DEBUG_VIEWS.values()]
 MODE_DEFINES = {m: i for i, m in enumerate(MODES)}
-OVERLAY_TILES = ["final", "albedo", "normal", "depth", "position", "metallic", "roughness", "emissive", "lights",
-                 "ao_blurred"]  # final top-left, then every G-buffer target, light count and AO
 
 
-def _draw_tile(frame: FrameContext, program, mode: str, tile: tuple[int, int, int, int]) -> None:
-    x, y, w, h = tile
-    frame.ctx.viewport = tile
-    apply(program, {"u_mode": MODE_DEFINES[mode], "u_tile": (x, y, w, h)})
-    frame.helpers.fullscreen(program)
+def _dedupe(names) -> tuple[str, ...]:
+    out = []
+    for n in names:
+        if n not in out:
+            out.append(n)
+    return tuple(out)
 
 
-def _prepare(frame: FrameContext, fbo) -> moderngl.Program:
-    program = frame.shaders.program("fullscreen.vert", "debug_view.frag", MODE_DEFINES)
-    fbo.use()
-    frame.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND | moderngl.CULL_FACE)
-    bind_gbuffer(frame, program)
-    from viewer.render.passes.ssao import ao_output
+def view_reads(view: View) -> tuple[str, ...]:
+    """What drawing a view reads: its source, the depth that masks the background, its extras."""
+    return _dedupe((view.source, "vdepth") + view.extra)
 
-    from viewer.render.passes.antialias import aa_output
 
-    target_or(frame, aa_output(frame.settings) if frame.pool.has(aa_output(frame.settings)) else "ldr").use(0)
-    target_or(frame, "light_count").use(1)
-    target_or(frame, "tile_count").use(6)
-    bloom = target_or(frame, "bloom_0")
-    bloom.filter = (moderngl.LINEAR, moderngl.LINEAR)
-    bloom.use(7)
-    target_or(frame, "aa_edges").use(16)  # 8..14 hold the G-buffer
-    for unit, name in ((2, "ao"), (3, "ao_blurred"), (4, "ao_reference"), (5, ao_output(frame.settings))):
-        tex = target_or(frame, name, "white")
-        tex.filter = (moderngl.LINEAR, moderngl.LINEAR)
-        tex.use(unit)
+def overlay_views() -> list[View]:
+    """The final image, then every view with an overlay slot, in slot order."""
+    return [FINAL] + sorted((v for v in all_views() if v.overlay_slot is not None), key=lambda v: v.overlay_slot)
+
+
+def _inputs(frame, view: View) -> dict:
+    linear, fallback = MODES[view.mode]
+    names = [frame.alias(n[1:]) if n.startswith("@") else n for n in (view.source,) + view.extra]
+    return {"u_source": Sampled(names[0], linear, fallback),
+            "u_source2": Sampled(names[1] if len(names) > 1 else None, linear, fallback)}
+
+
+def _uniforms(frame) -> dict:
     lo, hi = frame.scene.bounds()
     size = np.maximum(hi - lo, 1e-30)
-    r = frame.settings.render
-    apply(program, frame.camera.uniforms(), {
-        "u_final": 0, "u_count": 1, "u_tiles": 6, "u_bloom": 7, "u_edges": 16,
-        "u_max_length": float(frame.settings.motion_blur.max_length), "u_ao_raw": 2, "u_ao_blurred": 3, "u_ao_reference": 4, "u_ao_used": 5,
-        "u_error_range": float(frame.settings.debug.error_range), "u_src_size": frame.size,
-        "u_bounds_min": tuple(lo - frame.camera.position), "u_bounds_size": tuple(size),
-        "u_exposure": float(r.exposure), "u_tonemap": TONEMAPS[r.tonemap], "u_heat_max": float(frame.settings.debug.heat_max),
-    })
-    return program
+    s = frame.settings
+    return {"u_max_length": float(s.motion_blur.max_length), "u_error_range": float(s.debug.error_range),
+            "u_src_size": frame.size, "u_bounds_min": tuple(lo - frame.camera.position), "u_bounds_size": tuple(size),
+            "u_exposure": float(s.render.exposure), "u_tonemap": TONEMAPS[s.render.tonemap],
+            "u_heat_max": float(s.debug.heat_max)}
 
 
+def _draw_tile(frame, fbo, view: View, tile: tuple[int, int, int, int], uniforms: dict) -> None:
+    draw_fullscreen(frame, "debug_view.frag", defines=MODE_DEFINES, inputs=_inputs(frame, view), fbo=fbo, viewport=tile,
+                    uniforms={**uniforms, "u_mode": MODE_DEFINES[view.mode], "u_tile": tile})
+
+
+@register_pass
 class DebugViewPass(Pass):
     name = "debug_view"
     summary = "show one target as colours"
+    order = Stage.DEBUG + 10
+
+    def targets(self, settings):
+        return {"debug": TargetDesc(4, "f1")}
 
     def io(self, settings):
-        from viewer.render.passes.ssao import ao_output
-
-        view = settings.render.view
-        if view not in DEBUG_VIEWS:
+        view = find_view(settings.render.view)
+        if view.output != "debug":
             return (), ()
-        reads = DEBUG_VIEWS[view][1] + ((ao_output(settings),) if view == "ao_error" else ())
-        return reads, ("debug",)
+        return view_reads(view), ("debug",)
 
-    def execute(self, frame: FrameContext) -> None:
-        fbo = frame.pool.framebuffer(("debug",))
-        program = _prepare(frame, fbo)
+    def execute(self, frame) -> None:
         w, h = frame.size
-        _draw_tile(frame, program, DEBUG_VIEWS[frame.settings.render.view][0], (0, 0, w, h))
+        _draw_tile(frame, frame.pool.framebuffer(("debug",)), find_view(frame.settings.render.view), (0, 0, w, h),
+                   _uniforms(frame))
 
 
+@register_pass
 class GBufferOverlayPass(Pass):
     name = "gbuffer_overlay"
     summary = "every target as a tile beside the final image"
+    order = Stage.DEBUG + 20
+    views = (View("gbuffer", "every G-buffer target as a tile beside the final image", "@final", output="overlay"),)
+
+    def targets(self, settings):
+        return {"overlay": TargetDesc(4, "f1")}
 
     def io(self, settings):
         if settings.render.view != "gbuffer":
             return (), ()
-        from viewer.render.passes.antialias import aa_output
+        return _dedupe(t for v in overlay_views() for t in view_reads(v)), ("overlay",)
 
-        reads = {aa_output(settings)} | {t for v in OVERLAY_TILES[1:] for t in DEBUG_VIEWS[v][1]}
-        return tuple(sorted(reads)), ("overlay",)
-
-    def execute(self, frame: FrameContext) -> None:
+    def execute(self, frame) -> None:
         fbo = frame.pool.framebuffer(("overlay",))
-        program = _prepare(frame, fbo)
+        fbo.use()
         fbo.clear(0.0, 0.0, 0.0, 1.0)
         w, h = frame.size
+        tiles = overlay_views()
         cols = 4
-        rows = -(-len(OVERLAY_TILES) // cols)
+        rows = -(-len(tiles) // cols)
         tw, th = max(w // cols, 1), max(h // rows, 1)
-        for i, view in enumerate(OVERLAY_TILES):
+        uniforms = _uniforms(frame)
+        for i, view in enumerate(tiles):
             col, row = i % cols, i // cols
-            mode = "MODE_FINAL" if view == "final" else DEBUG_VIEWS[view][0]
             # Row 0 of the grid is the top of the image, which is the top of the GL viewport.
-            _draw_tile(frame, program, mode, (col * tw, h - (row + 1) * th, tw, th))
-        frame.ctx.viewport = (0, 0, w, h)
+            _draw_tile(frame, fbo, view, (col * tw, h - (row + 1) * th, tw, th), uniforms)

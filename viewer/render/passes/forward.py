@@ -8,17 +8,28 @@ from __future__ import annotations
 
 import moderngl
 
-from viewer.render.framegraph import Pass
-from viewer.render.passes.base import FrameContext, apply, light_uniforms, upload_records
-from viewer.render.passes.geometry import OPAQUE_MODES
+from viewer.render import gbuffer
+from viewer.render.bindings import mesh_binder
+from viewer.render.framegraph import Pass, Stage
+from viewer.render.gpu_scene import OPAQUE_MODES, set_uniforms
+from viewer.render.passes.screen_lighting import HDR
+from viewer.render.registry import register_pass
 
 
+def punctual_count(frame) -> int:
+    """How many light records a forward-shaded fragment loops over (0: point and spot lights off)."""
+    count = frame.lighting.bind_records(frame)
+    return count if frame.settings.lighting.punctual else 0
+
+
+@register_pass
 class ForwardPass(Pass):
     name = "forward"
     summary = "shade every fragment with every light (lighting.technique = forward)"
+    order = Stage.LIGHTING + 40
 
-    def __init__(self):
-        self.ssbo: moderngl.Buffer | None = None
+    def targets(self, settings):
+        return {"hdr": HDR, "depth": gbuffer.depth_desc(settings)}
 
     def io(self, settings):
         return (), ("hdr", "depth")
@@ -27,26 +38,20 @@ class ForwardPass(Pass):
         t = settings.lighting.technique
         return None if t == "forward" else f"lighting.technique = {t}"
 
-    def execute(self, frame: FrameContext) -> None:
+    def execute(self, frame) -> None:
         program = frame.shaders.program("mesh.vert", "forward.frag")
-        records = frame.light_records if frame.settings.lighting.punctual else frame.light_records[:0]
-        self.ssbo = upload_records(frame.ctx, self.ssbo, records)
-        self.ssbo.bind_to_storage_buffer(0)
+        count = punctual_count(frame)
         fbo = frame.pool.framebuffer(("hdr",), "depth")
         fbo.depth_mask = True
         fbo.use()
         bg = frame.settings.render.background
         fbo.clear(float(bg[0]), float(bg[1]), float(bg[2]), 1.0, depth=frame.camera.depth_clear)
         ctx = frame.ctx
-        ctx.disable(moderngl.BLEND)
         ctx.enable(moderngl.DEPTH_TEST)
         ctx.depth_func = frame.camera.depth_nearer
-        apply(program, light_uniforms(frame), {"u_light_count": len(records)})
+        binder = mesh_binder(frame, program)
+        frame.lighting.bind(frame, binder, ao=False)  # no G-buffer, so no AO
+        set_uniforms(program, {"u_light_count": count})
         # Blended materials are composited afterwards by the transparent pass, as in the deferred path.
-        frame.stats["forward_draws"] = frame.gpu.draw(program, frame.camera, frame.settings, frame.matrices, OPAQUE_MODES)
-        ctx.disable(moderngl.CULL_FACE | moderngl.DEPTH_TEST)
-
-    def release(self) -> None:
-        if self.ssbo is not None:
-            self.ssbo.release()
-            self.ssbo = None
+        frame.stats["forward_draws"] = frame.gpu.draw(program, frame.camera, frame.settings, frame.pose, OPAQUE_MODES)
+        binder.restore()

@@ -5,16 +5,32 @@ from __future__ import annotations
 import moderngl
 
 from viewer.render import gbuffer
-from viewer.render.framegraph import Pass
-from viewer.render.passes.base import FrameContext, apply
+from viewer.render.framegraph import Pass, Stage
+from viewer.render.gpu_scene import OPAQUE_MODES, set_uniforms
+from viewer.render.registry import register_pass
+from viewer.render.views import View
 from viewer.scene import transforms
 
-OPAQUE_MODES = ("OPAQUE", "MASK")  # BLEND is drawn after lighting by the transparent pass
 
-
+@register_pass
 class GBufferPass(Pass):
     name = "gbuffer"
     summary = "rasterise the scene once into every G-buffer target"
+    order = Stage.GEOMETRY
+    views = (
+        View("albedo", "base colour (sRGB-encoded, as stored)", "albedo", "MODE_ALBEDO", overlay_slot=1),
+        View("normal", "world-space shading normal, xyz as rgb", "normal", "MODE_NORMAL", overlay_slot=2),
+        View("depth", "linear view depth, near to far as black to white", "vdepth", "MODE_DEPTH", overlay_slot=3),
+        View("position", "world position rebuilt from depth, within the scene's bounds", "vdepth", "MODE_POSITION",
+             overlay_slot=4),
+        View("metallic", "metallic", "material", "MODE_METALLIC", overlay_slot=5),
+        View("roughness", "roughness", "material", "MODE_ROUGHNESS", overlay_slot=6),
+        View("emissive", "emitted radiance, tone-mapped", "emissive", "MODE_EMISSIVE", overlay_slot=7),
+        View("velocity", "screen motion: direction as hue, length as brightness", "velocity", "MODE_VELOCITY"),
+    )
+
+    def targets(self, settings):
+        return {**{t.name: t.desc for t in gbuffer.GBUFFER}, "depth": gbuffer.depth_desc(settings)}
 
     def io(self, settings):
         return (), tuple(t.name for t in gbuffer.active_targets(settings)) + ("depth",)
@@ -25,7 +41,7 @@ class GBufferPass(Pass):
     def not_needed(self, traits, settings):
         return "the scene has no triangles" if traits.triangles == 0 else None
 
-    def execute(self, frame: FrameContext) -> None:
+    def execute(self, frame) -> None:
         names = tuple(t.name for t in gbuffer.active_targets(frame.settings, frame.live))
         frame.shaders.register("gbuffer_outputs", gbuffer.glsl_outputs(frame.settings, frame.live))
         defines = {"GB_LAYOUT": "_".join(names)}  # one program per layout
@@ -34,12 +50,11 @@ class GBufferPass(Pass):
         fbo.use()
         fbo.clear(0.0, 0.0, 0.0, 0.0, depth=frame.camera.depth_clear)
         ctx = frame.ctx
-        ctx.disable(moderngl.BLEND)
         ctx.enable(moderngl.DEPTH_TEST)
         ctx.depth_func = frame.camera.depth_nearer
-        apply(program, {"u_cam_forward": tuple(frame.camera.forward), "u_viewport": tuple(float(v) for v in frame.size)})
-        if "velocity" in names:
-            apply(program, {"u_prev_view_proj": transforms.gl_bytes(frame.motion.previous_view_proj_rel)})
-        frame.stats["gbuffer_draws"] = frame.gpu.draw(program, frame.camera, frame.settings, frame.matrices, OPAQUE_MODES,
-                                                      previous=frame.motion.previous_matrices if "velocity" in names else None)
-        ctx.disable(moderngl.CULL_FACE)
+        set_uniforms(program, {"u_cam_forward": tuple(frame.camera.forward), "u_viewport": tuple(float(v) for v in frame.size)})
+        velocity = "velocity" in names
+        if velocity:
+            set_uniforms(program, {"u_prev_view_proj": transforms.gl_bytes(frame.motion.previous_view_proj_rel)})
+        frame.stats["gbuffer_draws"] = frame.gpu.draw(program, frame.camera, frame.settings, frame.pose, OPAQUE_MODES,
+                                                      previous=frame.motion.previous_pose if velocity else None)

@@ -16,9 +16,13 @@ import moderngl
 import numpy as np
 
 from viewer.render import lights as light_data
-from viewer.render.gpu_scene import buffer_layout
-from viewer.render.passes.base import FrameContext, apply, bind_ao, bind_gbuffer, light_uniforms
+from viewer.render.bindings import mesh_binder
+from viewer.render.framegraph import Stage
+from viewer.render.gpu_scene import buffer_layout, set_uniforms
 from viewer.render.passes.punctual import PunctualLightingPass
+from viewer.render.registry import register_pass
+from viewer.render.targets import TargetDesc
+from viewer.render.views import View
 from viewer.scene import transforms
 
 GL_DEPTH_CLAMP = 0x864F
@@ -82,7 +86,7 @@ class VolumeMeshes:
             b.release()
 
 
-def draw_volumes(frame: FrameContext, program: moderngl.Program, meshes: VolumeMeshes, fbo: moderngl.Framebuffer) -> int:
+def draw_volumes(frame, program: moderngl.Program, meshes: VolumeMeshes, fbo: moderngl.Framebuffer) -> int:
     """The raster state that makes volumes correct from inside and across near/far."""
     ctx = frame.ctx
     fbo.depth_mask = False
@@ -94,29 +98,30 @@ def draw_volumes(frame: FrameContext, program: moderngl.Program, meshes: VolumeM
     ctx.blend_func = moderngl.ONE, moderngl.ONE
     ctx.blend_equation = moderngl.FUNC_ADD
     ctx.enable_direct(GL_DEPTH_CLAMP)
+    binder = mesh_binder(frame, program).gbuffer()
     try:
-        bind_gbuffer(frame, program)
-        bind_ao(frame, program, frame.settings.ssao.direct)
-        apply(program, frame.camera.uniforms(), light_uniforms(frame),
-              {"u_view_proj": transforms.gl_bytes(frame.camera.gl_view_proj_rel)})
+        frame.lighting.bind(frame, binder, ao=frame.settings.ssao.direct)
+        set_uniforms(program, frame.camera.uniforms())
+        set_uniforms(program, {"u_view_proj": transforms.gl_bytes(frame.camera.gl_view_proj_rel)})
         return meshes.draw(program, frame.light_records, frame.stats)
     finally:
+        binder.restore()
         ctx.disable_direct(GL_DEPTH_CLAMP)
-        ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE | moderngl.BLEND)
-        ctx.cull_face = "back"
-        ctx.depth_func = frame.camera.depth_nearer
+        fbo.depth_mask = True
 
 
+@register_pass
 class LightVolumePass(PunctualLightingPass):
     name = "light_volumes"
     summary = "point and spot lights as instanced volumes, blended additively"
+    order = Stage.LIGHTING + 10
     technique = "volumes"
     own_reads = ("depth",)
 
     def __init__(self):
         self.meshes: VolumeMeshes | None = None
 
-    def execute(self, frame: FrameContext) -> None:
+    def execute(self, frame) -> None:
         self.meshes = self.meshes or VolumeMeshes(frame.ctx)
         program = frame.shaders.program("light_volume.vert", "light_volume.frag")
         fbo = frame.pool.framebuffer(("hdr",), "depth")
@@ -129,11 +134,18 @@ class LightVolumePass(PunctualLightingPass):
             self.meshes = None
 
 
+@register_pass
 class LightCountPass(LightVolumePass):
     """The same volumes with the same raster state, counting instead of shading."""
 
     name = "light_count"
     summary = "count the light volumes that touch each pixel"
+    order = Stage.DEBUG
+    views = (View("lights", "light volumes per pixel, heat-mapped up to debug.heat_max", "light_count", "MODE_LIGHTS",
+                  overlay_slot=8),)
+
+    def targets(self, settings):
+        return {"light_count": TargetDesc(1, "f2")}
 
     def io(self, settings):
         return ("vdepth", "depth"), ("light_count",)
@@ -141,7 +153,7 @@ class LightCountPass(LightVolumePass):
     def disabled(self, settings):
         return None
 
-    def execute(self, frame: FrameContext) -> None:
+    def execute(self, frame) -> None:
         self.meshes = self.meshes or VolumeMeshes(frame.ctx)
         program = frame.shaders.program("light_volume.vert", "light_volume.frag", {"COUNT_ONLY": 1})
         clear = frame.pool.framebuffer(("light_count",))

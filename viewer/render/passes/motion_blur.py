@@ -10,15 +10,24 @@ passes after it read the same target whether it ran or not.
 
 from __future__ import annotations
 
-import moderngl
+from viewer.render.framegraph import Pass, Stage
+from viewer.render.fullscreen import draw_fullscreen
+from viewer.render.passes.screen_lighting import HDR
+from viewer.render.registry import register_pass
+from viewer.render.targets import TargetDesc
 
-from viewer.render.framegraph import Pass
-from viewer.render.passes.base import FrameContext, apply
+TILE = 16
 
 
+@register_pass
 class MotionBlurPass(Pass):
     name = "motion_blur"
     summary = "blur along each pixel's screen velocity"
+    order = Stage.HDR_EFFECTS
+
+    def targets(self, settings):
+        return {"hdr_temp": HDR,  # as hdr: motion blur copies back into it
+                "mb_tiles": TargetDesc(2, "f2", tile=TILE), "mb_neighbor": TargetDesc(2, "f2", tile=TILE)}
 
     def io(self, settings):
         return ("hdr", "velocity", "vdepth"), ("hdr", "mb_tiles", "mb_neighbor", "hdr_temp")
@@ -32,25 +41,14 @@ class MotionBlurPass(Pass):
     def not_needed(self, traits, settings):
         return None if traits.moving else "no mesh is animated and the camera did not move"
 
-    def execute(self, frame: FrameContext) -> None:
+    def execute(self, frame) -> None:
         s = frame.settings.motion_blur
-        ctx = frame.ctx
-        ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE | moderngl.BLEND)
         common = {"u_viewport": tuple(float(v) for v in frame.size), "u_max_length": float(s.max_length)}
-        tile = frame.shaders.program("fullscreen.vert", "motion_blur.frag", {"TILE_MAX": 1})
-        frame.pool.framebuffer(("mb_tiles",)).use()
-        frame.pool.texture("velocity").use(0)
-        apply(tile, common, {"u_velocity": 0})
-        frame.helpers.fullscreen(tile)
-        near = frame.shaders.program("fullscreen.vert", "motion_blur.frag", {"NEIGHBOR_MAX": 1})
-        frame.pool.framebuffer(("mb_neighbor",)).use()
-        frame.pool.texture("mb_tiles").use(0)
-        apply(near, common, {"u_tiles": 0})
-        frame.helpers.fullscreen(near)
-        gather = frame.shaders.program("fullscreen.vert", "motion_blur.frag", {"GATHER": 1})
-        frame.pool.framebuffer(("hdr_temp",)).use()
-        for unit, name in enumerate(("hdr", "velocity", "mb_neighbor", "vdepth")):
-            frame.pool.texture(name).use(unit)
-        apply(gather, common, {"u_color": 0, "u_velocity": 1, "u_neighbor": 2, "u_depth": 3, "u_samples": int(s.samples)})
-        frame.helpers.fullscreen(gather)
-        ctx.copy_framebuffer(frame.pool.framebuffer(("hdr",)), frame.pool.framebuffer(("hdr_temp",)))
+        draw_fullscreen(frame, "motion_blur.frag", defines={"TILE_MAX": 1}, inputs={"u_velocity": "velocity"},
+                        outputs=("mb_tiles",), uniforms=common)
+        draw_fullscreen(frame, "motion_blur.frag", defines={"NEIGHBOR_MAX": 1}, inputs={"u_tiles": "mb_tiles"},
+                        outputs=("mb_neighbor",), uniforms=common)
+        draw_fullscreen(frame, "motion_blur.frag", defines={"GATHER": 1},
+                        inputs={"u_color": "hdr", "u_velocity": "velocity", "u_neighbor": "mb_neighbor", "u_depth": "vdepth"},
+                        outputs=("hdr_temp",), uniforms={**common, "u_samples": int(s.samples)})
+        frame.ctx.copy_framebuffer(frame.pool.framebuffer(("hdr",)), frame.pool.framebuffer(("hdr_temp",)))

@@ -5,7 +5,6 @@ lighting is on, and have nothing to do in a scene without point or spot lights."
 from __future__ import annotations
 
 from viewer.render.framegraph import Pass
-from viewer.render.passes.ssao import ao_output, ssao_active
 
 GBUFFER_READS = ("albedo", "normal", "material", "vdepth")
 
@@ -15,7 +14,7 @@ class PunctualLightingPass(Pass):
     own_reads: tuple[str, ...] = ()  # what it reads besides the G-buffer and the lit image
 
     def io(self, settings):
-        ao = (ao_output(settings),) if (ssao_active(settings) and settings.ssao.direct) else ()
+        ao = ("@ao",) if settings.ssao.direct else ()
         return GBUFFER_READS + self.own_reads + ("hdr",) + ao, ("hdr",)
 
     def disabled(self, settings):

@@ -1,26 +1,33 @@
-"""The screen-filling lighting pass: ambient, directional light, emission and background.
+"""The screen-filling lighting pass: ambient, directional light, emission and background
+(shaders/screen_lighting.frag); point and spot lights are added on top by the punctual passes.
 
 Each term is compiled in only when the settings enable it and the scene has it (Pass.terms):
 a scene without directional lights runs a shader without the directional loop."""
 
 from __future__ import annotations
 
-import moderngl
-
-from viewer.render.framegraph import DISABLED, NOT_NEEDED, Pass
-from viewer.render.passes.base import FrameContext, apply, bind_ao, bind_gbuffer, light_uniforms
-from viewer.render.passes.ssao import ao_output, ssao_active
+from viewer.render.framegraph import DISABLED, NOT_NEEDED, Pass, Stage
+from viewer.render.fullscreen import draw_fullscreen
+from viewer.render.registry import register_pass
+from viewer.render.targets import TargetDesc
 
 GBUFFER_READS = ("albedo", "normal", "material", "emissive", "vdepth")
+# Linear HDR radiance, in float32: additive blending of many bright lights would overflow fp16
+# to Inf, and dim scenes (1e-6) would fall into its subnormals (see viewer bench stability).
+HDR = TargetDesc(4, "f4")
 
 
+@register_pass
 class ScreenLightingPass(Pass):
     name = "screen_lighting"
     summary = "ambient (times AO), directional light and emission for every covered pixel"
+    order = Stage.LIGHTING
+
+    def targets(self, settings):
+        return {"hdr": HDR}
 
     def io(self, settings):
-        ao = (ao_output(settings),) if ssao_active(settings) else ()
-        return GBUFFER_READS + ao, ("hdr",)
+        return GBUFFER_READS + ("@ao",), ("hdr",)
 
     def disabled(self, settings):
         t = settings.lighting.technique
@@ -36,16 +43,9 @@ class ScreenLightingPass(Pass):
             "emission": None if traits.emissive else (NOT_NEEDED, "no material is emissive"),
         }
 
-    def execute(self, frame: FrameContext) -> None:
-        on = frame.terms_on(self.name) if frame.plan is not None else ("ambient", "directional", "emission")
-        program = frame.shaders.program("fullscreen.vert", "deferred_ambient.frag", {t.upper(): 1 for t in on})
-        fbo = frame.pool.framebuffer(("hdr",))
-        fbo.use()
-        ctx = frame.ctx
-        ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND | moderngl.CULL_FACE)
-        bind_gbuffer(frame, program)
-        bind_ao(frame, program, True)
-        apply(program, frame.camera.uniforms(), light_uniforms(frame),
-              {"u_background": tuple(float(c) for c in frame.settings.render.background),
-               "u_ao_direct": bool(frame.settings.ssao.direct)})
-        frame.helpers.fullscreen(program)
+    def execute(self, frame) -> None:
+        on = frame.terms_on(self.name)
+        draw_fullscreen(frame, "screen_lighting.frag", defines={t.upper(): 1 for t in on}, outputs=("hdr",),
+                        uniforms={"u_background": tuple(float(c) for c in frame.settings.render.background),
+                                  "u_ao_direct": bool(frame.settings.ssao.direct)},
+                        binder_hook=lambda binder: frame.lighting.bind(frame, binder))

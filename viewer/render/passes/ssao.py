@@ -1,8 +1,9 @@
 """Screen-space ambient occlusion: the hemisphere and GTAO estimators, the bilateral blur, and
 the input pass that brings the ray-traced reference in for the ao_reference / ao_error views.
 
-Targets: `ao` (raw), `ao_blurred`, both one channel at full or half resolution. Lighting reads
-`ao_output(settings)`: the blurred AO when blur is on.
+Targets: `ao` (raw), `ao_blurred`, both one channel at full or half resolution. Each AO pass
+publishes the name "ao" for the AO it makes, so lighting reads the blurred AO when the blur runs
+and the raw one when it does not.
 """
 
 from __future__ import annotations
@@ -12,34 +13,20 @@ import functools
 import moderngl
 import numpy as np
 
-from viewer.render.framegraph import Pass
-from viewer.render.passes.base import FrameContext, apply, bind_gbuffer
+from viewer.render.ao_params import ssao_radius
+from viewer.render.fullscreen import draw_fullscreen
+from viewer.render.framegraph import Pass, Stage
+from viewer.render.registry import register_pass
+from viewer.render.targets import TargetDesc
+from viewer.render.views import View
 
-AUTO_RADIUS_FRACTION = 0.04  # of the scene's bounding-box diagonal
 MAX_KERNEL = 64
 NOISE_SEED = 7
 
 
-def ssao_radius(scene, settings) -> float:
-    """R in world units: the setting, or AUTO_RADIUS_FRACTION of the scene's diagonal."""
-    if settings.ssao.radius > 0.0:
-        return float(settings.ssao.radius)
-    lo, hi = scene.bounds()
-    return max(float(np.linalg.norm(hi - lo)) * AUTO_RADIUS_FRACTION, 1e-12)
-
-
-def ao_output(settings) -> str:
-    return "ao_blurred" if settings.ssao.blur else "ao"
-
-
-# The views that show the ray-traced AO, which the renderer takes as an input (it is slow).
-REFERENCE_VIEWS = ("ao_reference", "ao_error")
-
-
-def ssao_active(settings) -> bool:
-    """Whether lighting multiplies by an AO target (the AO passes may still be skipped)."""
-    s = settings.ssao
-    return s.enabled and settings.lighting.technique != "forward"
+def ao_target(settings) -> TargetDesc:
+    """One channel of AO, at full or half resolution (ssao.resolution)."""
+    return TargetDesc(1, "f2", scale=_scale(settings))
 
 
 def gtao_layout(samples: int) -> tuple[int, int]:
@@ -84,15 +71,28 @@ def noise_texture(ctx: moderngl.Context) -> moderngl.Texture:
     return tex
 
 
+def _ao_uniforms(frame) -> dict:
+    return {"u_radius": ssao_radius(frame.scene, frame.settings), "u_scale": _scale(frame.settings)}
+
+
+@register_pass
 class SSAOPass(Pass):
     name = "ssao"
     summary = "screen-space AO from depth and normals"
+    order = Stage.AO
+    views = (View("ao", "raw screen-space AO, before the blur", "ao", "MODE_GREY"),)
 
     def __init__(self):
         self.noise: moderngl.Texture | None = None
 
+    def targets(self, settings):
+        return {"ao": ao_target(settings)}
+
     def io(self, settings):
         return ("vdepth", "normal"), ("ao",)
+
+    def publish(self, settings):
+        return {"ao": "ao"}
 
     def disabled(self, settings):
         if not settings.ssao.enabled:
@@ -106,26 +106,18 @@ class SSAOPass(Pass):
             return "ssao.intensity = 0"
         return "the scene has no triangles" if traits.triangles == 0 else None
 
-    def execute(self, frame: FrameContext) -> None:
+    def execute(self, frame) -> None:
         s = frame.settings.ssao
         self.noise = self.noise or noise_texture(frame.ctx)
         if s.method == "gtao":
-            program = frame.shaders.program("fullscreen.vert", "ssao_gtao.frag")
+            shader = "ssao_gtao.frag"
             slices, steps = gtao_layout(s.samples)
             extra = {"u_slices": slices, "u_steps": steps, "u_bias": float(s.bias)}
         else:
-            program = frame.shaders.program("fullscreen.vert", "ssao_hemisphere.frag")
-            program["u_kernel"].write(_kernel_bytes(int(s.samples)))
+            shader = "ssao_hemisphere.frag"
+            frame.shaders.program("fullscreen.vert", shader)["u_kernel"].write(_kernel_bytes(int(s.samples)))
             extra = {"u_samples": min(int(s.samples), MAX_KERNEL), "u_bias": float(s.bias)}
-        fbo = frame.pool.framebuffer(("ao",))
-        fbo.use()
-        frame.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND | moderngl.CULL_FACE)
-        bind_gbuffer(frame, program)
-        self.noise.use(0)
-        apply(program, frame.camera.uniforms(), extra, {
-            "u_noise": 0, "u_radius": ssao_radius(frame.scene, frame.settings), "u_scale": _scale(frame.settings),
-        })
-        frame.helpers.fullscreen(program)
+        draw_fullscreen(frame, shader, inputs={"u_noise": self.noise}, outputs=("ao",), uniforms={**extra, **_ao_uniforms(frame)})
 
     def release(self) -> None:
         if self.noise is not None:
@@ -133,12 +125,21 @@ class SSAOPass(Pass):
             self.noise = None
 
 
+@register_pass
 class SSAOBlurPass(Pass):
     name = "ssao_blur"
     summary = "depth- and normal-aware 4x4 blur of the raw AO"
+    order = Stage.AO + 10
+    views = (View("ao_blurred", "AO after the depth- and normal-aware blur", "ao_blurred", "MODE_GREY", overlay_slot=9),)
+
+    def targets(self, settings):
+        return {"ao_blur_tmp": ao_target(settings), "ao_blurred": ao_target(settings)}
 
     def io(self, settings):
         return ("ao", "vdepth", "normal"), ("ao_blurred", "ao_blur_tmp")
+
+    def publish(self, settings):
+        return {"ao": "ao_blurred"}
 
     def disabled(self, settings):
         return SSAOPass.disabled(self, settings) or (None if settings.ssao.blur else "ssao.blur = false")
@@ -146,20 +147,14 @@ class SSAOBlurPass(Pass):
     def not_needed(self, traits, settings):
         return SSAOPass.not_needed(self, traits, settings)  # no AO to blur
 
-    def execute(self, frame: FrameContext) -> None:
-        program = frame.shaders.program("fullscreen.vert", "ssao_blur.frag")
-        frame.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND | moderngl.CULL_FACE)
-        bind_gbuffer(frame, program)
+    def execute(self, frame) -> None:
         size = frame.pool.texture("ao").size
-        apply(program, frame.camera.uniforms(), {"u_radius": ssao_radius(frame.scene, frame.settings),
-                                                 "u_scale": _scale(frame.settings), "u_ao": 0, "u_ao_size": size})
         for src, dst, direction in (("ao", "ao_blur_tmp", (1, 0)), ("ao_blur_tmp", "ao_blurred", (0, 1))):
-            frame.pool.framebuffer((dst,)).use()
-            frame.pool.texture(src).use(0)
-            apply(program, {"u_direction": direction})
-            frame.helpers.fullscreen(program)
+            draw_fullscreen(frame, "ssao_blur.frag", inputs={"u_ao": src}, outputs=(dst,),
+                            uniforms={**_ao_uniforms(frame), "u_ao_size": size, "u_direction": direction})
 
 
+@register_pass
 class ReferenceAOPass(Pass):
     """Uploads the ray-traced AO that the caller passed in `render(..., inputs={"ao_reference": a})`.
     The renderer cannot compute it (viewer/render never imports viewer/reference); the CLI and
@@ -167,6 +162,16 @@ class ReferenceAOPass(Pass):
 
     name = "ao_reference"
     summary = "upload the ray-traced reference AO given as an input"
+    order = Stage.AO + 20
+    views = (
+        View("ao_reference", "ray-traced AO (the reference), computed on the CPU", "ao_reference", "MODE_GREY",
+             needs_input="ao_reference"),
+        View("ao_error", "AO that lighting uses minus the reference: red lighter, blue darker", "ao_reference",
+             "MODE_AO_ERROR", extra=("@ao",), needs_input="ao_reference"),
+    )
+
+    def targets(self, settings):
+        return {"ao_reference": TargetDesc(1, "f4")}
 
     def io(self, settings):
         return (), ("ao_reference",)
@@ -174,7 +179,7 @@ class ReferenceAOPass(Pass):
     def not_needed(self, traits, settings):
         return None if "ao_reference" in traits.inputs else "no reference AO was given (viewer render computes it for this view)"
 
-    def execute(self, frame: FrameContext) -> None:
+    def execute(self, frame) -> None:
         tex = frame.pool.texture("ao_reference")
         if "ao_reference" not in frame.inputs:  # forced on (plan.prune = false) with nothing to show
             tex.write(np.ones(tex.size[::-1], np.float32).tobytes())

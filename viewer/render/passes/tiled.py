@@ -1,19 +1,25 @@
 """Tiled deferred shading (Olsson and Assarsson 2011): a compute pass bins lights per 16 x 16
 tile against the tile's depth bounds, then a screen pass shades each pixel from its tile's list.
 
-The two passes share the light and tile buffers (`TileBins`). `light_tiles` also writes the
-per-tile light count that the `tiles` debug view shows, and the light lists of the transparent
-pass, so it can run for those with any lighting technique; it builds only the outputs that a
-running pass reads.
+`light_tiles` owns the tile buffers (`TileBins`) and hands them to the passes after it that read
+them this frame (`frame.resources["tile_bins"]`). It also writes the per-tile light count that
+the `tiles` view shows, and the light lists of the transparent pass, so it can run for those
+with any lighting technique; it builds only the outputs that a running pass reads.
 """
 
 from __future__ import annotations
 
 import moderngl
 
-from viewer.render.framegraph import Pass
-from viewer.render.passes.base import FrameContext, apply, bind_ao, bind_gbuffer, grow_buffer, light_uniforms, upload_records
+from viewer.render.bindings import SamplerBinder
+from viewer.render.framegraph import Pass, Stage
+from viewer.render.fullscreen import ADDITIVE, draw_fullscreen
+from viewer.render.gpu_scene import set_uniforms
+from viewer.render.lighting_inputs import grow_buffer
 from viewer.render.passes.punctual import PunctualLightingPass
+from viewer.render.registry import register_pass
+from viewer.render.targets import TargetDesc
+from viewer.render.views import View
 
 TILE = 16
 TILE_CAPACITY = 1024  # lights one tile can list; the count view shows the true number
@@ -32,10 +38,10 @@ def list_bytes(size, opaque: bool, transparent: bool) -> int:
 
 
 class TileBins:
-    """GPU buffers: the frame's light records, the per-tile near/far lists and counts, and the
-    transparent surfaces' lists and counts."""
+    """GPU buffers: the per-tile near/far lists and counts, and the transparent surfaces' lists
+    and counts (the light records themselves are the lighting inputs' buffer, binding 0)."""
 
-    BUFFERS = ("lights", "lists", "counts", "transparent_lists", "transparent_counts")
+    BUFFERS = {"lists": 1, "counts": 2, "transparent_lists": 3, "transparent_counts": 4}  # name -> binding
 
     def __init__(self):
         for name in self.BUFFERS:
@@ -43,12 +49,11 @@ class TileBins:
         self.tiles = (0, 0)
         self.light_count = 0
 
-    def upload(self, frame: FrameContext, opaque: bool, transparent: bool) -> None:
-        records = frame.light_records[:MAX_LIGHTS]
+    def upload(self, frame, opaque: bool, transparent: bool) -> None:
+        self.light_count = frame.lighting.bind_records(frame, MAX_LIGHTS)
         frame.stats["lights_dropped"] = max(0, len(frame.light_records) - MAX_LIGHTS)
         tx, ty = tile_grid(frame.size)
         ctx = frame.ctx
-        self.lights = upload_records(ctx, self.lights, records)
         if opaque:
             self.lists = grow_buffer(ctx, self.lists, 2 * tx * ty * TILE_CAPACITY * 4)  # near and far halves
             self.counts = grow_buffer(ctx, self.counts, 3 * tx * ty * 4)  # near count, far count, split depth
@@ -56,30 +61,35 @@ class TileBins:
             self.transparent_lists = grow_buffer(ctx, self.transparent_lists, tx * ty * TILE_CAPACITY * 4)
             self.transparent_counts = grow_buffer(ctx, self.transparent_counts, tx * ty * 4)
         self.tiles = (tx, ty)
-        self.light_count = len(records)
 
-    def bind(self) -> None:
-        for binding, name in enumerate(self.BUFFERS):
+    def bind(self, frame) -> None:
+        frame.lighting.bind_records(frame, MAX_LIGHTS)
+        for name, binding in self.BUFFERS.items():
             buf = getattr(self, name)
             if buf is not None:
                 buf.bind_to_storage_buffer(binding)
 
     def release(self) -> None:
-        for name in self.BUFFERS:  # shared: the second release finds None
+        for name in self.BUFFERS:
             buf = getattr(self, name)
             if buf is not None:
                 buf.release()
             setattr(self, name, None)
 
 
+@register_pass
 class LightTilesPass(Pass):
     name = "light_tiles"
     summary = "bin the lights into 16 x 16 tiles (compute shader)"
-
-    def __init__(self, bins: TileBins):
-        self.bins = bins
-
+    order = Stage.LIGHTING + 20
+    views = (View("tiles", "lights per 16 x 16 tile, heat-mapped", "tile_count", "MODE_TILES"),)
     OUTPUTS = ("tile_lists", "tile_count", "transparent_lists")
+
+    def __init__(self):
+        self.bins = TileBins()
+
+    def targets(self, settings):
+        return {"tile_count": TargetDesc(1, "f4", tile=TILE)}  # the lists are buffers (buffer_bytes)
 
     def io(self, settings):
         return ("vdepth",), self.OUTPUTS
@@ -99,43 +109,38 @@ class LightTilesPass(Pass):
     def release(self) -> None:
         self.bins.release()
 
-    def execute(self, frame: FrameContext) -> None:
+    def execute(self, frame) -> None:
         opaque, image, transparent = (name in frame.live for name in self.OUTPUTS)
         self.bins.upload(frame, opaque, transparent)
+        frame.resources["tile_bins"] = self.bins
         flags = {"OPAQUE_LISTS": opaque, "TRANSPARENT_LIST": transparent, "TILE_IMAGE": image}
         cs = frame.shaders.compute("light_tiles.comp", {**DEFINES, **{k: 1 for k, on in flags.items() if on}})
-        bind_gbuffer(frame, cs)
-        self.bins.bind()
+        binder = SamplerBinder(frame, cs).gbuffer()
+        self.bins.bind(frame)
         if image:
             frame.pool.texture("tile_count").bind_to_image(0, read=False, write=True)
-        apply(cs, frame.camera.uniforms(), {"u_light_count": self.bins.light_count, "u_tiles_x": self.bins.tiles[0]})
+        set_uniforms(cs, frame.camera.uniforms())
+        set_uniforms(cs, {"u_light_count": self.bins.light_count, "u_tiles_x": self.bins.tiles[0]})
         cs.run(*self.bins.tiles)  # one work group per tile
         frame.ctx.memory_barrier(moderngl.SHADER_STORAGE_BARRIER_BIT | moderngl.SHADER_IMAGE_ACCESS_BARRIER_BIT
                                  | moderngl.TEXTURE_FETCH_BARRIER_BIT)
+        binder.restore()
 
 
+@register_pass
 class TiledShadingPass(PunctualLightingPass):
     name = "tiled_lighting"
     summary = "shade each pixel with its tile's lights, blended additively"
-
+    order = Stage.LIGHTING + 30
     technique = "tiled"
     own_reads = ("tile_lists",)
 
-    def __init__(self, bins: TileBins):
-        self.bins = bins
+    def execute(self, frame) -> None:
+        bins = frame.resources["tile_bins"]
 
-    def execute(self, frame: FrameContext) -> None:
-        program = frame.shaders.program("fullscreen.vert", "tiled_lighting.frag", DEFINES)
-        fbo = frame.pool.framebuffer(("hdr",))
-        fbo.use()
-        ctx = frame.ctx
-        ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
-        ctx.enable(moderngl.BLEND)
-        ctx.blend_func = moderngl.ONE, moderngl.ONE
-        ctx.blend_equation = moderngl.FUNC_ADD
-        bind_gbuffer(frame, program)
-        bind_ao(frame, program, frame.settings.ssao.direct)
-        self.bins.bind()
-        apply(program, frame.camera.uniforms(), light_uniforms(frame), {"u_tiles_x": self.bins.tiles[0]})
-        frame.helpers.fullscreen(program)
-        ctx.disable(moderngl.BLEND)
+        def bind(binder):
+            frame.lighting.bind(frame, binder, ao=frame.settings.ssao.direct)
+            bins.bind(frame)
+
+        draw_fullscreen(frame, "tiled_lighting.frag", defines=DEFINES, outputs=("hdr",), blend=ADDITIVE,
+                        uniforms={"u_tiles_x": bins.tiles[0]}, binder_hook=bind)

@@ -2,27 +2,34 @@
 
 from __future__ import annotations
 
-import moderngl
-
-from viewer.render.framegraph import Pass
-from viewer.render.passes.base import FrameContext, apply
+from viewer.render.framegraph import Stage
+from viewer.render.fullscreen import FullscreenPass
+from viewer.render.registry import register_pass
+from viewer.render.targets import TargetDesc
 
 TONEMAPS = {"aces": 0, "reinhard": 1, "none": 2}
 
 
-class TonemapPass(Pass):
+@register_pass
+class TonemapPass(FullscreenPass):
     name = "tonemap"
     summary = "exposure, tone mapping and sRGB encoding"
+    order = Stage.TONEMAP
+    shader = "tonemap.frag"
+    output = "ldr"
+
+    def targets(self, settings):
+        return {"ldr": TargetDesc(4, "f1")}  # tone-mapped, sRGB-encoded
 
     def io(self, settings):
         return ("hdr",), ("ldr",)
 
-    def execute(self, frame: FrameContext) -> None:
-        program = frame.shaders.program("fullscreen.vert", "tonemap.frag")
-        fbo = frame.pool.framebuffer(("ldr",))
-        fbo.use()
-        frame.ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND | moderngl.CULL_FACE)
-        frame.pool.texture("hdr").use(0)
+    def publish(self, settings):
+        return {"final": "ldr"}
+
+    def inputs(self, frame):
+        return {"u_hdr": "hdr"}
+
+    def uniforms(self, frame):
         r = frame.settings.render
-        apply(program, {"u_hdr": 0, "u_exposure": float(r.exposure), "u_tonemap": TONEMAPS[r.tonemap]})
-        frame.helpers.fullscreen(program)
+        return {"u_exposure": float(r.exposure), "u_tonemap": TONEMAPS[r.tonemap]}

@@ -16,9 +16,12 @@ from __future__ import annotations
 
 import moderngl
 
-from viewer.render.framegraph import Pass
-from viewer.render.passes.base import FrameContext, apply, light_uniforms, upload_records
-from viewer.render.passes.tiled import DEFINES, TileBins
+from viewer.render.bindings import mesh_binder
+from viewer.render.framegraph import Pass, Stage
+from viewer.render.gpu_scene import set_uniforms
+from viewer.render.passes.forward import punctual_count
+from viewer.render.passes.tiled import DEFINES
+from viewer.render.registry import register_pass
 
 BLEND_OVER = (moderngl.ONE, moderngl.ONE_MINUS_SRC_ALPHA, moderngl.ZERO, moderngl.ONE)  # alpha kept
 
@@ -27,13 +30,11 @@ def uses_tile_lists(settings) -> bool:
     return settings.lighting.punctual and settings.lighting.technique != "forward"
 
 
+@register_pass
 class TransparentPass(Pass):
     name = "transparent"
     summary = "alpha-blended surfaces back to front, depth-tested, lit from the tile light lists"
-
-    def __init__(self, bins: TileBins):
-        self.bins = bins  # shared with light_tiles
-        self.ssbo: moderngl.Buffer | None = None  # all lights, for the forward technique
+    order = Stage.TRANSPARENCY
 
     def io(self, settings):
         lists = ("transparent_lists",) if uses_tile_lists(settings) else ()
@@ -42,17 +43,15 @@ class TransparentPass(Pass):
     def not_needed(self, traits, settings):
         return None if traits.blended else "no material is alpha BLEND"
 
-    def execute(self, frame: FrameContext) -> None:
+    def execute(self, frame) -> None:
         settings = frame.settings
         ctx = frame.ctx
         if settings.lighting.technique == "forward":
-            records = frame.light_records if settings.lighting.punctual else frame.light_records[:0]
-            self.ssbo = upload_records(ctx, self.ssbo, records)
-            self.ssbo.bind_to_storage_buffer(0)
-            defines, extra = {"ALL_LIGHTS": 1}, {"u_light_count": len(records)}
+            defines, extra = {"ALL_LIGHTS": 1}, {"u_light_count": punctual_count(frame)}
         elif "transparent_lists" in frame.live:  # light_tiles filled them this frame
-            self.bins.bind()
-            defines, extra = {**DEFINES, "TILE_LISTS": 1}, {"u_tiles_x": self.bins.tiles[0]}
+            bins = frame.resources["tile_bins"]
+            bins.bind(frame)
+            defines, extra = {**DEFINES, "TILE_LISTS": 1}, {"u_tiles_x": bins.tiles[0]}
         else:  # no point or spot lights to list
             defines, extra = {}, {}
         program = frame.shaders.program("mesh.vert", "transparent.frag", defines)
@@ -63,15 +62,12 @@ class TransparentPass(Pass):
         ctx.depth_func = frame.camera.depth_nearer
         ctx.blend_func = BLEND_OVER
         ctx.blend_equation = moderngl.FUNC_ADD
-        apply(program, light_uniforms(frame), extra)
+        binder = mesh_binder(frame, program)
+        frame.lighting.bind(frame, binder, ao=False)  # AO is of the opaque surfaces
+        set_uniforms(program, extra)
         try:
-            frame.stats.update(frame.gpu.draw_blended(program, frame.camera, settings, frame.matrices))
+            frame.stats.update(frame.gpu.draw_blended(program, frame.camera, settings, frame.pose))
         finally:
-            ctx.disable(moderngl.DEPTH_TEST | moderngl.BLEND | moderngl.CULL_FACE)
+            binder.restore()
             ctx.blend_func = moderngl.ONE, moderngl.ONE
             fbo.depth_mask = True
-
-    def release(self) -> None:
-        if self.ssbo is not None:
-            self.ssbo.release()
-            self.ssbo = None

@@ -1,0 +1,41 @@
+"""The last pass: the frame's picture at the output size (shaders/present.frag).
+
+The scene is rendered at the render size; the output is what the caller asked for (the window's
+framebuffer, the PNG). Where the two differ (dynamic resolution), this pass resamples the view's
+target to the output size; where they are the same, it has nothing to do and the view's target
+is the output."""
+
+from __future__ import annotations
+
+from viewer.render.bindings import linear
+from viewer.render.framegraph import OUTPUT, Stage
+from viewer.render.fullscreen import FullscreenPass
+from viewer.render.registry import register_pass
+from viewer.render.targets import OUTPUT_SIZE, TargetDesc
+
+
+@register_pass
+class PresentPass(FullscreenPass):
+    name = "present"
+    summary = "resample the view's picture to the output size"
+    order = Stage.PRESENT
+    shader = "present.frag"
+    output = OUTPUT
+
+    def targets(self, settings):
+        return {OUTPUT: TargetDesc(4, "f1", relative_to=OUTPUT_SIZE)}
+
+    def io(self, settings):
+        return ("@view",), (OUTPUT,)
+
+    def publish(self, settings):
+        return {OUTPUT: OUTPUT}
+
+    def not_needed(self, traits, settings):
+        return None if traits.upscaled else "the render size is the output size"
+
+    def inputs(self, frame):
+        return {"u_source": linear(frame.alias("view"))}
+
+    def uniforms(self, frame):
+        return {"u_output_size": tuple(float(v) for v in frame.pool.texture(OUTPUT).size)}

@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from imgui_bundle import imgui
 
 REPO = Path(__file__).resolve().parent.parent
 SHARED_ASSETS = REPO.parent / "shared" / "assets"
@@ -46,19 +47,6 @@ def make_renderer(gl):
         r.release()
 
 
-def lighting_settings():
-    """Settings that isolate lighting: no AO, glow, AA or motion blur (the forward reference has
-    no G-buffer for AO, and the post effects are measured on their own)."""
-    from viewer.render.settings import Settings
-
-    s = Settings()
-    s.ssao.enabled = False
-    s.bloom.enabled = False
-    s.aa.mode = "none"
-    s.motion_blur.enabled = False
-    return s
-
-
 _scenes: dict[str, object] = {}
 
 
@@ -89,8 +77,6 @@ def diff_image(a: np.ndarray, b: np.ndarray, gain: float = 16.0) -> np.ndarray:
 def imgui_click(center: tuple[float, float], step):
     """Move the mouse to `center`, press and release the left button, one `step()` each,
     through the same io events a window backend sends."""
-    from imgui_bundle import imgui
-
     io = imgui.get_io()
     io.add_mouse_pos_event(*center)
     step()
@@ -98,3 +84,66 @@ def imgui_click(center: tuple[float, float], step):
     step()
     io.add_mouse_button_event(0, False)
     return step()
+
+
+PANEL_SIZE = (900, 1400)
+
+
+class PanelDriver:
+    """The panel, headless: an ImGui context with no window, drawn by the project's ImGui renderer
+    into an offscreen framebuffer on the EGL context. Runs panel frames; clicks and types through io.add_*_event like a window would."""
+
+    def __init__(self, gl, renderer, sc):
+        from viewer.app.imgui_renderer import ImGuiRenderer
+        from viewer.app.panel import Panel
+        from viewer.render.settings import Settings
+
+        self.ctx = imgui.create_context()
+        io = imgui.get_io()
+        io.set_ini_filename("")
+        io.display_size = imgui.ImVec2(*PANEL_SIZE)
+        self.gl = gl
+        self.gui = ImGuiRenderer(gl)
+        self.fbo = gl.simple_framebuffer(PANEL_SIZE, components=4)
+        self.panel = Panel()
+        self.renderer = renderer
+        self.scene = sc
+        self.settings = Settings()
+        self.actions = []
+        self.frame()
+
+    def frame(self):
+        from viewer.app.panel import PanelState
+
+        io = imgui.get_io()
+        io.delta_time = 1 / 30
+        imgui.new_frame()
+        plan = self.renderer.plan(self.scene, self.settings)
+        state = PanelState(self.settings, self.scene, plan, {"gbuffer": 3.0, "tonemap": 1.0}, "test", [4.0, 5.0],
+                           error=getattr(self, "error", None))
+        self.actions.append(self.panel.draw(state))
+        imgui.render()
+        self.fbo.use()
+        self.fbo.clear(0, 0, 0, 1)
+        self.gui.render(imgui.get_draw_data(), self.fbo)
+        return self.actions[-1]
+
+    def click(self, key):
+        return imgui_click(self.panel.center(key), self.frame)
+
+    def type_text(self, text):
+        io = imgui.get_io()
+        for ch in text:
+            io.add_input_character(ord(ch))
+        self.frame()
+
+    def pixels(self):
+        return np.frombuffer(self.fbo.read(components=4), np.uint8).reshape(PANEL_SIZE[1], PANEL_SIZE[0], 4)
+
+    def close(self):
+        self.gui.release()
+        # moderngl re-binds the framebuffer it used last when it makes the next one; park on the
+        # default one first, or that re-bind of a released name is a GL_INVALID_OPERATION.
+        self.gl.detect_framebuffer(0).use()
+        self.fbo.release()
+        imgui.destroy_context(self.ctx)

@@ -3,68 +3,12 @@ drawn by the project's ImGui renderer into an offscreen framebuffer on the EGL c
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
 from imgui_bundle import imgui
 
-from conftest import imgui_click, scene
-from viewer.app.imgui_renderer import ImGuiRenderer
-from viewer.app.panel import Panel, PanelState
+from conftest import PANEL_SIZE, PanelDriver, imgui_click, scene
 from viewer.render.framegraph import DISABLED
-from viewer.render.settings import Settings
 from viewer.render.views import view_names
-
-SIZE = (900, 1400)
-
-
-class PanelDriver:
-    """Runs panel frames; clicks and types through io.add_*_event like a window would."""
-
-    def __init__(self, gl, renderer, sc):
-        self.ctx = imgui.create_context()
-        io = imgui.get_io()
-        io.set_ini_filename("")
-        io.display_size = imgui.ImVec2(*SIZE)
-        self.gl = gl
-        self.gui = ImGuiRenderer(gl)
-        self.fbo = gl.simple_framebuffer(SIZE, components=4)
-        self.panel = Panel()
-        self.renderer = renderer
-        self.scene = sc
-        self.settings = Settings()
-        self.actions = []
-        self.frame()
-
-    def frame(self):
-        io = imgui.get_io()
-        io.delta_time = 1 / 30
-        imgui.new_frame()
-        plan = self.renderer.plan(self.scene, self.settings)
-        state = PanelState(self.settings, self.scene, plan, {"gbuffer": 3.0, "tonemap": 1.0}, "test", [4.0, 5.0],
-                           error=getattr(self, "error", None))
-        self.actions.append(self.panel.draw(state))
-        imgui.render()
-        self.fbo.use()
-        self.fbo.clear(0, 0, 0, 1)
-        self.gui.render(imgui.get_draw_data(), self.fbo)
-        return self.actions[-1]
-
-    def click(self, key):
-        return imgui_click(self.panel.center(key), self.frame)
-
-    def type_text(self, text):
-        io = imgui.get_io()
-        for ch in text:
-            io.add_input_character(ord(ch))
-        self.frame()
-
-    def pixels(self):
-        return np.frombuffer(self.fbo.read(components=4), np.uint8).reshape(SIZE[1], SIZE[0], 4)
-
-    def close(self):
-        self.gui.release()
-        self.fbo.release()
-        imgui.destroy_context(self.ctx)
 
 
 @pytest.fixture
@@ -110,7 +54,7 @@ def test_panel_takes_the_mouse_over_itself(driver):
     io.add_mouse_pos_event(x, y)
     driver.frame()
     assert io.want_capture_mouse
-    io.add_mouse_pos_event(SIZE[0] - 5, SIZE[1] - 5)
+    io.add_mouse_pos_event(PANEL_SIZE[0] - 5, PANEL_SIZE[1] - 5)
     driver.frame()
     driver.frame()
     assert not io.want_capture_mouse

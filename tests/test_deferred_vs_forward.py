@@ -7,7 +7,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from conftest import diff_image, lighting_settings, save_failure, scene
+from conftest import diff_image, save_failure, scene
+from viewer.render.settings import without_filters
 from viewer.scene.model import Camera, Light
 
 SIZE = (192, 108)
@@ -35,7 +36,7 @@ def random_lights(n: int, bounds, seed: int, spot_share: float = 0.5) -> list[Li
 
 def compare(make_renderer, sc, camera, name: str, size=SIZE) -> int:
     r = make_renderer(size)
-    s = lighting_settings()
+    s = without_filters()
     deferred = r.render(sc, camera, s).image()
     s.lighting.technique = "forward"
     forward = r.render(sc, camera, s).image()
@@ -97,7 +98,7 @@ def test_light_volume_pass_really_lights(make_renderer):
     """Guard against a trivially equal pair: the volumes add visible light."""
     base = scene("demo:cornell")
     r = make_renderer(SIZE)
-    s = lighting_settings()
+    s = without_filters()
     lit = r.render(base, None, s).image().astype(int)
     s.lighting.punctual = False
     unlit = r.render(base, None, s).image().astype(int)

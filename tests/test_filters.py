@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 
 from conftest import scene
-from viewer.bench.filters import edge_mask, errors, isolated
-from viewer.bench.references import plain, supersampled
+from viewer.bench.filters import AA, edge_mask, errors
+from viewer.bench.references import supersampled
 from viewer.reference.bloom import bloom_reference
 from viewer.reference.tonemap import display
-from viewer.render.settings import Settings
+from viewer.render.settings import Settings, without_filters
 from viewer.scene import shapes, transforms
 from viewer.scene.animation import Channel, NodeGraph, Sampler
 from viewer.scene.geometry import build_mesh
@@ -51,7 +51,7 @@ def dark(s):
 
 def bloom_frames(make_renderer, sc, cam, size=(96, 64), **bloom):
     r = make_renderer(size)
-    on = isolated(mode="none")
+    on = without_filters(keep=AA, aa__mode="none")
     on.bloom.enabled = True
     for k, v in bloom.items():
         setattr(on.bloom, k, v)
@@ -67,7 +67,7 @@ def bloom_frames(make_renderer, sc, cam, size=(96, 64), **bloom):
 def test_bloom_of_a_black_frame_is_black(make_renderer):
     sc = lit([(shapes.quad((-5, -5, 0), (10, 0, 0), (0, 10, 0)), Material(base_color=(0, 0, 0, 1)))], lights=[], ambient=0.0)
     r = make_renderer((96, 64))
-    s = dark(isolated(mode="none"))
+    s = dark(without_filters(keep=AA, aa__mode="none"))
     s.bloom.enabled = True
     s.plan.prune = False  # the plan would skip bloom here: nothing can be bright (see test_plan)
     f = r.render(sc, Camera((0, 0, 3), (0, 0, 0), near=0.1, far=10), s)
@@ -130,8 +130,8 @@ def test_aa_leaves_flat_colour_and_gradients(make_renderer, mode):
         # The ramp spans the quad once (u from 0 to 1), and the quad fills the view.
         sc = lit([(shapes.quad((-1.5, -1.5, 0), (3, 0, 0), (0, 3, 0), uv_scale=1 / 3), mat)], lights=[], ambient=1.0)
         r = make_renderer((128, 96))
-        a = r.render(sc, cam, isolated(mode="none")).image().astype(int)
-        b = r.render(sc, cam, isolated(mode=mode)).image().astype(int)
+        a = r.render(sc, cam, without_filters(keep=AA, aa__mode="none")).image().astype(int)
+        b = r.render(sc, cam, without_filters(keep=AA, aa__mode=mode)).image().astype(int)
         assert a.std() > (0 if mat is flat else 20)
         assert np.abs(a - b).max() <= 1
 
@@ -142,14 +142,13 @@ def test_aa_reduces_edge_error_against_supersampling(make_renderer, mode, deg):
     """Edge error (RMS, the error PSNR measures) against the 4x-pixel reference falls >= 30 %."""
     sc = tilted_box(deg)
     size = (160, 120)
-    ref = supersampled(make_renderer, sc, BOX_CAMERA, dark(isolated()), size, 2, 2)
-    probe = plain(dark(isolated()))
-    probe.render.view = "albedo"
+    ref = supersampled(make_renderer, sc, BOX_CAMERA, dark(without_filters(keep=AA)), size, 2, 2)
+    probe = dark(without_filters(render__view="albedo"))
     r = make_renderer(size)
     edges = edge_mask(r.render(sc, BOX_CAMERA, probe))
     rms = {}
     for m in ("none", mode):
-        img = r.render(sc, BOX_CAMERA, dark(isolated(mode=m))).image() / 255.0
+        img = r.render(sc, BOX_CAMERA, dark(without_filters(keep=AA, aa__mode=m))).image() / 255.0
         d = np.abs(img - ref).mean(axis=-1)[edges]
         rms[m] = float(np.sqrt(np.mean(d * d)))
     assert edges.sum() > 300
@@ -162,9 +161,9 @@ def test_mask_mode_keeps_textures_sharp_away_from_edges(make_renderer):
     sc = lit([(shapes.quad((-1, -1, 0), (2, 0, 0), (0, 2, 0)), Material(base_color_texture=tex))], lights=[], ambient=1.0)
     cam = Camera((0, 0, 2.6), (0, 0, 0), fov_y=50, near=0.1, far=10)  # the quad's border is in view
     r = make_renderer((160, 120))
-    none = r.render(sc, cam, isolated(mode="none")).image().astype(int)
-    fxaa = r.render(sc, cam, isolated(mode="fxaa")).image().astype(int)
-    s = isolated(mode="mask")
+    none = r.render(sc, cam, without_filters(keep=AA, aa__mode="none")).image().astype(int)
+    fxaa = r.render(sc, cam, without_filters(keep=AA, aa__mode="fxaa")).image().astype(int)
+    s = without_filters(keep=AA, aa__mode="mask")
     masked_frame = r.render(sc, cam, s)
     masked = masked_frame.image().astype(int)
     edges = masked_frame.target("aa_edges") > 127
@@ -213,11 +212,11 @@ def test_object_moving_right_smears_horizontally(make_renderer):
     sc = moving_box_scene(speed=2.0)
     cam = Camera((0, 0, 4), (0, 0, 0), fov_y=40, near=0.1, far=20)
     r = make_renderer((192, 128))
-    s = isolated(mode="none")
+    s = without_filters(keep=AA, aa__mode="none")
     s.motion_blur.enabled = True
     s.motion_blur.samples = 16
     s.motion_blur.max_length = 64
-    sharp = r.render(sc, cam, isolated(mode="none"), time=1.0).image().astype(int)
+    sharp = r.render(sc, cam, without_filters(keep=AA, aa__mode="none"), time=1.0).image().astype(int)
     frame = r.render(sc, cam, s, time=1.0, shutter=0.1)
     blurred = frame.image().astype(int)
     v = frame.target("velocity").astype(np.float32)
@@ -241,11 +240,11 @@ def test_motion_blur_approaches_the_shutter_average(make_renderer):
     sc = moving_box_scene(speed=2.0)
     cam = Camera((0, 0, 4), (0, 0, 0), fov_y=40, near=0.1, far=20)
     r = make_renderer((128, 96))
-    ref = shutter_average(r, sc, cam, isolated(), 1.0, 0.1, None, 32)
+    ref = shutter_average(r, sc, cam, without_filters(keep=AA), 1.0, 0.1, None, 32)
     edges = np.ones(ref.shape[:2], bool)
     maes = []
     for n in (0, 4, 16):
-        s = isolated(mode="none")
+        s = without_filters(keep=AA, aa__mode="none")
         s.motion_blur.enabled = n > 0
         s.motion_blur.samples = max(n, 1)
         f = r.render(sc, cam, s, time=1.0, shutter=0.1)

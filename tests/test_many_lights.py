@@ -9,7 +9,8 @@ import json
 import numpy as np
 import pytest
 
-from conftest import REPO, diff_image, lighting_settings, save_failure, scene
+from conftest import REPO, diff_image, save_failure, scene
+from viewer.render.settings import without_filters
 from viewer.bench.lights import overlap
 from viewer.render.lights import effective_range
 from viewer.render.settings import Settings
@@ -24,7 +25,7 @@ def render_all(make_renderer, sc, camera=None, time=0.0, size=SIZE):
     r = make_renderer(size)
     out = {}
     for t in TECHNIQUES:
-        s = lighting_settings()
+        s = without_filters()
         s.lighting.technique = t
         f = r.render(sc, camera, s, time=time)
         out[t] = (f.image().copy(), f.target("hdr").astype(np.float32))
@@ -43,7 +44,7 @@ def test_three_techniques_agree(make_renderer, count):
             save_failure(f"lights_{t}_{count}", deferred=img, forward=images["forward"][0], diff=diff_image(img, images["forward"][0]))
         assert d.max() <= 1, (t, count, int(d.max()))
     # The punctual lights really contribute: with them off the image is darker.
-    s = lighting_settings()
+    s = without_filters()
     s.lighting.punctual = False
     dark = make_renderer(SIZE).render(sc, None, s, time=1.3).image().astype(int)
     lit = ((ref - dark).max(axis=-1) > 2).mean()

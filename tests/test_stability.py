@@ -9,13 +9,14 @@ import math
 import numpy as np
 import pytest
 
-from viewer.bench import stability
+from viewer.bench import stability, stability_checks, stability_scenes
+from viewer.scene.demos import load_demo
 from viewer.cli import main
 
 
 @pytest.fixture(scope="module")
 def session(gl):
-    s = stability.Session(gl)
+    s = stability_checks.Session(gl)
     yield s
     s.release()
 
@@ -38,16 +39,16 @@ def test_reversed_z_keeps_what_24_bit_depth_loses(session):
 
 def test_nonfinite_check_can_fail(session):
     """The finiteness check reads the real targets back: a NaN planted in one is found."""
-    sc = stability.load_demo("demo:cornell")
-    frame = session.render(sc, stability.framed(sc), stability.everything(), shutter=0.02)
-    assert stability.nonfinite_in(frame) == []
-    tex = session._renderers[stability.SIZE].pool.texture("ao_blurred")
+    sc = load_demo("demo:cornell")
+    frame = session.render(sc, stability_scenes.framed(sc), stability_checks.everything(), shutter=0.02)
+    assert stability_checks.nonfinite_in(frame) == []
+    tex = session._renderers[stability_checks.SIZE].pool.texture("ao_blurred")
     tex.write(np.full(tex.size[::-1], np.nan, np.float16).tobytes())
-    assert stability.nonfinite_in(frame) == ["ao_blurred"]
+    assert stability_checks.nonfinite_in(frame) == ["ao_blurred"]
 
 
 def test_info_reports_repairs(tmp_path, capsys):
-    path = stability.degenerate_gltf(tmp_path / "degenerate.gltf")
+    path = stability_scenes.degenerate_gltf(tmp_path / "degenerate.gltf")
     assert main(["info", str(path)]) == 0
     out = capsys.readouterr().out
     assert "zero-area triangles dropped: 2" in out and "zero-length or NaN normals replaced: 2" in out

@@ -9,7 +9,8 @@ import dataclasses
 import numpy as np
 import pytest
 
-from conftest import diff_image, lighting_settings, save_failure, scene, shared_asset
+from conftest import diff_image, save_failure, scene, shared_asset
+from viewer.render.settings import without_filters
 from viewer.render import blend_order
 from viewer.scene import shapes
 from viewer.scene.geometry import build_mesh, merge
@@ -43,14 +44,14 @@ def build(parts, lights=None) -> Scene:
 
 
 def hdr(make_renderer, sc, technique="volumes") -> np.ndarray:
-    s = lighting_settings()
+    s = without_filters()
     s.lighting.technique = technique
     return make_renderer(SIZE).render(sc, CAMERA, s).target("hdr")[..., :3].astype(np.float64)
 
 
 def inside(sc_opaque, make_renderer, z_max) -> np.ndarray:
     """Pixels whose nearest surface is nearer than z_max, one pixel in from every edge."""
-    s = lighting_settings()
+    s = without_filters()
     depth = make_renderer(SIZE).render(sc_opaque, CAMERA, s).target("vdepth")
     m = (depth > 0) & (depth < z_max)
     return m & np.roll(m, 1, 0) & np.roll(m, -1, 0) & np.roll(m, 1, 1) & np.roll(m, -1, 1)
@@ -139,9 +140,9 @@ def test_each_instance_keeps_its_triangle_order_while_the_camera_is_still(make_r
     real = blend_order.triangle_order
     monkeypatch.setattr(blend_order, "triangle_order", lambda *a: calls.append(1) or real(*a))
     r = make_renderer(SIZE)
-    first = r.render(sc, CAMERA, lighting_settings()).target("hdr")
+    first = r.render(sc, CAMERA, without_filters()).target("hdr")
     assert len(calls) == 2
-    second = r.render(sc, CAMERA, lighting_settings()).target("hdr")
+    second = r.render(sc, CAMERA, without_filters()).target("hdr")
     assert len(calls) == 2
     assert np.array_equal(first, second)
 
@@ -190,7 +191,7 @@ def red_pixels(image) -> int:
 
 def test_alpha_blend_mode_test_hides_the_red_cross(make_renderer):
     sc = scene(str(shared_asset(ABM)))
-    s = lighting_settings()
+    s = without_filters()
     size = (400, 225)
     good = make_renderer(size).render(sc, ABM_CAMERA, s).image()
     opaque = copy.copy(sc)
@@ -206,7 +207,7 @@ def test_alpha_blend_mode_test_matches_the_forward_reference(make_renderer):
     sc = scene(str(shared_asset(ABM)))
     images = {}
     for technique in ("volumes", "forward"):
-        s = lighting_settings()
+        s = without_filters()
         s.lighting.technique = technique
         images[technique] = make_renderer((320, 180)).render(sc, None, s).image()
     d = np.abs(images["volumes"].astype(int) - images["forward"].astype(int)).max(axis=-1)

@@ -178,6 +178,7 @@ class Panel:
                 if g in OPEN_GROUPS:
                     imgui.set_next_item_open(True, imgui.Cond_.first_use_ever)
                 open_group = imgui.collapsing_header(g.capitalize())
+                self._record(f"group.{g}")
             if not open_group:
                 continue
             label = f"{name}##{leaf.key}"

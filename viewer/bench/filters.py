@@ -16,8 +16,13 @@ import numpy as np
 from scipy import ndimage
 
 from viewer.bench.common import Session, figure, markdown_table, median_ms, median_of, progress, report, timed_frames
-from viewer.bench.references import box_downsample, plain, shutter_average, supersampled
+from viewer.bench.references import BEFORE_AA, box_downsample, shutter_average, supersampled
 from viewer.reference.tonemap import display
+from viewer.render.settings import without_filters
+
+# The AA rows keep only AA: AO and glow change with resolution, which would blur the comparison
+# of AA against a supersampled reference.
+AA = ("aa",)
 
 COLUMNS = [("filter", "filter", ""), ("mode", "mode", ""), ("ms", "ms", ".2f"), ("frame_ms", "frame ms", ".1f"),
            ("mae_all", "MAE all", ".5f"), ("mae_edges", "MAE edges", ".5f"), ("rmse_edges", "RMSE edges", ".5f"),
@@ -59,37 +64,21 @@ def errors(image: np.ndarray, ref: np.ndarray, edges: np.ndarray) -> dict:
             "psnr_all": psnr(d), "psnr_edges": psnr(d[edges]) if edges.any() else float("inf"), "edge_pixels": int(edges.sum())}
 
 
-def isolated(**changes):
-    """Settings with AO and glow off: both change with resolution, which would blur the
-    comparison of AA against a supersampled reference."""
-    from viewer.render.settings import Settings
-
-    s = Settings()
-    s.ssao.enabled = False
-    s.bloom.enabled = False
-    s.motion_blur.enabled = False
-    for key, value in changes.items():
-        setattr(s.aa, key, value)
-    return s
-
-
 def aa_rows(make, scene, camera, size, frames) -> list[dict]:
-    base = isolated()
+    base = without_filters(keep=AA)
     ref = supersampled(make, scene, camera, base, size, 2, 2)
-    probe = plain(base)
-    probe.render.view = "albedo"
-    edges = edge_mask(make(size).render(scene, camera, probe))
+    edges = edge_mask(make(size).render(scene, camera, without_filters(render__view="albedo")))
     rows = []
     none_ms = None
     for mode in ("none", "fxaa", "mask"):
-        s = isolated(mode=mode)
+        s = without_filters(keep=AA, aa__mode=mode)
         timed = timed_frames(make(size), scene, camera, s, frames)
         frame, frame_ms, aa_ms = timed[-1], median_of(timed), median_of(timed, ("antialias",))
         none_ms = frame_ms if mode == "none" else none_ms
         rows.append({"filter": "aa", "mode": mode, "ms": aa_ms, "frame_ms": frame_ms,
                      **errors(frame.image() / 255.0, ref, edges), "note": ""})
     # SSAA 2x: two samples per pixel, side by side (the projection keeps the image's aspect).
-    s = plain(isolated())
+    s = without_filters()
     aspect = size[0] / size[1]
     big_ms, big = median_ms(make((size[0] * 2, size[1])), scene, camera, s, None, frames, aspect=aspect)
     img = box_downsample(big.image(), 2, 1)
@@ -102,8 +91,6 @@ def aa_rows(make, scene, camera, size, frames) -> list[dict]:
 
 
 def motion_rows(make, scene, camera, size, frames, subframes: int = 32) -> list[dict]:
-    from viewer.render.settings import Settings
-
     r = make(size)
     distance = float(np.linalg.norm(np.subtract(camera.target, camera.position)))
     right = np.cross(camera.forward, [0.0, 1.0, 0.0])
@@ -112,13 +99,11 @@ def motion_rows(make, scene, camera, size, frames, subframes: int = 32) -> list[
     step = right * (SHUTTER_SPEED * size[0]) * distance / focal_px  # pixels at the target's depth
     prev = camera.translated(-step)
     shutter = 1.0 / 30.0
-    ref = shutter_average(r, scene, camera, isolated(), 0.0, shutter, prev, subframes)
-    probe = plain(Settings())
-    probe.render.view = "albedo"
-    edges = edge_mask(r.render(scene, camera, probe))
+    ref = shutter_average(r, scene, camera, without_filters(keep=AA), 0.0, shutter, prev, subframes)
+    edges = edge_mask(r.render(scene, camera, without_filters(keep=BEFORE_AA, render__view="albedo")))
     rows = []
     for n in (0,) + MB_SAMPLES:
-        s = isolated(mode="none")
+        s = without_filters(keep=AA, aa__mode="none")
         s.motion_blur.enabled = n > 0
         s.motion_blur.samples = max(n, 1)
         timed = timed_frames(r, scene, camera, s, frames, shutter=shutter, previous_camera=prev)

@@ -7,14 +7,12 @@ from __future__ import annotations
 import numpy as np
 
 from viewer.reference.tonemap import display, srgb_decode, srgb_encode
+from viewer.render.settings import without_filters
 
 
-def plain(settings):
-    """The settings without the filters under study (AA, motion blur): what a reference renders."""
-    s = settings.copy()
-    s.aa.mode = "none"
-    s.motion_blur.enabled = False
-    return s
+# A reference of a filter of the finished image keeps the passes that make the image (AO, glow)
+# and drops the filters under study (AA, motion blur): see settings.without_filters.
+BEFORE_AA = ("ssao", "bloom")
 
 
 def box_downsample(image_u8: np.ndarray, fx: int, fy: int) -> np.ndarray:
@@ -28,7 +26,7 @@ def box_downsample(image_u8: np.ndarray, fx: int, fy: int) -> np.ndarray:
 def supersampled(make_renderer, scene, camera, settings, size, fx: int = 2, fy: int = 2, time: float = 0.0) -> np.ndarray:
     """The image at `size` from a render at (fx * w, fy * h) pixels, box-filtered: display values."""
     w, h = size
-    big = make_renderer((w * fx, h * fy)).render(scene, camera, plain(settings), time=time).image()
+    big = make_renderer((w * fx, h * fy)).render(scene, camera, without_filters(settings, keep=BEFORE_AA), time=time).image()
     return box_downsample(big, fx, fy)
 
 
@@ -45,7 +43,7 @@ def shutter_average(renderer, scene, camera, settings, time: float, shutter: flo
     """The frame at `time` with the shutter open over [time - shutter, time]: `subframes` frames
     spread evenly over it (camera interpolated too), averaged in linear HDR, then shown with the
     CPU display transform. Display values in [0, 1]."""
-    s = plain(settings)
+    s = without_filters(settings, keep=BEFORE_AA)
     s.bloom.enabled = False  # bloom would act on each sub-frame; compare the blur alone
     prev = previous_camera or camera
     acc = None

@@ -14,8 +14,6 @@ where it is easy (at the origin, at unit size).
 
 from __future__ import annotations
 
-import copy
-import dataclasses
 import tempfile
 import time
 from dataclasses import dataclass, field
@@ -23,15 +21,16 @@ from pathlib import Path
 from typing import Callable
 
 import numpy as np
-from viewer.bench import common
+
 from viewer.bench.common import figure, progress
 from viewer.reference.raycast import interior
-from viewer.scene import shapes, transforms
-from viewer.scene.demos import SceneBuilder, load_demo
-from viewer.scene.model import Camera, Scene
-
-SIZE = (160, 96)
-FLOAT_DTYPES = ("f2", "f4")
+from viewer.bench.stability_checks import (SIZE, Session, cpu_relative_error, forward_error, nonfinite_targets,
+                                           oracle_errors, quad_stack_depth)
+from viewer.bench.stability_scenes import (DEGENERATE_OBJ, DEPTH_CAMERA, PAIR_DEPTHS, degenerate_gltf, depth_stack,
+                                           framed, grazing_camera, grazing_scene, hdr_scene, room, transformed)
+from viewer.render.settings import without_filters
+from viewer.scene.demos import load_demo
+from viewer.scene.model import Camera
 
 
 @dataclass
@@ -59,146 +58,35 @@ class Result:
         return not self.nonfinite and self.error <= self.bound
 
 
-class Session(common.Session):
-    default_size = SIZE
 
 
 # ---- settings -------------------------------------------------------------------------------
 
 
-def isolated(**changes):
-    """Lighting alone: no AO, glow, AA or motion blur (the references have none)."""
-    from viewer.render.settings import Settings, set_value
-
-    s = Settings()
-    s.ssao.enabled = False
-    s.bloom.enabled = False
-    s.aa.mode = "none"
-    s.motion_blur.enabled = False
-    for key, value in changes.items():
-        set_value(s, key.replace("__", "."), value, "stability")
-    return s
-
-
-def everything():
-    from viewer.render.settings import Settings
-
-    s = Settings()
-    s.plan.prune = False  # every pass that the settings do not disable runs
-    s.motion_blur.enabled = True
-    return s
 
 
 # ---- the checks every case shares ---------------------------------------------------------------
 
 
-def nonfinite_targets(session: Session, scene, camera, size=SIZE) -> list[str]:
-    """Targets holding NaN or Inf after a frame with every pass forced on."""
-    return nonfinite_in(session.render(scene, camera, everything(), size, shutter=0.02))
 
 
-def nonfinite_in(frame) -> list[str]:
-    """The float targets of a frame's plan that hold NaN or Inf, read back from the GPU."""
-    bad = []
-    for name, d in frame.plan.targets.items():
-        if (d.depth or d.dtype in FLOAT_DTYPES) and not np.isfinite(frame.target(name).astype(np.float64)).all():
-            bad.append(name)
-    return bad
 
 
-def forward_error(session: Session, scene, camera, size=SIZE, techniques=("volumes", "tiled"), **changes) -> float:
-    """Max LDR difference (in 1/255) of the deferred techniques against the forward renderer."""
-    ref = session.render(scene, camera, isolated(lighting__technique="forward", **changes), size).image().astype(int)
-    worst = 0
-    for t in techniques:
-        img = session.render(scene, camera, isolated(lighting__technique=t, **changes), size).image().astype(int)
-        worst = max(worst, int(np.abs(img - ref).max()))
-    return float(worst)
 
 
-def oracle_errors(session: Session, scene, camera, size=SIZE, **changes) -> dict:
-    """The G-buffer against the ray-cast one: p99 normal angle (degrees), p99 position error / depth,
-    and the fraction of covered pixels where the two see surfaces more than 0.1 % of depth apart."""
-    from viewer.reference.raycast import raycast_gbuffer
-    from viewer.render.export import gbuffer_arrays
-
-    s = isolated(render__view="albedo", materials__normal_maps=False, **changes)
-    g = gbuffer_arrays(session.render(scene, camera, s, size))
-    ref = raycast_gbuffer(scene, camera, size)
-    both = np.isfinite(g["depth"]) & ref["hit"]
-    inner = both & interior(ref["hit"])
-    cos = np.clip(np.sum(g["normal"][inner] * ref["normal"][inner], axis=-1), -1, 1)
-    pos = np.linalg.norm(g["position"][inner] - ref["position"][inner], axis=-1) / ref["depth"][inner]
-    wrong = np.abs(g["depth"][inner] - ref["depth"][inner]) > 1e-3 * ref["depth"][inner]
-    covered = max(int(inner.sum()), 1)
-    return {"angle_p99": float(np.percentile(np.degrees(np.arccos(cos)), 99)) if inner.any() else 0.0,
-            "position_p99": float(np.percentile(pos, 99)) if inner.any() else 0.0,
-            "wrong_surface": float(wrong.sum() / covered), "pixels": int(inner.sum())}
 
 
-def cpu_relative_error(session: Session, scene, camera, size=SIZE, **changes) -> float:
-    """p99 relative error of the HDR target against the float64 CPU shading, away from edges."""
-    from viewer.reference.shading import shade
-
-    s = isolated(**changes)
-    hdr = session.render(scene, camera, s, size).target("hdr")[..., :3].astype(np.float64)
-    ref = shade(scene, camera, size, s)
-    m = interior(ref["hit"], ref["triangle"], ref["depth"], depth_step=0.02)
-    peak = np.maximum(ref["hdr"].max(axis=-1), 1e-30)
-    rel = np.abs(hdr - ref["hdr"]).max(axis=-1) / peak
-    return float(np.percentile(rel[m], 99))
 
 
 # ---- scenes ---------------------------------------------------------------------------------
 
 
-def room(lights, albedo=(0.7, 0.7, 0.7), size=4.0) -> SceneBuilder:
-    """A closed box room (walls facing in) with a block in it."""
-    b = SceneBuilder("room")
-    wall = b.material("wall", base_color=(*albedo, 1.0), roughness=0.7)
-    block = b.material("block", base_color=(0.8, 0.5, 0.3, 1.0), roughness=0.4)
-    h = size / 2
-    b.add(wall, shapes.quad((-h, 0, h), (size, 0, 0), (0, 0, -size)))  # floor
-    b.add(wall, shapes.quad((-h, size, -h), (size, 0, 0), (0, 0, size)))  # ceiling
-    b.add(wall, shapes.quad((-h, 0, -h), (size, 0, 0), (0, size, 0)))  # back
-    b.add(wall, shapes.quad((h, 0, h), (-size, 0, 0), (0, size, 0)))  # front
-    b.add(wall, shapes.quad((-h, 0, h), (0, 0, -size), (0, size, 0)))  # left
-    b.add(wall, shapes.quad((h, 0, -h), (0, 0, size), (0, size, 0)))  # right
-    b.add(block, shapes.box((0.8, 0.8, 0.8)), transforms.translation((0.6, 0.4, -0.5)))
-    for kw in lights:
-        b.light(**kw)
-    return b
 
 
-def floor_and_box(albedo=(0.6, 0.6, 0.6)) -> SceneBuilder:
-    b = SceneBuilder("floor")
-    floor = b.material("floor", base_color=(*albedo, 1.0), roughness=0.6)
-    block = b.material("block", base_color=(0.3, 0.5, 0.8, 1.0), roughness=0.5)
-    b.add(floor, shapes.quad((-50, 0, 50), (100, 0, 0), (0, 0, -100), 1, (20, 20)))
-    b.add(block, shapes.box((1.0, 1.0, 1.0)), transforms.translation((0.0, 0.5, -6.0)))
-    return b
 
 
-def transformed(scene: Scene, scale: float, offset=(0.0, 0.0, 0.0)) -> Scene:
-    """The scene scaled about the origin and moved by `offset`, lights too: positions and ranges
-    scale, intensities by scale^2 so that irradiance stays the same."""
-    out = copy.copy(scene)
-    m = transforms.translation(offset) @ transforms.scaling(scale)
-    out.instances = [dataclasses.replace(i, matrix=m @ i.matrix) for i in scene.instances]
-    out.lights = []
-    for l in scene.lights:
-        moved = dataclasses.replace(l, position=tuple(np.asarray(l.position, float) * scale + offset))
-        if l.type != "directional":
-            moved.range = l.range * scale
-            moved.intensity = l.intensity * scale ** 2
-        out.lights.append(moved)
-    out.camera = None  # the automatic camera frames it
-    out.__dict__.pop("_material_traits", None)
-    return out
 
 
-def framed(scene: Scene, size=SIZE, direction=(0.6, 0.45, 1.0)) -> Camera:
-    return Camera.framing(scene.bounds(), direction=direction, aspect=size[0] / size[1])
 
 
 # ---- the cases ------------------------------------------------------------------------------
@@ -226,32 +114,25 @@ def _light_on_surface(session):
     # A light in a surface's plane gives that surface n.l = 0, but positions carry float32 rounding
     # (1e-7 x depth), and right next to the light n.l x I / d^2 turns that into visible light. The
     # two paths round differently there: the bound is on how many pixels that touches.
-    ref = session.render(sc, cam, isolated(lighting__technique="forward")).image().astype(int)
+    ref = session.render(sc, cam, without_filters(lighting__technique="forward")).image().astype(int)
     worst, frac = 0, 0.0
     for t in ("volumes", "tiled"):
-        d = np.abs(session.render(sc, cam, isolated(lighting__technique=t)).image().astype(int) - ref).max(axis=-1)
+        d = np.abs(session.render(sc, cam, without_filters(lighting__technique=t)).image().astype(int) - ref).max(axis=-1)
         worst, frac = max(worst, int(d.max())), max(frac, float((d > 1).mean()))
     return frac, [(sc, cam, SIZE)], f"lights on the floor, on a wall, inside a block; max difference {worst}/255"
 
 
-def _grazing_camera():
-    return Camera((0.0, 0.02, 10.0), (0.0, 0.0, -40.0), fov_y=40, near=0.01, far=200)  # 0.03 deg above the floor
 
 
-def _grazing_scene():
-    b = floor_and_box()
-    b.light(type="directional", direction=(0.2, -0.05, -1.0), intensity=2.0)  # grazing light too
-    b.light(type="point", position=(1.0, 0.3, 2.0), intensity=2.0, range=5.0)
-    return b.build()
 
 
 def _grazing_lighting(session):
-    sc, cam = _grazing_scene(), _grazing_camera()
+    sc, cam = grazing_scene(), grazing_camera()
     return forward_error(session, sc, cam), [(sc, cam, SIZE)], "view and light 0.03-3 deg from the floor"
 
 
 def _grazing_gbuffer(session):
-    sc, cam = _grazing_scene(), _grazing_camera()
+    sc, cam = grazing_scene(), grazing_camera()
     e = oracle_errors(session, sc, cam)
     return e["angle_p99"], [], f"position p99 {e['position_p99']:.1e} x depth, wrong surface {e['wrong_surface']:.2%}"
 
@@ -261,7 +142,7 @@ def _grazing_ssao(session):
     from viewer.render.ao_params import ssao_radius
     from viewer.render.settings import Settings
 
-    sc = _grazing_scene()
+    sc = grazing_scene()
     cam = Camera((0.0, 0.15, 4.0), (0.0, 0.0, -20.0), fov_y=50, near=0.01, far=200)
     s = Settings()
     s.render.view = "ao_blurred"
@@ -272,50 +153,18 @@ def _grazing_ssao(session):
     return float(np.abs(ao - ref)[hit].mean()), [], "SSAO at grazing angles against ray-traced AO"
 
 
-PAIR_DEPTHS = (0.01, 1.0, 100.0, 5000.0, 50000.0)
 
 
-def _depth_stack():
-    """Pairs of parallel quads facing the camera, the second 0.2 % of the distance behind the
-    first, from 0.01 to 50,000 units away: only a depth buffer with relative precision everywhere
-    keeps the front one. Each quad is its own mesh, so that its float32 vertices stay local.
-    Returns the scene and the quads as (depth, x0, x1, y0, y1) for the analytic oracle."""
-    b = SceneBuilder("depth stack")
-    quads = []
-    for k, z in enumerate(PAIR_DEPTHS):
-        x, y = (k - 2) * 0.42 * z, ((k % 2) - 0.5) * 0.3 * z  # each pair at its own angle from the axis
-        for name, depth, half, colour in (("front", z, 0.12 * z, (0.8, 0.2, 0.2)), ("back", z * 1.002, 0.17 * z, (0.2, 0.2, 0.8))):
-            m = b.material(f"{name}{k}", base_color=(*colour, 1.0), roughness=0.8)
-            cx, cy = x * depth / z, y * depth / z
-            b.add(m, shapes.quad((cx - half, cy - half, -depth), (2 * half, 0, 0), (0, 2 * half, 0)))
-            quads.append((depth, cx - half, cx + half, cy - half, cy + half))
-    b.light(type="directional", direction=(0.0, 0.0, -1.0), intensity=2.0)
-    return b.build(), quads
 
 
-DEPTH_CAMERA = Camera((0.0, 0.0, 0.0), (0.0, 0.0, -1.0), fov_y=90, near=1e-4, far=1e5)
 
 
-def quad_stack_depth(quads, camera: Camera, size) -> np.ndarray:
-    """The view depth each pixel centre sees, in float64, from ray-plane intersections (+inf where
-    none): exact where Embree's float32 is not, for a scene spanning 0.01 to 50,000 units. The
-    camera looks down -z from the origin."""
-    from viewer.reference.raycast import camera_rays
-
-    eye, dirs = camera_rays(camera, size)
-    best = np.full(dirs.shape[:2], np.inf)
-    for depth, x0, x1, y0, y1 in quads:
-        t = depth / -dirs[..., 2]
-        x, y = dirs[..., 0] * t, dirs[..., 1] * t
-        inside = (x >= x0) & (x <= x1) & (y >= y0) & (y <= y1) & (depth >= camera.near)
-        best = np.where(inside & (depth < best), depth, best)
-    return best
 
 
 def _near_far(depth: str):
     def measure(session):
-        sc, quads = _depth_stack()
-        s = isolated(render__view="albedo", gbuffer__depth=depth)
+        sc, quads = depth_stack()
+        s = without_filters(render__view="albedo", gbuffer__depth=depth)
         got = session.render(sc, DEPTH_CAMERA, s).target("vdepth").astype(np.float64)
         ref = quad_stack_depth(quads, DEPTH_CAMERA, SIZE)
         hit = np.isfinite(ref)
@@ -358,51 +207,8 @@ def _scaled(scale: float):
     return measure
 
 
-DEGENERATE_OBJ = """# zero-area triangles, a NaN and a zero-length normal, faces without normals
-v -1 0 -1
-v 1 0 -1
-v 1 0 1
-v -1 0 1
-v 0 0 0
-v 0 0 0
-v 0 1 -0.5
-v 0.5 1 -0.5
-vn 0 1 0
-vn nan 0 0
-vn 0 0 0
-f 1//1 3//2 2//3
-f 1//1 4//1 3//1
-f 5//1 6//1 5//1
-f 5 6 7
-f 1 2 7
-f 2 8 7
-f 2 2 8
-"""
 
 
-def degenerate_gltf(path: Path) -> Path:
-    """A glTF quad and a sliver: a NaN normal, a zero-length normal, a zero-area triangle and a
-    triangle with a repeated corner, written by hand (trimesh's exporter would clean them)."""
-    import base64
-    import json
-
-    pos = np.array([[-1, 0, -1], [1, 0, -1], [1, 0, 1], [-1, 0, 1], [0, 0.5, 0], [0.5, 0.5, 0]], np.float32)
-    nrm = np.array([[0, 1, 0], [np.nan, 0, 0], [0, 0, 0], [0, 1, 0], [0, 1, 0], [0, 1, 0]], np.float32)
-    idx = np.array([0, 2, 1, 0, 3, 2, 4, 4, 5, 4, 5, 4], np.uint32)  # two real, two degenerate
-    blob = pos.tobytes() + nrm.tobytes() + idx.tobytes()
-    tree = {
-        "asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
-        "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "NORMAL": 1}, "indices": 2, "material": 0}]}],
-        "materials": [{"pbrMetallicRoughness": {"baseColorFactor": [0.7, 0.6, 0.5, 1], "metallicFactor": 0}}],
-        "buffers": [{"byteLength": len(blob), "uri": "data:application/octet-stream;base64," + base64.b64encode(blob).decode()}],
-        "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 72}, {"buffer": 0, "byteOffset": 72, "byteLength": 72},
-                        {"buffer": 0, "byteOffset": 144, "byteLength": 48}],
-        "accessors": [{"bufferView": 0, "componentType": 5126, "count": 6, "type": "VEC3", "min": [-1, 0, -1], "max": [1, 0.5, 1]},
-                      {"bufferView": 1, "componentType": 5126, "count": 6, "type": "VEC3"},
-                      {"bufferView": 2, "componentType": 5125, "count": 12, "type": "SCALAR"}],
-    }
-    path.write_text(json.dumps(tree))
-    return path
 
 
 def _degenerate(session):
@@ -418,23 +224,11 @@ def _degenerate(session):
     return error, [(sc, cam, SIZE) for sc in scenes], f"repaired at load: {repaired}"
 
 
-def _hdr_scene(intensity: float) -> Scene:
-    b = floor_and_box()
-    black = b.material("black", base_color=(0.0, 0.0, 0.0, 1.0), roughness=0.3)
-    glow = b.material("white glow", base_color=(1.0, 1.0, 1.0, 1.0), emissive=(1.0, 1.0, 1.0), emissive_strength=1.0)
-    b.add(black, shapes.box((1.0, 1.0, 1.0)), transforms.translation((-1.6, 0.5, -5.0)))
-    b.add(glow, shapes.sphere(0.4, 16, 8), transforms.translation((1.6, 0.5, -5.0)))
-    b.light(type="directional", direction=(0.3, -1.0, -0.4), intensity=intensity)
-    for k in range(8):  # overlapping: their sum exceeds fp16 at 1e6
-        b.light(type="point", position=(-0.8 + 0.2 * k, 1.5, -4.0), intensity=intensity, range=6.0)
-    sc = b.build()
-    sc.ambient_intensity = 0.3 * intensity
-    return sc
 
 
 def _hdr(intensity: float):
     def measure(session):
-        sc = _hdr_scene(intensity)
+        sc = hdr_scene(intensity)
         cam = Camera((0.0, 2.0, 1.0), (0.0, 0.4, -5.0), fov_y=50, near=0.05, far=200)
         err = cpu_relative_error(session, sc, cam)
         return err, [(sc, cam, SIZE)], f"lights, ambient at {intensity:g}; black albedo, white emission"

@@ -24,7 +24,9 @@ import math
 import numpy as np
 
 MIN_ROUGHNESS = 0.03  # as in shaders/common/brdf.glsl
-FP16_ROUNDING = 1.0 + 2.0 ** -10  # the HDR target's fp16 may round a value up by up to 2^-11
+# The shading arithmetic is float32 (the HDR target is RGBA32F) and may round a value up by a few
+# ulps (2^-24 each); this relative margin is far above that, and keeps the bound a bound.
+ROUNDING_MARGIN = 1.0 + 2.0 ** -10
 ENV_BRDF_MAX = 1.0  # max of env_brdf_approx(f0 <= 1, ...) over roughness and n.v; tests check it
 
 
@@ -66,4 +68,4 @@ def peak_radiance(traits, settings) -> float | None:
     if light.ambient:
         lit += traits.ambient_radiance * scale * (traits.albedo_max + ENV_BRDF_MAX)
     background = float(max(settings.render.background))
-    return min(max(lit, background), float(light.hdr_clamp)) * FP16_ROUNDING
+    return min(max(lit, background), float(light.hdr_clamp)) * ROUNDING_MARGIN

@@ -94,6 +94,13 @@ class Pass:
         """Memory of GPU buffers (not targets) the pass fills for these outputs, e.g. light lists."""
         return 0
 
+    def content_key(self, frame):
+        """For a pass whose writes are persistent targets (TargetDesc.persistent): what their
+        contents are made from, hashable (e.g. an environment's file and settings). While it is
+        the same, the renderer keeps the contents and does not run the pass again. None: the
+        pass runs every frame."""
+        return None
+
     def execute(self, frame) -> None:
         raise NotImplementedError
 

@@ -121,11 +121,13 @@ def draw_fullscreen(frame, shader: str | moderngl.Program, *, defines: dict | No
 
 
 class FullscreenPass(Pass):
-    """A pass that is one full-screen draw. Subclasses set `shader` and `output` (a target name)
-    and override `inputs`, `uniforms`, `defines`, `blend` or `mask` where they need to."""
+    """A pass that is one full-screen draw. Subclasses set `shader` (a file in shaders/) and
+    `output` (a target name), and override `inputs`, `uniforms`, `defines`, `blend` or `mask`
+    where they need to. `source` may hold the shader's GLSL inline instead of a file."""
 
     shader = ""
     output = ""
+    source: str | None = None
 
     def defines(self, frame) -> dict:
         return {}
@@ -144,5 +146,7 @@ class FullscreenPass(Pass):
         return None
 
     def execute(self, frame) -> None:
+        if self.source is not None:
+            frame.shaders.register(self.shader, self.source)
         draw_fullscreen(frame, self.shader, defines=self.defines(frame), inputs=self.inputs(frame), outputs=(self.output,),
                         uniforms=self.uniforms(frame), blend=self.blend(frame), mask=self.mask(frame))

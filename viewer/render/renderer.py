@@ -135,9 +135,16 @@ class Renderer:
             for step in plan.running:
                 p = next(p for p in self.passes if p.name == step.name)
                 frame.current_step = step
+                key = p.content_key(frame)
+                if key is not None and all(self.pool.is_current(t, key) for t in step.writes):
+                    frame.stats.setdefault("kept", []).append(step.name)  # persistent contents still hold
+                    continue
                 self._default_state(fcam)
                 with self.timer.measure(step.name):
                     p.execute(frame)
+                if key is not None:
+                    for t in step.writes:
+                        self.pool.mark_current(t, key)
             self._default_state(fcam)
         finally:
             if reversed_z:

@@ -20,8 +20,9 @@ from viewer.errors import SettingsError
 from viewer.render import views
 
 
-def _opt(default, help: str, *, choices=None, lo=None, hi=None, log=False):
-    """A settings leaf: default, help text, allowed choices or [lo, hi] range."""
+def option(default, help: str, *, choices=None, lo=None, hi=None, log=False):
+    """A settings leaf: default, help text, allowed choices (a tuple, or a function that returns
+    one) or [lo, hi] range (log: the panel's slider is logarithmic)."""
     if choices is not None and not callable(choices):
         choices = tuple(choices)
     meta = {"help": help, "choices": choices, "min": lo, "max": hi, "log": log}
@@ -54,22 +55,22 @@ def _view_names() -> tuple[str, ...]:
 @settings_group("render")
 @dataclass
 class RenderSettings:
-    view: str = _opt("final", "what the frame shows: the lit image or one debug view", choices=_view_names)
-    exposure: float = _opt(1.0, "linear exposure multiplier before tone mapping", lo=1e-6, hi=1e6, log=True)
-    tonemap: str = _opt("aces", "tone-mapping operator", choices=("aces", "reinhard", "none"))
-    background: tuple = _opt((0.55, 0.70, 0.90), "linear HDR colour where no geometry is")
+    view: str = option("final", "what the frame shows: the lit image or one debug view", choices=_view_names)
+    exposure: float = option(1.0, "linear exposure multiplier before tone mapping", lo=1e-6, hi=1e6, log=True)
+    tonemap: str = option("aces", "tone-mapping operator", choices=("aces", "reinhard", "none"))
+    background: tuple = option((0.55, 0.70, 0.90), "linear HDR colour where no geometry is")
 
 
 @settings_group("lighting")
 @dataclass
 class LightingSettings:
-    technique: str = _opt("volumes", "how point and spot lights are shaded: light volumes, tiled (compute-binned), "
+    technique: str = option("volumes", "how point and spot lights are shaded: light volumes, tiled (compute-binned), "
                           "or forward (every light for every fragment)", choices=("volumes", "tiled", "forward"))
-    ambient: bool = _opt(True, "ambient (hemispherical) light")
-    directional: bool = _opt(True, "directional lights in the screen pass")
-    punctual: bool = _opt(True, "point and spot lights")
-    intensity_scale: float = _opt(1.0, "multiplier on every light's intensity", lo=1e-6, hi=1e6, log=True)
-    hdr_clamp: float = _opt(
+    ambient: bool = option(True, "ambient (hemispherical) light")
+    directional: bool = option(True, "directional lights in the screen pass")
+    punctual: bool = option(True, "point and spot lights")
+    intensity_scale: float = option(1.0, "multiplier on every light's intensity", lo=1e-6, hi=1e6, log=True)
+    hdr_clamp: float = option(
         60000.0, "largest HDR value one light (or the screen pass) adds to a pixel", lo=1.0, hi=65504.0, log=True
     )
 
@@ -77,22 +78,22 @@ class LightingSettings:
 @settings_group("animation")
 @dataclass
 class AnimationSettings:
-    speed: float = _opt(1.0, "animation time per second of wall time (Space pauses)", lo=0.0, hi=10.0)
+    speed: float = option(1.0, "animation time per second of wall time (Space pauses)", lo=0.0, hi=10.0)
 
 
 @settings_group("ssao")
 @dataclass
 class SSAOSettings:
-    enabled: bool = _opt(True, "screen-space ambient occlusion")
-    method: str = _opt("gtao", "hemisphere: classic kernel of points; gtao: horizon-based (Jimenez et al. 2016)",
+    enabled: bool = option(True, "screen-space ambient occlusion")
+    method: str = option("gtao", "hemisphere: classic kernel of points; gtao: horizon-based (Jimenez et al. 2016)",
                        choices=("hemisphere", "gtao"))
-    samples: int = _opt(16, "depth samples per pixel (gtao: slices x steps x 2 sides)", lo=1, hi=64)
-    radius: float = _opt(0.0, "world-space radius R; 0 = automatic, a fraction of the scene's size", lo=0.0, hi=1e9)
-    bias: float = _opt(0.02, "an occluder must rise this fraction of R above the tangent plane", lo=0.0, hi=0.5)
-    intensity: float = _opt(1.0, "1 - intensity x occlusion; 0 turns AO off", lo=0.0, hi=4.0)
-    blur: bool = _opt(True, "depth- and normal-aware 4x4 blur of the raw AO")
-    resolution: str = _opt("full", "AO target resolution", choices=("full", "half"))
-    direct: bool = _opt(False, "look-dev: AO also scales direct light, not only ambient")
+    samples: int = option(16, "depth samples per pixel (gtao: slices x steps x 2 sides)", lo=1, hi=64)
+    radius: float = option(0.0, "world-space radius R; 0 = automatic, a fraction of the scene's size", lo=0.0, hi=1e9)
+    bias: float = option(0.02, "an occluder must rise this fraction of R above the tangent plane", lo=0.0, hi=0.5)
+    intensity: float = option(1.0, "1 - intensity x occlusion; 0 turns AO off", lo=0.0, hi=4.0)
+    blur: bool = option(True, "depth- and normal-aware 4x4 blur of the raw AO")
+    resolution: str = option("full", "AO target resolution", choices=("full", "half"))
+    direct: bool = option(False, "look-dev: AO also scales direct light, not only ambient")
 
     def switch_off(self) -> None:
         self.enabled = False
@@ -101,11 +102,11 @@ class SSAOSettings:
 @settings_group("bloom")
 @dataclass
 class BloomSettings:
-    enabled: bool = _opt(True, "glow: bright light and emission bleed into their surroundings")
-    threshold: float = _opt(1.0, "HDR brightness (after exposure) where the bright pass starts", lo=0.0, hi=1e4)
-    knee: float = _opt(0.2, "soft knee: the threshold blends in over this range", lo=0.0, hi=1e4)
-    intensity: float = _opt(0.06, "how much of the blurred bright pass is added", lo=0.0, hi=10.0)
-    levels: int = _opt(6, "downsample levels: the glow's radius doubles with each", lo=1, hi=10)
+    enabled: bool = option(True, "glow: bright light and emission bleed into their surroundings")
+    threshold: float = option(1.0, "HDR brightness (after exposure) where the bright pass starts", lo=0.0, hi=1e4)
+    knee: float = option(0.2, "soft knee: the threshold blends in over this range", lo=0.0, hi=1e4)
+    intensity: float = option(0.06, "how much of the blurred bright pass is added", lo=0.0, hi=10.0)
+    levels: int = option(6, "downsample levels: the glow's radius doubles with each", lo=1, hi=10)
 
     def switch_off(self) -> None:
         self.enabled = False
@@ -114,10 +115,10 @@ class BloomSettings:
 @settings_group("aa")
 @dataclass
 class AASettings:
-    mode: str = _opt("mask", "fxaa: luma-edge AA everywhere (FXAA 3.11); mask: only on geometric edges found in "
+    mode: str = option("mask", "fxaa: luma-edge AA everywhere (FXAA 3.11); mask: only on geometric edges found in "
                      "the G-buffer, so textures stay sharp", choices=("none", "fxaa", "mask"))
-    depth_edge: float = _opt(0.05, "mask: relative depth step that counts as an edge", lo=1e-4, hi=1.0)
-    normal_edge: float = _opt(0.5, "mask: normals that differ more (cosine below this) make an edge", lo=-1.0, hi=1.0)
+    depth_edge: float = option(0.05, "mask: relative depth step that counts as an edge", lo=1e-4, hi=1.0)
+    normal_edge: float = option(0.5, "mask: normals that differ more (cosine below this) make an edge", lo=-1.0, hi=1.0)
 
     def switch_off(self) -> None:
         self.mode = "none"
@@ -126,9 +127,9 @@ class AASettings:
 @settings_group("motion_blur")
 @dataclass
 class MotionBlurSettings:
-    enabled: bool = _opt(True, "blur moving things along their screen velocity (McGuire et al. 2012)")
-    samples: int = _opt(8, "samples along the velocity", lo=1, hi=64)
-    max_length: float = _opt(32.0, "longest blur in pixels", lo=1.0, hi=256.0)
+    enabled: bool = option(True, "blur moving things along their screen velocity (McGuire et al. 2012)")
+    samples: int = option(8, "samples along the velocity", lo=1, hi=64)
+    max_length: float = option(32.0, "longest blur in pixels", lo=1.0, hi=256.0)
 
     def switch_off(self) -> None:
         self.enabled = False
@@ -137,36 +138,36 @@ class MotionBlurSettings:
 @settings_group("materials")
 @dataclass
 class MaterialSettings:
-    textures: bool = _opt(True, "sample material textures (off: factors only)")
-    normal_maps: bool = _opt(True, "perturb shading normals with normal maps")
-    anisotropy: float = _opt(1.0, "anisotropic filtering (cheap on GPUs, doubles the G-buffer pass on llvmpipe)", lo=1.0, hi=16.0)
+    textures: bool = option(True, "sample material textures (off: factors only)")
+    normal_maps: bool = option(True, "perturb shading normals with normal maps")
+    anisotropy: float = option(1.0, "anisotropic filtering (cheap on GPUs, doubles the G-buffer pass on llvmpipe)", lo=1.0, hi=16.0)
 
 
 @settings_group("gbuffer")
 @dataclass
 class GBufferSettings:
-    depth: str = _opt("reversed", "depth buffer: reversed = 32-bit float, near at 1 (precise at any near/far); "
+    depth: str = option("reversed", "depth buffer: reversed = 32-bit float, near at 1 (precise at any near/far); "
                       "standard = 24-bit, near at -1 (see viewer bench precision)", choices=("reversed", "standard"))
-    position_target: bool = _opt(False, "also write world position to an RGBA32F target (precision study)")
+    position_target: bool = option(False, "also write world position to an RGBA32F target (precision study)")
 
 
 @settings_group("debug")
 @dataclass
 class DebugSettings:
-    heat_max: float = _opt(16.0, "light count shown as the hottest colour in the lights view", lo=1.0, hi=4096.0)
-    error_range: float = _opt(0.25, "AO difference shown at full red or blue in the ao_error view", lo=1e-3, hi=1.0)
+    heat_max: float = option(16.0, "light count shown as the hottest colour in the lights view", lo=1.0, hi=4096.0)
+    error_range: float = option(0.25, "AO difference shown at full red or blue in the ao_error view", lo=1e-3, hi=1.0)
 
 
 @settings_group("plan")
 @dataclass
 class PlanSettings:
-    prune: bool = _opt(True, "skip passes the scene does not need or the output does not consume")
+    prune: bool = option(True, "skip passes the scene does not need or the output does not consume")
 
 
 @settings_group("profile")
 @dataclass
 class ProfileSettings:
-    fence: bool = _opt(False, "time each pass on its own: fence it with finish() (software GL; costs 3-7 % of a "
+    fence: bool = option(False, "time each pass on its own: fence it with finish() (software GL; costs 3-7 % of a "
                        "frame). Off: only whole frames are timed. viewer render --stats turns it on")
 
 
@@ -237,17 +238,17 @@ class Settings:
         return cls.from_dict(data, str(path))
 
 
-def without_filters(base: Settings | None = None, keep: tuple[str, ...] = (), changes: dict | None = None) -> Settings:
+def without_filters(base: Settings | None = None, keep: tuple[str, ...] = (), **changes) -> Settings:
     """A copy of `base` (default: the defaults) with every filter group (one with `switch_off`:
     AO, bloom, AA, motion blur, ...) switched off but those named in `keep`, then `changes`
-    ({"group.key": value}) applied: what a reference that has no such filter renders."""
+    applied (group__key=value): what a reference without those filters renders."""
     s = base.copy() if base is not None else Settings()
     for name in s.group_names():
         group = getattr(s, name)
         if name not in keep and hasattr(group, "switch_off"):
             group.switch_off()
-    for key, value in (changes or {}).items():
-        set_value(s, key, value, "settings")
+    for key, value in changes.items():
+        set_value(s, key.replace("__", "."), value, "settings")
     return s
 
 

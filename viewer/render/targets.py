@@ -131,10 +131,12 @@ class TargetPool:
         return list(self._textures)
 
     def realize(self, targets: dict[str, TargetDesc]) -> None:
-        """Allocate what `targets` lists and is missing; release what it no longer lists."""
+        """Allocate what `targets` lists and is missing; release what it no longer lists, but keep
+        persistent targets that it merely leaves out (their contents are dear to make again)."""
         for name in list(self._textures):
             desc, _ = self._textures[name]
-            if targets.get(name) != desc:
+            wanted = targets.get(name)
+            if wanted != desc and not (wanted is None and desc.persistent):
                 self._release(name)
         for name, desc in targets.items():
             if name not in self._textures:

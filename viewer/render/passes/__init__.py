@@ -1,18 +1,9 @@
-"""One module per render pass. Importing this package registers every standard pass
-(viewer.render.registry); `order` places each in the frame, not the order of these imports."""
+"""One module per render pass. Importing this package imports every module in it, and so
+registers every pass (viewer.render.registry): a new pass module needs no edit here. Each pass's
+`order`, not the order of these imports, places it in the frame."""
 
-from viewer.render.passes import (  # noqa: F401  (imported to register)
-    antialias,
-    bloom,
-    debug_views,
-    forward,
-    geometry,
-    light_volumes,
-    motion_blur,
-    present,
-    screen_lighting,
-    ssao,
-    tiled,
-    tonemap,
-    transparent,
-)
+import importlib
+import pkgutil
+
+for _module in pkgutil.iter_modules(__path__):
+    importlib.import_module(f"{__name__}.{_module.name}")

@@ -115,8 +115,8 @@ class SSAOPass(Pass):
             extra = {"u_slices": slices, "u_steps": steps, "u_bias": float(s.bias)}
         else:
             shader = "ssao_hemisphere.frag"
-            frame.shaders.program("fullscreen.vert", shader)["u_kernel"].write(_kernel_bytes(int(s.samples)))
-            extra = {"u_samples": min(int(s.samples), MAX_KERNEL), "u_bias": float(s.bias)}
+            extra = {"u_kernel": _kernel_bytes(int(s.samples)), "u_samples": min(int(s.samples), MAX_KERNEL),
+                     "u_bias": float(s.bias)}
         draw_fullscreen(frame, shader, inputs={"u_noise": self.noise}, outputs=("ao",), uniforms={**extra, **_ao_uniforms(frame)})
 
     def release(self) -> None:

@@ -138,7 +138,7 @@ out vec4 out_color;
 void main() { out_color = vec4(texelFetch(u_image, ivec2(gl_FragCoord.xy), 0).rgb * u_tint, 1.0); }
 """
 
-    def targets(self, settings):
+    def targets(self, settings, traits):
         return {"tinted": TargetDesc(4, "f1")}
 
     def io(self, settings):
@@ -259,7 +259,7 @@ class BakePass(Pass):
     order = Stage.GEOMETRY - 10
     runs = 0
 
-    def targets(self, settings):
+    def targets(self, settings, traits):
         return {"baked": TargetDesc(1, "f4", fixed=(8, 4), persistent=True)}
 
     def io(self, settings):

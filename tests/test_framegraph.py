@@ -16,7 +16,7 @@ def runs(p):
 
 def test_final_view_runs_the_deferred_chain():
     p = plan(scene("demo:cornell"), Settings())
-    assert runs(p) == {"gbuffer", "ssao", "ssao_blur", "screen_lighting", "light_volumes", "bloom", "tonemap",
+    assert runs(p) == {"gbuffer", "ssao", "ssao_blur", "ao_upsample", "screen_lighting", "light_volumes", "bloom", "tonemap",
                        "edge_mask", "antialias"}
     assert p.step("motion_blur").reason == NOT_NEEDED  # nothing moves
     assert "velocity" not in p.targets
@@ -75,12 +75,20 @@ def test_memory_is_counted_only_for_running_targets():
 def test_ao_settings_shape_the_plan():
     s = Settings()
     s.ssao.blur = False
+    s.ssao.resolution = "full"
     p = plan(scene("demo:cornell"), s)
-    assert "ssao" in runs(p) and p.step("ssao_blur").reason == DISABLED
+    assert "ssao" in runs(p) and p.step("ssao_blur").reason == DISABLED and p.step("ao_upsample").reason == DISABLED
     assert "ao" in p.step("screen_lighting").reads
     s.ssao.intensity = 0.0
     p = plan(scene("demo:cornell"), s)
     assert p.step("ssao").reason == NOT_NEEDED
+    s.ssao.intensity = 1.0
+    s.ssao.resolution = "auto"  # half resolution on software GL: the upsample reads the raw AO
+    p = plan(scene("demo:cornell"), s, software=True)
+    assert p.step("ao_upsample").reads[0] == "ao" and "ao_upsampled" in p.step("screen_lighting").reads
+    assert p.targets["ao"].size_for((1280, 720)) == (640, 360)
+    p = plan(scene("demo:cornell"), s, software=False)
+    assert not p.step("ao_upsample").runs and p.targets["ao"].size_for((1280, 720)) == (1280, 720)
     s = Settings()
     s.ssao.resolution = "half"
     p = plan(scene("demo:cornell"), s, (200, 100))

@@ -17,9 +17,11 @@ from viewer.render.pipeline import plan
 from viewer.render.settings import Settings
 from viewer.scene.model import Camera
 
-# What every default frame runs whatever the scene: raster, AO, the screen pass, tone mapping
-# and the masked AA (all enabled by default, and every scene here has triangles).
-BASE = {"gbuffer", "ssao", "ssao_blur", "screen_lighting", "tonemap", "edge_mask", "antialias"}
+# What every default frame runs whatever the scene: raster, AO (at half resolution and upsampled:
+# plans here are for software GL), the screen pass, tone mapping and the masked AA (all enabled
+# by default, and every scene here has triangles).
+AO = {"ssao", "ssao_blur", "ao_upsample"}
+BASE = {"gbuffer", "screen_lighting", "tonemap", "edge_mask", "antialias"} | AO
 
 
 def runs(p) -> set[str]:
@@ -55,7 +57,7 @@ EXPECTED = [
     # The forward reference shades everything in one pass: no G-buffer, AO or screen pass.
     ("demo:cornell", {"lighting__technique": "forward", "aa__mode": "fxaa"}, {"forward", "bloom", "tonemap", "antialias"}, None),
     # AO intensity 0: AO would multiply by one, so neither AO pass runs.
-    ("demo:atrium", {"ssao__intensity": 0.0}, BASE - {"ssao", "ssao_blur"} | {"light_volumes", "bloom"}, set()),
+    ("demo:atrium", {"ssao__intensity": 0.0}, BASE - AO | {"light_volumes", "bloom"}, set()),
 ]
 SHARED = [
     # Emissive maps; no lights in the file, so the default rig of two directional lights.
@@ -145,7 +147,7 @@ PRUNE_CASES = [
     ("demo:atrium", {}, {"motion_blur"}),  # static: no motion blur, no velocity
     ("demo:cornell", {}, {"motion_blur", "term:directional"}),
     ("demo:spheres", {}, {"motion_blur", "term:emission"}),
-    ("demo:atrium", {"ssao__intensity": 0.0}, {"ssao", "ssao_blur"}),
+    ("demo:atrium", {"ssao__intensity": 0.0}, AO),
     ("demo:spheres?lights=0", {"lighting__technique": "tiled"}, {"light_tiles", "tiled_lighting"}),
     ("shared:DamagedHelmet/glTF-Binary/DamagedHelmet.glb", {}, {"light_volumes"}),
     ("shared:Box/glTF/Box.gltf", {"render__exposure": 0.4}, {"bloom", "light_volumes", "transparent"}),

@@ -25,9 +25,10 @@ SIZE = (320, 180)
 METHODS = ("gtao", "hemisphere")
 
 
-def ao_settings(method="gtao", samples=16, blur=True, **ssao):
+def ao_settings(method="gtao", samples=16, blur=True, resolution="full", **ssao):
+    """The estimators are judged at full resolution; the half-resolution path has tests of its own."""
     s = Settings()
-    s.ssao.method, s.ssao.samples, s.ssao.blur = method, samples, blur
+    s.ssao.method, s.ssao.samples, s.ssao.blur, s.ssao.resolution = method, samples, blur, resolution
     for k, v in ssao.items():
         setattr(s.ssao, k, v)
     return s
@@ -102,6 +103,35 @@ def test_gtao_matches_the_reference(make_renderer, references, spec):
     assert e["mae"] <= 0.06 and e["ratio"] <= 0.40, e
 
 
+@pytest.mark.parametrize("spec", ["demo:atrium", "demo:cornell"])
+def test_half_resolution_with_the_upsample_stays_near_full_resolution(make_renderer, references, spec):
+    """Software GL's default: a quarter of the pixels, upsampled by depth. At this small size
+    (320x180) it loses most; the bench reports 1280x720 (README)."""
+    sc, cam, ref = ref_for(references, spec)
+    r = make_renderer(SIZE)
+    err = {}
+    for res in ("full", "half"):
+        _, ao, covered = ssao_frame(r, sc, cam, ao_settings("gtao", 16, True, res), frames=1)
+        assert ao.shape == ref.shape
+        err[res] = ao_errors(ao, ref, covered)
+    assert err["half"]["mae"] <= 1.6 * err["full"]["mae"] and err["half"]["ratio"] <= 0.5, err
+    assert abs(err["half"]["bias"] - err["full"]["bias"]) < 0.005, err
+
+
+def test_the_upsample_is_the_identity_at_full_resolution(make_renderer):
+    """On a GPU, ssao.resolution = auto means full resolution: the upsample is not needed, and
+    forced on (plan.prune = false) it changes nothing."""
+    sc = scene("demo:cornell")
+    s = ao_settings("gtao", 16, True, "auto")
+    gpu_like = make_renderer((96, 54))
+    gpu_like.software = False  # plan as on a GPU
+    assert not gpu_like.render(sc, None, s).plan.step("ao_upsample").runs
+    s.plan.prune = False
+    frame = gpu_like.render(sc, None, s)
+    assert frame.plan.step("ao_upsample").runs and frame.plan.produced("ao") == "ao_upsampled"
+    assert np.array_equal(frame.target("ao_upsampled"), frame.target("ao_blurred"))
+
+
 def test_gtao_beats_hemisphere_at_equal_samples(make_renderer, references):
     for spec in ("demo:atrium", "demo:cornell"):
         sc, cam, ref = ref_for(references, spec)
@@ -145,30 +175,31 @@ def test_corner_matches_the_reference(make_renderer, references):
     sc, cam, ref = ref_for(references, "demo:cornell")
     r = make_renderer(SIZE)
     s = ao_settings("gtao", 16, True)
-    s.render.view = "ao_blurred"
     frame = r.render(sc, cam, s)
     from viewer.render.export import gbuffer_arrays
 
     pos = gbuffer_arrays(frame)["position"]
     near = np.linalg.norm(pos - np.array([-1.0, 0.0, -1.0]), axis=-1) < 0.3
     near &= np.isfinite(ref)
-    ao = frame.target("ao_blurred").astype(np.float64)
+    ao = frame.target(frame.plan.produced("ao")).astype(np.float64)
     assert near.sum() > 50
     assert float(ref[near].mean()) < 0.9, "the corner must be occluded in the reference"
     assert abs(float(ao[near].mean()) - float(ref[near].mean())) < 0.05
 
 
-@pytest.mark.parametrize("method", METHODS)
-def test_no_halo_behind_a_silhouette(make_renderer, method):
-    """A box 30 m in front of a wall, R = 0.3 m: the wall next to the box's outline gets no AO."""
+@pytest.mark.parametrize("method,resolution", [("gtao", "full"), ("hemisphere", "full"), ("gtao", "half")])
+def test_no_halo_behind_a_silhouette(make_renderer, method, resolution):
+    """A box 30 m in front of a wall, R = 0.3 m: the wall next to the box's outline gets no AO.
+    At half resolution that is the depth-aware upsample's job: a plain bilinear one would bleed
+    the box's occlusion onto the wall."""
     sc = box_in_front_of_wall()
     cam = Camera((0, 0, 4), (0, 0, -30), fov_y=50, near=0.1, far=100)
     r = make_renderer(SIZE)
-    s = ao_settings(method, 16, True, radius=0.3)
-    s.render.view = "ao_blurred"
+    s = ao_settings(method, 16, True, resolution, radius=0.3)
     frame = r.render(sc, cam, s)
     depth = frame.target("vdepth")
-    ao = frame.target("ao_blurred")
+    ao = frame.target(frame.plan.produced("ao"))  # what lighting multiplies by
+    assert ao.shape == depth.shape
     wall = depth > 20.0
     from scipy import ndimage
 

@@ -93,7 +93,7 @@ def build_camera(args, scene, size):
 
 
 def cmd_render(args) -> int:
-    from viewer.render.context import create_headless_context
+    from viewer.render.context import create_headless_context, release_context
     from viewer.render.export import write_gbuffer
     from viewer.render.renderer import Renderer
     from viewer.scene import load_scene
@@ -139,7 +139,7 @@ def cmd_render(args) -> int:
                 gsettings = settings.copy()
                 gsettings.lighting.technique = "volumes"
                 gsettings.render.view = "albedo"
-                ao = plan(scene, gsettings, size).resolve("ao")
+                ao = plan(scene, gsettings, size, software=renderer.software).resolve("ao")
                 if ao is not None:
                     gsettings.render.view = view_showing(ao)
                 gframe = renderer.render(scene, camera, gsettings, time=args.time)
@@ -147,7 +147,7 @@ def cmd_render(args) -> int:
             print(f"wrote {len(files)} files to {args.gbuffer_out}")
     finally:
         renderer.release()
-        ctx.release()
+        release_context(ctx)
     return 0
 
 
@@ -237,9 +237,17 @@ def cmd_plan(args) -> int:
 
     settings = build_settings(args)
     scene = load_scene(args.scene)
-    p = plan(scene, settings, parse_size(args.size))
+    p = plan(scene, settings, parse_size(args.size), software=_software_gl())
     print(json.dumps(p.to_dict(), indent=2) if args.json else format_plan(p))
     return 0
+
+
+def _software_gl() -> bool:
+    """Whether a render on this machine would be on software GL, without making a context (which
+    would change the caller's current one): no GPU device node means Mesa's llvmpipe."""
+    import glob
+
+    return not (glob.glob("/dev/dri/renderD*") or glob.glob("/dev/nvidia[0-9]*"))
 
 
 # ---- argument parsing -------------------------------------------------------------------

@@ -31,15 +31,18 @@ def ao_errors(ao: np.ndarray, ref: np.ndarray, covered: np.ndarray) -> dict:
             "trivial_mae": trivial, "ratio": mae / trivial if trivial > 0 else float("inf"), "pixels": int(m.sum())}
 
 
+AO_PASSES = ("ssao", "ssao_blur", "ao_upsample")  # what the ms column times
+
+
 def ssao_frame(renderer, scene, camera, settings, frames: int):
     """Median ms of the AO passes, and the AO that lighting used (row 0 = top)."""
     from viewer.render.pipeline import plan
     from viewer.render.views import view_showing
 
     s = settings.copy()
-    ao_target = plan(scene, s, renderer.size).resolve("ao")  # the AO lighting uses
+    ao_target = plan(scene, s, renderer.size, software=renderer.software).resolve("ao")  # the AO lighting uses
     s.render.view = view_showing(ao_target)
-    ms, frame = median_ms(renderer, scene, camera, s, ("ssao", "ssao_blur"), frames)
+    ms, frame = median_ms(renderer, scene, camera, s, AO_PASSES, frames)
     ao = frame.target(ao_target).astype(np.float32)
     covered = frame.target("vdepth") > 0
     return ms, ao, covered

@@ -17,7 +17,7 @@ def progress(message: str) -> None:
 
 @contextmanager
 def renderer_session(size):
-    from viewer.render.context import create_headless_context
+    from viewer.render.context import create_headless_context, release_context
     from viewer.render.renderer import Renderer
 
     ctx = create_headless_context()
@@ -26,7 +26,7 @@ def renderer_session(size):
         yield renderer
     finally:
         renderer.release()
-        ctx.release()
+        release_context(ctx)
 
 
 def timed_frames(renderer, scene, camera, settings, frames: int, warmup: int = 1, **kw) -> list:

@@ -26,13 +26,13 @@ BENCHES = [
 
 
 def machine() -> str:
-    from viewer.render.context import create_headless_context
+    from viewer.render.context import create_headless_context, release_context
 
     ctx = create_headless_context()
     try:
         gl = f"{ctx.info.get('GL_RENDERER', '?')} ({ctx.info.get('GL_VERSION', '?')})"
     finally:
-        ctx.release()
+        release_context(ctx)
     return f"{platform.node()}, {platform.processor() or platform.machine()}, Python {platform.python_version()}, {gl}"
 
 

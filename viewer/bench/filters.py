@@ -145,7 +145,7 @@ def run(spec="demo:atrium", size=(1280, 720), frames=5, log=progress) -> list[di
     from viewer.scene import load_scene
 
     scene = load_scene(spec)
-    from viewer.render.context import create_headless_context
+    from viewer.render.context import create_headless_context, release_context
 
     camera = scene.default_camera(size[0] / size[1])
     ctx = create_headless_context()
@@ -158,7 +158,7 @@ def run(spec="demo:atrium", size=(1280, 720), frames=5, log=progress) -> list[di
         rows += bloom_rows(session.renderer, scene, camera, size, frames)
     finally:
         session.release()
-        ctx.release()
+        release_context(ctx)
     for row in rows:
         row["scene"] = spec
         row["size"] = f"{size[0]}x{size[1]}"

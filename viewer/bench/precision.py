@@ -170,7 +170,7 @@ def measure(ctx, scene, camera, size) -> dict:
 
 def run(spec="demo:atrium", size=(640, 360), log=progress) -> list[dict]:
     from viewer.bench.stability import transformed
-    from viewer.render.context import create_headless_context
+    from viewer.render.context import create_headless_context, release_context
     from viewer.scene import load_scene
 
     scene = load_scene(spec)
@@ -183,7 +183,7 @@ def run(spec="demo:atrium", size=(640, 360), log=progress) -> list[dict]:
         log("at the origin done")
         far_away = measure(ctx, moved, moved_cam, size)
     finally:
-        ctx.release()
+        release_context(ctx)
     lo, hi = at_origin.pop("_depth_range")
     far_away.pop("_depth_range")
     rows = []

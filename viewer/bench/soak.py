@@ -55,7 +55,7 @@ def settings_for(k: int):
 
 
 def run(spec="demo:atrium?lights=256", frames=10000, toggle_every=100, resize_every=500, log=progress) -> dict:
-    from viewer.render.context import create_headless_context
+    from viewer.render.context import create_headless_context, release_context
     from viewer.render.diagnostics import gl_object_counts
     from viewer.render.renderer import Renderer
     from viewer.scene import load_scene
@@ -92,7 +92,7 @@ def run(spec="demo:atrium?lights=256", frames=10000, toggle_every=100, resize_ev
         end = {"gl": gl_object_counts(ctx), "rss": rss_bytes()}
     finally:
         renderer.release()
-        ctx.release()
+        release_context(ctx)
     gl_drift = {k: end["gl"][k] - start["gl"][k] for k in start["gl"] if end["gl"][k] != start["gl"][k]}
     rss_drift = (end["rss"] - start["rss"]) / max(start["rss"], 1)
     return {"scene": spec, "frames": frames, "seconds": seconds, "start_gl": start["gl"], "end_gl": end["gl"],

@@ -145,9 +145,8 @@ def _grazing_ssao(session):
     sc = grazing_scene()
     cam = Camera((0.0, 0.15, 4.0), (0.0, 0.0, -20.0), fov_y=50, near=0.01, far=200)
     s = Settings()
-    s.render.view = "ao_blurred"
     frame = session.render(sc, cam, s)
-    ao = frame.target("ao_blurred").astype(np.float64)
+    ao = frame.target(frame.plan.produced("ao")).astype(np.float64)  # what lighting multiplies by
     ref = reference_ao(sc, cam, SIZE, radius=ssao_radius(sc, s), samples=128, progress=False).ao.astype(np.float64)
     hit = np.isfinite(ref) & (frame.target("vdepth") > 0)
     return float(np.abs(ao - ref)[hit].mean()), [], "SSAO at grazing angles against ray-traced AO"
@@ -278,7 +277,7 @@ def run_case(session: Session, case: Case) -> Result:
 
 
 def run(names=None, log=progress) -> list[dict]:
-    from viewer.render.context import create_headless_context
+    from viewer.render.context import create_headless_context, release_context
 
     ctx = create_headless_context()
     session = Session(ctx)
@@ -292,7 +291,7 @@ def run(names=None, log=progress) -> list[dict]:
             log(f"{r.case}: {r.error:.4g} (bound {r.bound:g}) {'ok' if r.ok else 'FAILED'}")
     finally:
         session.release()
-        ctx.release()
+        release_context(ctx)
     return rows
 
 

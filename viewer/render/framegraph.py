@@ -53,7 +53,7 @@ class Pass:
 
     Declarations (no GL, so that a plan can be made without a context):
     - `name`, `summary`, `order` (a Stage plus an offset) and `views` (what it offers to show);
-    - `targets(settings)`: descriptors of the targets it creates;
+    - `targets(settings, traits)`: descriptors of the targets it creates;
     - `io(settings)`: (reads, writes); a read may be "@name", resolved on the blackboard;
     - `publish(settings)`: {name: target} it puts on the blackboard when it can run;
     - `disabled(settings)` and `not_needed(traits, settings)`: a short explanation, or None;
@@ -65,7 +65,7 @@ class Pass:
     order: float = 0.0
     views: tuple[View, ...] = ()
 
-    def targets(self, settings) -> dict[str, TargetDesc]:
+    def targets(self, settings, traits: SceneTraits) -> dict[str, TargetDesc]:
         return {}
 
     def io(self, settings) -> tuple[tuple[str, ...], tuple[str, ...]]:
@@ -140,6 +140,7 @@ class Plan:
     targets: dict[str, TargetDesc] = field(default_factory=dict)
     names: dict[str, str] = field(default_factory=dict)  # the blackboard: published name -> target
     render_size: tuple[int, int] | None = None  # the size the scene is rendered at (None: as `size`)
+    traits: SceneTraits | None = None  # what the frame was planned for
 
     def __post_init__(self):
         self.render_size = self.render_size or self.size
@@ -180,11 +181,11 @@ class Plan:
                 "passes": [s.to_dict() for s in self.steps], "total_bytes": self.total_bytes}
 
 
-def collect_targets(passes: list[Pass], settings) -> dict[str, TargetDesc]:
+def collect_targets(passes: list[Pass], settings, traits: SceneTraits) -> dict[str, TargetDesc]:
     """Every pass's target descriptors; two passes that create one target must agree on it."""
     out: dict[str, TargetDesc] = {}
     for p in passes:
-        for name, desc in p.targets(settings).items():
+        for name, desc in p.targets(settings, traits).items():
             if out.setdefault(name, desc) != desc:
                 raise ValueError(f"passes disagree on target '{name}': {out[name]} and {desc} ({p.name})")
     return out
@@ -246,14 +247,14 @@ def plan_frame(passes: list[Pass], traits: SceneTraits, settings, view: View, si
         dropped = set(p.optional_writes(settings)) - read
         if dropped:
             s.writes = tuple(t for t in s.writes if t not in dropped)
-    descriptors = collect_targets(passes, settings)
+    descriptors = collect_targets(passes, settings, traits)
     produced = {t for s in steps if s.runs for t in s.writes}
     targets = {t: descriptors[t] for s in steps if s.runs for t in s.reads + s.writes if t in produced and t in descriptors}
     for p, s in zip(passes, steps):
         if s.runs:
             s.buffer_bytes = int(p.buffer_bytes(settings, render_size, set(s.writes)))
             s.bytes = int(sum(descriptors[t].bytes_at(render_size, size) for t in s.writes if t in descriptors)) + s.buffer_bytes
-    return Plan(view.name, output, size, steps, targets, dict(board), render_size)
+    return Plan(view.name, output, size, steps, targets, dict(board), render_size, traits)
 
 
 def _unconsumed_detail(writes, output: str) -> str:

@@ -14,8 +14,9 @@ def standard_passes() -> list[Pass]:
 
 
 def plan(scene, settings, size: tuple[int, int] = (1280, 720), passes: list[Pass] | None = None, inputs=(),
-         render_size: tuple[int, int] | None = None) -> Plan:
-    """The frame plan for a scene, settings (whose render.view is the output) and size. No GL."""
+         render_size: tuple[int, int] | None = None, software: bool = True) -> Plan:
+    """The frame plan for a scene, settings (whose render.view is the output) and size. No GL:
+    `software` says whether it is for a software rasteriser (llvmpipe, the default) or a GPU."""
     render_size = render_size or size
-    traits = SceneTraits.of(scene, inputs, upscaled=render_size != size)
+    traits = SceneTraits.of(scene, inputs, upscaled=render_size != size, software=software)
     return plan_frame(passes or standard_passes(), traits, settings, find_view(settings.render.view), size, render_size)

@@ -21,6 +21,7 @@ import numpy as np
 from viewer.errors import ViewerError
 from viewer.render import gbuffer, pipeline
 from viewer.render.camera import FrameCamera
+from viewer.render.context import is_software
 from viewer.render.frame_context import FrameContext, MotionState
 from viewer.render.framegraph import Plan, plan_frame
 from viewer.render.fullscreen import ScreenResources
@@ -65,6 +66,7 @@ class Renderer:
         self.timer = PassTimer(ctx, timing)
         self.packer = LightPacker()
         self.reversed_z_ok = has_clip_control(ctx)  # else gbuffer.depth = reversed falls back to standard
+        self.software = is_software(ctx)
         self._gpu: GpuScene | None = None
         self._plan_key = None
         self._plan: Plan | None = None
@@ -75,7 +77,7 @@ class Renderer:
     # ---- planning ---------------------------------------------------------------------
     def plan(self, scene: Scene, settings: Settings, inputs=(), camera_moving: bool = False) -> Plan:
         """Re-planned only when what the frame calls for, the settings or the sizes change."""
-        traits = SceneTraits.of(scene, inputs, camera_moving, upscaled=self.render_size != self.size)
+        traits = SceneTraits.of(scene, inputs, camera_moving, upscaled=self.render_size != self.size, software=self.software)
         planned = {k: v for k, v in settings.to_dict().items() if k not in PLAN_NEUTRAL_GROUPS}
         key = (traits, json.dumps(planned, sort_keys=True), self.size, self.render_size)
         if key != self._plan_key:

@@ -31,6 +31,7 @@ class SceneTraits:
     camera_moving: bool = False  # the camera moved since the previous frame (or a shutter was given)
     inputs: frozenset = frozenset()  # names of arrays handed to render(..., inputs=...)
     upscaled: bool = False  # the render size differs from the output size
+    software: bool = True  # the GL is a software rasteriser (llvmpipe): its costs are not a GPU's
 
     @property
     def moving(self) -> bool:
@@ -42,7 +43,7 @@ class SceneTraits:
         return self.point_lights + self.spot_lights
 
     @classmethod
-    def of(cls, scene, inputs=(), camera_moving: bool = False, upscaled: bool = False) -> "SceneTraits":
+    def of(cls, scene, inputs=(), camera_moving: bool = False, upscaled: bool = False, software: bool = True) -> "SceneTraits":
         rig = scene.light_rig
         rig_spots = int(rig.is_spot.sum()) if rig is not None else 0
         rig_points = len(rig) - rig_spots if rig is not None else 0
@@ -58,6 +59,7 @@ class SceneTraits:
             camera_moving=bool(camera_moving),
             inputs=frozenset(inputs),
             upscaled=bool(upscaled),
+            software=bool(software),
             **material_traits(scene),
         )
 

@@ -92,7 +92,8 @@ class SSAOSettings:
     bias: float = option(0.02, "an occluder must rise this fraction of R above the tangent plane", lo=0.0, hi=0.5)
     intensity: float = option(1.0, "1 - intensity x occlusion; 0 turns AO off", lo=0.0, hi=4.0)
     blur: bool = option(True, "depth- and normal-aware 4x4 blur of the raw AO")
-    resolution: str = option("full", "AO target resolution", choices=("full", "half"))
+    resolution: str = option("auto", "AO resolution: half or full, with a depth-aware upsample to every pixel from "
+                             "half; auto = half on software GL (llvmpipe), full on a GPU", choices=("auto", "full", "half"))
     direct: bool = option(False, "look-dev: AO also scales direct light, not only ambient")
 
     def switch_off(self) -> None:

@@ -20,7 +20,7 @@ class EdgeMaskPass(FullscreenPass):
     shader = "edge_mask.frag"
     output = "aa_edges"
 
-    def targets(self, settings):
+    def targets(self, settings, traits):
         return {"aa_edges": TargetDesc(1, "f1")}
 
     def io(self, settings):
@@ -39,7 +39,7 @@ class AntialiasPass(FullscreenPass):
     shader = "fxaa.frag"
     output = "ldr_aa"
 
-    def targets(self, settings):
+    def targets(self, settings, traits):
         return {"ldr_aa": TargetDesc(4, "f1")}
 
     def io(self, settings):

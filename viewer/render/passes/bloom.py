@@ -27,7 +27,7 @@ class BloomPass(Pass):
     order = Stage.HDR_EFFECTS + 10
     views = (View("bloom", "the glow added to the image (half resolution)", "bloom_0", "MODE_BLOOM"),)
 
-    def targets(self, settings):
+    def targets(self, settings, traits):
         return {name: TargetDesc(4, "f2", scale=0.5 ** (k + 1)) for k, name in enumerate(LEVELS)}
 
     def io(self, settings):

@@ -74,7 +74,7 @@ class DebugViewPass(Pass):
     summary = "show one target as colours"
     order = Stage.DEBUG + 10
 
-    def targets(self, settings):
+    def targets(self, settings, traits):
         return {"debug": TargetDesc(4, "f1")}
 
     def io(self, settings):
@@ -96,7 +96,7 @@ class GBufferOverlayPass(Pass):
     order = Stage.DEBUG + 20
     views = (View("gbuffer", "every G-buffer target as a tile beside the final image", "@final", output="overlay"),)
 
-    def targets(self, settings):
+    def targets(self, settings, traits):
         return {"overlay": TargetDesc(4, "f1")}
 
     def io(self, settings):

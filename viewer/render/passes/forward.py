@@ -28,7 +28,7 @@ class ForwardPass(Pass):
     summary = "shade every fragment with every light (lighting.technique = forward)"
     order = Stage.LIGHTING + 40
 
-    def targets(self, settings):
+    def targets(self, settings, traits):
         return {"hdr": HDR, "depth": gbuffer.depth_desc(settings)}
 
     def io(self, settings):

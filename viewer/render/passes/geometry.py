@@ -29,7 +29,7 @@ class GBufferPass(Pass):
         View("velocity", "screen motion: direction as hue, length as brightness", "velocity", "MODE_VELOCITY"),
     )
 
-    def targets(self, settings):
+    def targets(self, settings, traits):
         return {**{t.name: t.desc for t in gbuffer.GBUFFER}, "depth": gbuffer.depth_desc(settings)}
 
     def io(self, settings):

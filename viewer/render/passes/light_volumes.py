@@ -144,7 +144,7 @@ class LightCountPass(LightVolumePass):
     views = (View("lights", "light volumes per pixel, heat-mapped up to debug.heat_max", "light_count", "MODE_LIGHTS",
                   overlay_slot=8),)
 
-    def targets(self, settings):
+    def targets(self, settings, traits):
         return {"light_count": TargetDesc(1, "f2")}
 
     def io(self, settings):

@@ -25,7 +25,7 @@ class MotionBlurPass(Pass):
     summary = "blur along each pixel's screen velocity"
     order = Stage.HDR_EFFECTS
 
-    def targets(self, settings):
+    def targets(self, settings, traits):
         return {"hdr_temp": HDR,  # as hdr: motion blur copies back into it
                 "mb_tiles": TargetDesc(2, "f2", tile=TILE), "mb_neighbor": TargetDesc(2, "f2", tile=TILE)}
 

@@ -22,7 +22,7 @@ class PresentPass(FullscreenPass):
     shader = "present.frag"
     output = OUTPUT
 
-    def targets(self, settings):
+    def targets(self, settings, traits):
         return {OUTPUT: TargetDesc(4, "f1", relative_to=OUTPUT_SIZE)}
 
     def io(self, settings):

@@ -23,7 +23,7 @@ class ScreenLightingPass(Pass):
     summary = "ambient (times AO), directional light and emission for every covered pixel"
     order = Stage.LIGHTING
 
-    def targets(self, settings):
+    def targets(self, settings, traits):
         return {"hdr": HDR}
 
     def io(self, settings):

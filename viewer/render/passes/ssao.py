@@ -1,9 +1,9 @@
 """Screen-space ambient occlusion: the hemisphere and GTAO estimators, the bilateral blur, and
 the input pass that brings the ray-traced reference in for the ao_reference / ao_error views.
 
-Targets: `ao` (raw), `ao_blurred`, both one channel at full or half resolution. Each AO pass
-publishes the name "ao" for the AO it makes, so lighting reads the blurred AO when the blur runs
-and the raw one when it does not.
+Targets: `ao` (raw), `ao_blurred`, both one channel at full or half resolution, and at half
+resolution `ao_upsampled`, the depth-aware upsample to every pixel. Each AO pass publishes the
+name "ao" for the AO it makes, so lighting reads the last of them that runs.
 """
 
 from __future__ import annotations
@@ -24,9 +24,16 @@ MAX_KERNEL = 64
 NOISE_SEED = 7
 
 
-def ao_target(settings) -> TargetDesc:
-    """One channel of AO, at full or half resolution (ssao.resolution)."""
-    return TargetDesc(1, "f2", scale=_scale(settings))
+def ao_scale(settings, traits) -> float:
+    """The AO targets' resolution relative to the frame: ssao.resolution, where auto is half on
+    software GL (119 + 72 ms at 1280x720 become about 30 + 18) and full on a GPU."""
+    r = settings.ssao.resolution
+    return 0.5 if r == "half" or (r == "auto" and traits.software) else 1.0
+
+
+def ao_target(settings, traits) -> TargetDesc:
+    """One channel of AO, at the AO resolution."""
+    return TargetDesc(1, "f2", scale=ao_scale(settings, traits))
 
 
 def gtao_layout(samples: int) -> tuple[int, int]:
@@ -72,7 +79,7 @@ def noise_texture(ctx: moderngl.Context) -> moderngl.Texture:
 
 
 def _ao_uniforms(frame) -> dict:
-    return {"u_radius": ssao_radius(frame.scene, frame.settings), "u_scale": _scale(frame.settings)}
+    return {"u_radius": ssao_radius(frame.scene, frame.settings), "u_scale": ao_scale(frame.settings, frame.plan.traits)}
 
 
 @register_pass
@@ -85,8 +92,8 @@ class SSAOPass(Pass):
     def __init__(self):
         self.noise: moderngl.Texture | None = None
 
-    def targets(self, settings):
-        return {"ao": ao_target(settings)}
+    def targets(self, settings, traits):
+        return {"ao": ao_target(settings, traits)}
 
     def io(self, settings):
         return ("vdepth", "normal"), ("ao",)
@@ -132,8 +139,8 @@ class SSAOBlurPass(Pass):
     order = Stage.AO + 10
     views = (View("ao_blurred", "AO after the depth- and normal-aware blur", "ao_blurred", "MODE_GREY", overlay_slot=9),)
 
-    def targets(self, settings):
-        return {"ao_blur_tmp": ao_target(settings), "ao_blurred": ao_target(settings)}
+    def targets(self, settings, traits):
+        return {"ao_blur_tmp": ao_target(settings, traits), "ao_blurred": ao_target(settings, traits)}
 
     def io(self, settings):
         return ("ao", "vdepth", "normal"), ("ao_blurred", "ao_blur_tmp")
@@ -155,6 +162,38 @@ class SSAOBlurPass(Pass):
 
 
 @register_pass
+class AOUpsamplePass(Pass):
+    name = "ao_upsample"
+    summary = "depth-aware upsample of the half-resolution AO to every pixel"
+    order = Stage.AO + 15
+    views = (View("ao_upsampled", "the AO lighting uses: half-resolution AO upsampled to every pixel", "ao_upsampled",
+                  "MODE_GREY"),)
+
+    def targets(self, settings, traits):
+        return {"ao_upsampled": TargetDesc(1, "f2")}
+
+    def io(self, settings):
+        return ("@ao", "vdepth", "normal"), ("ao_upsampled",)
+
+    def publish(self, settings):
+        return {"ao": "ao_upsampled"}
+
+    def disabled(self, settings):
+        return SSAOPass.disabled(self, settings) or (
+            "ssao.resolution = full" if settings.ssao.resolution == "full" else None)
+
+    def not_needed(self, traits, settings):
+        if ao_scale(settings, traits) == 1.0:
+            return "the AO is at full resolution (ssao.resolution = auto on a GPU)"
+        return SSAOPass.not_needed(self, traits, settings)
+
+    def execute(self, frame) -> None:
+        source = frame.alias("ao")
+        draw_fullscreen(frame, "ssao_upsample.frag", inputs={"u_ao": source}, outputs=("ao_upsampled",),
+                        uniforms={**_ao_uniforms(frame), "u_ao_size": frame.pool.texture(source).size})
+
+
+@register_pass
 class ReferenceAOPass(Pass):
     """Uploads the ray-traced AO that the caller passed in `render(..., inputs={"ao_reference": a})`.
     The renderer cannot compute it (viewer/render never imports viewer/reference); the CLI and
@@ -170,7 +209,7 @@ class ReferenceAOPass(Pass):
              "MODE_AO_ERROR", extra=("@ao",), needs_input="ao_reference"),
     )
 
-    def targets(self, settings):
+    def targets(self, settings, traits):
         return {"ao_reference": TargetDesc(1, "f4")}
 
     def io(self, settings):
@@ -190,6 +229,3 @@ class ReferenceAOPass(Pass):
         # NaN (no geometry) is stored as 1: the views mask the background themselves.
         tex.write(np.ascontiguousarray(np.nan_to_num(ref, nan=1.0)[::-1]).tobytes())
 
-
-def _scale(settings) -> float:
-    return 0.5 if settings.ssao.resolution == "half" else 1.0

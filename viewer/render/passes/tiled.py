@@ -88,7 +88,7 @@ class LightTilesPass(Pass):
     def __init__(self):
         self.bins = TileBins()
 
-    def targets(self, settings):
+    def targets(self, settings, traits):
         return {"tile_count": TargetDesc(1, "f4", tile=TILE)}  # the lists are buffers (buffer_bytes)
 
     def io(self, settings):

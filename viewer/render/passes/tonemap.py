@@ -18,7 +18,7 @@ class TonemapPass(FullscreenPass):
     shader = "tonemap.frag"
     output = "ldr"
 
-    def targets(self, settings):
+    def targets(self, settings, traits):
         return {"ldr": TargetDesc(4, "f1")}  # tone-mapped, sRGB-encoded
 
     def io(self, settings):

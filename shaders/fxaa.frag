@@ -5,14 +5,30 @@
 // the nearer end; a sub-pixel term softens single-pixel features. Runs on the tone-mapped,
 // sRGB-encoded image, whose luma is close to what the eye sees as contrast.
 //
-// With MASK, only pixels on or next to geometric edges of the G-buffer (edge_mask.frag) are
-// processed: textures and shading away from silhouettes and creases stay exactly as they were.
+// With the mask (aa.mode = mask), only pixels on or next to geometric edges of the G-buffer
+// (edge_mask.frag) are processed: textures and shading away from silhouettes and creases stay
+// exactly as they were. Built with GROW_MASK, this file makes that mask a depth target (1 where a
+// pixel's 3x3 neighbourhood holds an edge, since FXAA reads the neighbours of an edge pixel),
+// and the FXAA draw is depth-tested against it: on software GL only a depth test skips the work
+// of the other pixels (viewer/render/passes/antialias.py).
 
 uniform sampler2D u_ldr;  // linear filtering, clamped
-uniform sampler2D u_edges;  // MASK: geometric edges (edge_mask.frag)
+uniform sampler2D u_edges;  // GROW_MASK: geometric edges (edge_mask.frag)
 uniform vec2 u_rcp;       // 1 / image size
 
 out vec4 out_color;
+
+#ifdef GROW_MASK
+void main() {
+    ivec2 px = ivec2(gl_FragCoord.xy);
+    float edge = 0.0;
+    ivec2 size = textureSize(u_edges, 0) - 1;
+    for (int y = -1; y <= 1; ++y)
+        for (int x = -1; x <= 1; ++x) edge = max(edge, texelFetch(u_edges, clamp(px + ivec2(x, y), ivec2(0), size), 0).r);
+    gl_FragDepth = edge < 0.5 ? 0.0 : 1.0;
+    out_color = vec4(0.0);
+}
+#else
 
 const float EDGE_THRESHOLD = 0.166;
 const float EDGE_THRESHOLD_MIN = 0.0833;
@@ -35,14 +51,6 @@ float luma_px(ivec2 p) {
 void main() {
     ivec2 px = ivec2(gl_FragCoord.xy);
     vec4 rgb_m = texelFetch(u_ldr, px, 0);
-#ifdef MASK
-    // The mask grown by one pixel: FXAA reads the neighbours of an edge pixel.
-    float edge = 0.0;
-    ivec2 size = textureSize(u_edges, 0) - 1;
-    for (int y = -1; y <= 1; ++y)
-        for (int x = -1; x <= 1; ++x) edge = max(edge, texelFetch(u_edges, clamp(px + ivec2(x, y), ivec2(0), size), 0).r);
-    if (edge < 0.5) { out_color = rgb_m; return; }
-#endif
     vec2 pos = gl_FragCoord.xy * u_rcp;
     // "N" is y - 1, as in the original; the walk is symmetric, so the orientation does not matter.
     float m = luma(rgb_m.rgb);
@@ -95,3 +103,4 @@ void main() {
     if (horz_span) pos.y += offset * length_sign; else pos.x += offset * length_sign;
     out_color = vec4(textureLod(u_ldr, pos, 0.0).rgb, rgb_m.a);
 }
+#endif

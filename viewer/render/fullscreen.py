@@ -80,14 +80,15 @@ class ScreenResources:
 
 def draw_fullscreen(frame, shader: str | moderngl.Program, *, defines: dict | None = None, inputs: dict | None = None,
                     outputs: tuple[str, ...] = (), fbo: moderngl.Framebuffer | None = None, uniforms: dict | None = None,
-                    blend: Blend | None = None, mask: DepthMask | None = None,
+                    blend: Blend | None = None, mask: DepthMask | None = None, write_depth: str | None = None,
                     viewport: tuple[int, int, int, int] | None = None, binder_hook=None) -> moderngl.Program:
     """One full-screen triangle into `outputs` (target names) or `fbo`; see the module docstring.
+    `write_depth` names a depth target that takes the shader's gl_FragDepth (to make a mask).
     `binder_hook(binder)` may bind more (e.g. lighting inputs) before the draw. Returns the program."""
     ctx = frame.ctx
     program = shader if isinstance(shader, moderngl.Program) else frame.shaders.program(VERTEX, shader, defines)
     if fbo is None:
-        fbo = frame.pool.framebuffer(tuple(outputs), mask.target if mask else None)
+        fbo = frame.pool.framebuffer(tuple(outputs), mask.target if mask else write_depth)
     if mask is not None:
         fbo.depth_mask = False
     fbo.use()
@@ -101,6 +102,10 @@ def draw_fullscreen(frame, shader: str | moderngl.Program, *, defines: dict | No
     if mask is not None:
         ctx.enable(moderngl.DEPTH_TEST)
         ctx.depth_func = mask.func
+    if write_depth is not None:
+        fbo.depth_mask = True
+        ctx.enable(moderngl.DEPTH_TEST)  # depth is written only with the test on
+        ctx.depth_func = "1"  # always
     binder = SamplerBinder(frame, program).gbuffer().bind_all(inputs or {})
     if binder_hook is not None:
         binder_hook(binder)
@@ -114,7 +119,7 @@ def draw_fullscreen(frame, shader: str | moderngl.Program, *, defines: dict | No
     finally:
         binder.restore()
         ctx.disable(moderngl.BLEND | moderngl.DEPTH_TEST)
-        if mask is not None:
+        if mask is not None or write_depth is not None:
             fbo.depth_mask = True
             ctx.depth_func = frame.camera.depth_nearer
     return program

@@ -1,11 +1,17 @@
 """Post-process antialiasing on the tone-mapped image: FXAA everywhere, or only where the
-G-buffer has a geometric edge (`aa.mode = mask`, shaders/fxaa.frag with MASK)."""
+G-buffer has a geometric edge (`aa.mode = mask`).
+
+The mask is a depth test, not a branch: software GL runs a shader whole whatever it branches on,
+but skips the pixels that fail an early depth test. So with the mask the pass turns the edges
+into a depth target (1 on and next to an edge), copies the image, and draws FXAA over the copy
+depth-tested against that target (shaders/fxaa.frag): the same picture for a fraction of the work.
+"""
 
 from __future__ import annotations
 
 from viewer.render.bindings import linear
 from viewer.render.framegraph import Stage
-from viewer.render.fullscreen import FullscreenPass
+from viewer.render.fullscreen import DepthMask, FullscreenPass, draw_fullscreen
 from viewer.render.registry import register_pass
 from viewer.render.targets import TargetDesc
 from viewer.render.views import View
@@ -40,11 +46,12 @@ class AntialiasPass(FullscreenPass):
     output = "ldr_aa"
 
     def targets(self, settings, traits):
-        return {"ldr_aa": TargetDesc(4, "f1")}
+        return {"ldr_aa": TargetDesc(4, "f1"), "aa_mask_depth": TargetDesc(1, "f4", depth=True)}
 
     def io(self, settings):
-        mask = ("aa_edges",) if settings.aa.mode == "mask" else ()
-        return ("@final",) + mask, ("ldr_aa",)
+        if settings.aa.mode == "mask":
+            return ("@final", "aa_edges"), ("ldr_aa", "aa_mask_depth")
+        return ("@final",), ("ldr_aa",)
 
     def publish(self, settings):
         return {"final": "ldr_aa"}
@@ -52,12 +59,19 @@ class AntialiasPass(FullscreenPass):
     def disabled(self, settings):
         return "aa.mode = none" if settings.aa.mode == "none" else None
 
-    def defines(self, frame):
-        return {"MASK": 1} if frame.settings.aa.mode == "mask" else {}
-
     def inputs(self, frame):
-        return {"u_ldr": linear(frame.alias("final")), "u_edges": "aa_edges"}
+        return {"u_ldr": linear(frame.alias("final"))}
 
     def uniforms(self, frame):
         w, h = frame.size
         return {"u_rcp": (1.0 / w, 1.0 / h)}
+
+    def execute(self, frame) -> None:
+        if frame.settings.aa.mode != "mask":
+            return super().execute(frame)
+        draw_fullscreen(frame, self.shader, defines={"GROW_MASK": 1}, inputs={"u_edges": "aa_edges"},
+                        write_depth="aa_mask_depth")
+        pool = frame.pool
+        pool.ctx.copy_framebuffer(pool.framebuffer(("ldr_aa",)), pool.framebuffer((frame.alias("final"),)))
+        draw_fullscreen(frame, self.shader, inputs=self.inputs(frame), fbo=pool.framebuffer(("ldr_aa",), "aa_mask_depth"),
+                        uniforms=self.uniforms(frame), mask=DepthMask("aa_mask_depth", "<", 0.5))

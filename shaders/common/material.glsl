@@ -1,5 +1,7 @@
 // glTF metallic-roughness material: factors times textures, normal mapping and alpha.
-// Shared by the G-buffer pass and the forward pass, so that both see the same surface.
+// Shared by the G-buffer pass and the forward pass, so that both see the same surface. Each
+// texture read is compiled in only where the material has the texture (HAS_<SLOT>_TEX, set by
+// viewer/render/gpu_scene.py): a texture-less slot is its factor alone.
 
 uniform vec4 u_base_color;
 uniform float u_metallic;
@@ -9,7 +11,6 @@ uniform float u_normal_scale;
 uniform float u_occlusion_strength;
 uniform float u_alpha_cutoff;
 uniform int u_alpha_mode;          // 0 opaque, 1 mask, 2 blend
-uniform bool u_use_normal_map;
 uniform bool u_double_sided;
 
 uniform sampler2D u_base_color_tex;   // sRGB texture: decoded by the sampler
@@ -25,14 +26,31 @@ in vec4 v_tangent;
 
 Surface sample_material() {
     Surface s;
+#ifdef HAS_BASE_COLOR_TEX
     vec4 base = u_base_color * texture(u_base_color_tex, v_uv);
+#else
+    vec4 base = u_base_color;
+#endif
     s.base_color = base.rgb;
     s.alpha = base.a;
+#ifdef HAS_MR_TEX
     vec4 mr = texture(u_mr_tex, v_uv);
     s.roughness = clamp(u_roughness * mr.g, 0.0, 1.0);
     s.metallic = clamp(u_metallic * mr.b, 0.0, 1.0);
+#else
+    s.roughness = clamp(u_roughness, 0.0, 1.0);
+    s.metallic = clamp(u_metallic, 0.0, 1.0);
+#endif
+#ifdef HAS_OCCLUSION_TEX
     s.occlusion = 1.0 + u_occlusion_strength * (texture(u_occlusion_tex, v_uv).r - 1.0);
+#else
+    s.occlusion = 1.0;
+#endif
+#ifdef HAS_EMISSIVE_TEX
     s.emissive = u_emissive * texture(u_emissive_tex, v_uv).rgb;
+#else
+    s.emissive = u_emissive;
+#endif
 
     vec3 N = normalize(v_normal);
     vec3 T = v_tangent.xyz - N * dot(N, v_tangent.xyz);
@@ -41,12 +59,12 @@ Surface sample_material() {
     if (u_double_sided && !gl_FrontFacing) {
         N = -N; T = -T; B = -B;
     }
-    if (u_use_normal_map) {
-        vec3 tn = texture(u_normal_tex, v_uv).xyz * 2.0 - 1.0;
-        tn.xy *= u_normal_scale;
-        vec3 n = T * tn.x + B * tn.y + N * tn.z;
-        N = dot(n, n) > 1e-20 ? normalize(n) : N;
-    }
+#ifdef HAS_NORMAL_TEX
+    vec3 tn = texture(u_normal_tex, v_uv).xyz * 2.0 - 1.0;
+    tn.xy *= u_normal_scale;
+    vec3 n = T * tn.x + B * tn.y + N * tn.z;
+    N = dot(n, n) > 1e-20 ? normalize(n) : N;
+#endif
     // Non-finite input (a NaN normal that slipped through) must not reach the lighting.
     if (any(isnan(N)) || any(isinf(N))) N = vec3(0.0, 1.0, 0.0);
     s.normal = N;

@@ -89,7 +89,7 @@ def study_pass(ctx, scene, camera, size, reversed_z: bool) -> dict:
             clip_control(True)
         set_uniforms(program, {"u_cam_forward": tuple(fcam.forward),
                                "u_camera_position": tuple(float(c) for c in fcam.position)})
-        gpu.draw(program, fcam, settings, scene.pose(0.0), OPAQUE_MODES)
+        gpu.draw(lambda textures: program, fcam, settings, scene.pose(0.0), OPAQUE_MODES)
         ctx.finish()
         out = {name: _read(textures[name], c, d) for name, (c, d, _) in ATTACHMENTS.items()}
         w, h = size

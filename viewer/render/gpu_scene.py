@@ -1,24 +1,43 @@
-"""A scene's meshes and textures on the GPU, and the draw loop that the geometry passes share."""
+"""A scene's meshes and textures on the GPU, and the draw loop that the geometry passes share.
+
+Draws are instanced: every instance of a mesh that is in view and placed the same way round
+(mirrored or not) goes in one draw call, its matrices read per instance from a buffer, so the
+cost of a frame does not grow with the node count (20,000 instances of one mesh are one draw).
+Instances are culled against the view frustum on the CPU and drawn nearest first, which spares
+the fragment work of surfaces that would be hidden. A material's program has the texture reads
+it needs compiled in and no others (common/material.glsl): a 1x1 stand-in texture costs its
+fetch on software GL.
+"""
 
 from __future__ import annotations
+
+from typing import Callable
 
 import moderngl
 import numpy as np
 
 from viewer.render import blend_order
 from viewer.render.camera import FrameCamera
+from viewer.render.lights import frustum_planes
 from viewer.scene import transforms
 from viewer.scene.model import Material, Scene, Texture
 from viewer.scene.pose import Pose
 
 VERTEX_FORMAT = "3f 3f 2f 4f"
 VERTEX_ATTRIBUTES = ("in_position", "in_normal", "in_uv", "in_tangent")
+INSTANCE_FORMAT = "16f 9f 16f/i"  # see InstanceTable
+INSTANCE_ATTRIBUTES = ("in_model", "in_normal_matrix", "in_prev_model")
+INSTANCE_FLOATS = 41
 ALPHA_MODE_INDEX = {"OPAQUE": 0, "MASK": 1, "BLEND": 2}
 OPAQUE_MODES = ("OPAQUE", "MASK")  # in the G-buffer; BLEND is drawn after lighting by the transparent pass
 GL_SRGB8_ALPHA8 = 0x8C43
 
-# Texture units used by common/material.glsl.
+# Texture units used by common/material.glsl, and the define that compiles each read in.
 MATERIAL_UNITS = {"u_base_color_tex": 0, "u_mr_tex": 1, "u_normal_tex": 2, "u_occlusion_tex": 3, "u_emissive_tex": 4}
+TEXTURE_DEFINES = {"u_base_color_tex": "HAS_BASE_COLOR_TEX", "u_mr_tex": "HAS_MR_TEX", "u_normal_tex": "HAS_NORMAL_TEX",
+                   "u_occlusion_tex": "HAS_OCCLUSION_TEX", "u_emissive_tex": "HAS_EMISSIVE_TEX"}
+
+Programs = Callable[[dict], moderngl.Program]  # texture defines -> the pass's program with them
 
 
 class GpuMesh:
@@ -28,28 +47,38 @@ class GpuMesh:
         self.ibo = ctx.buffer(np.ascontiguousarray(mesh.indices, dtype=np.uint32).tobytes()) if mesh.triangle_count else None
         self.material = mesh.material
         self.count = mesh.triangle_count * 3
-        self._vaos: dict[int, moderngl.VertexArray] = {}
         self.ctx = ctx
         self.mesh = mesh
+        self._vaos: dict[tuple[int, int], moderngl.VertexArray] = {}  # (program, instance buffer) -> VAO
         # Triangles back to front, for blending, per instance (each sees the mesh from its own
         # eye): instance -> [eye the order was made for, index buffer, {program: VAO}].
         self._sorted: dict[int, list] = {}
 
-    def vao(self, program: moderngl.Program) -> moderngl.VertexArray | None:
-        if self.vbo is None or self.ibo is None:
-            return None
-        key = program.glo
+    @property
+    def drawable(self) -> bool:
+        return self.vbo is not None and self.ibo is not None
+
+    def _content(self, program, instances) -> list:
+        return [(self.vbo, *buffer_layout(program, VERTEX_FORMAT, VERTEX_ATTRIBUTES)),
+                (instances, *buffer_layout(program, INSTANCE_FORMAT, INSTANCE_ATTRIBUTES))]
+
+    def vao(self, program: moderngl.Program, instances: moderngl.Buffer) -> moderngl.VertexArray:
+        key = (program.glo, instances.glo)
         if key not in self._vaos:
-            self._vaos[key] = self.ctx.vertex_array(program, [(self.vbo, *buffer_layout(program, VERTEX_FORMAT, VERTEX_ATTRIBUTES))],
-                                                    index_buffer=self.ibo, index_element_size=4)
+            self._vaos[key] = self.ctx.vertex_array(program, self._content(program, instances), index_buffer=self.ibo,
+                                                    index_element_size=4)
         return self._vaos[key]
 
-    def sorted_vao(self, program: moderngl.Program, eye: np.ndarray, instance: int, positions: np.ndarray) -> moderngl.VertexArray | None:
+    def forget(self, instances: moderngl.Buffer) -> None:
+        """Release the VAOs over an instance buffer that is about to be released."""
+        for key in [k for k in self._vaos if k[1] == instances.glo]:
+            self._vaos.pop(key).release()
+
+    def sorted_vao(self, program: moderngl.Program, instances: moderngl.Buffer, eye: np.ndarray, instance: int,
+                   positions: np.ndarray) -> moderngl.VertexArray | None:
         """A VAO that draws the triangles farthest first from `eye` (mesh space) for one instance,
         whose vertices are at `positions` in its pose, re-sorted only when that instance's eye
         moved; None for a mesh too big to sort (blend_order.triangle_order)."""
-        if self.vbo is None or self.ibo is None:
-            return None
         entry = self._sorted.get(instance)
         if entry is None or eye.tobytes() != entry[0]:
             triangles = blend_order.triangle_order(positions, self.mesh.indices, eye)
@@ -61,9 +90,8 @@ class GpuMesh:
             entry[0] = eye.tobytes()
         vaos = entry[2]
         if program.glo not in vaos:
-            vaos[program.glo] = self.ctx.vertex_array(
-                program, [(self.vbo, *buffer_layout(program, VERTEX_FORMAT, VERTEX_ATTRIBUTES))],
-                index_buffer=entry[1], index_element_size=4)
+            vaos[program.glo] = self.ctx.vertex_array(program, self._content(program, instances), index_buffer=entry[1],
+                                                      index_element_size=4)
         return vaos[program.glo]
 
     def release(self) -> None:
@@ -86,8 +114,40 @@ def buffer_layout(program: moderngl.Program, fmt: str, names: tuple[str, ...]) -
     return (layout + per, *kept)
 
 
+class InstanceTable:
+    """Every instance of a pose as the instanced draws read it, built with numpy in one go: per
+    instance its model matrix (mesh -> camera-relative world, float64 until the cast), normal
+    matrix and previous model matrix, float32 in GLSL's column-major order; whether it is
+    mirrored; its distance; whether its bounding sphere touches the view frustum."""
+
+    def __init__(self, gpu: "GpuScene", camera: FrameCamera, pose: Pose, previous: Pose | None):
+        k = len(gpu.scene.instances)
+        world = np.asarray(pose.matrices, dtype=np.float64).reshape(k, 4, 4)
+        rel = world.copy()
+        rel[:, :3, 3] -= camera.position  # translation(-camera) @ M, exactly, for affine M
+        prev = rel
+        if previous is not None:
+            prev = np.asarray(previous.matrices, dtype=np.float64).reshape(k, 4, 4).copy()
+            prev[:, :3, 3] -= camera.position
+        normal, det = gpu.normal_matrices(pose.matrices, world)
+        rows = np.empty((k, INSTANCE_FLOATS), np.float32)
+        rows[:, 0:16] = rel.transpose(0, 2, 1).reshape(k, 16)
+        rows[:, 16:25] = normal.transpose(0, 2, 1).reshape(k, 9)
+        rows[:, 25:41] = prev.transpose(0, 2, 1).reshape(k, 16)
+        self.rows = rows
+        self.model_rel = rel
+        self.mirrored = det < 0.0
+        lo, hi = gpu.local_bounds
+        centre = np.einsum("kij,kj->ki", rel[:, :3, :3], (lo + hi) * 0.5) + rel[:, :3, 3]
+        radius = np.linalg.norm(hi - lo, axis=1) * 0.5 * np.linalg.norm(rel[:, :3, :3], axis=1).max(axis=1)
+        self.centre = centre
+        self.distance = np.linalg.norm(centre, axis=1)  # the camera is at the origin
+        planes = frustum_planes(camera.view_proj_rel)
+        self.visible = ((centre @ planes[:, :3].T + planes[:, 3]) >= -radius[:, None]).all(axis=1)
+
+
 class GpuScene:
-    """Uploads meshes and textures once; `draw` issues one draw per instance."""
+    """Uploads meshes and textures once; `draw` issues one instanced draw per mesh and handedness."""
 
     def __init__(self, ctx: moderngl.Context, scene: Scene):
         self.ctx = ctx
@@ -99,6 +159,12 @@ class GpuScene:
         self.white_srgb = self._upload(Texture("white", white), True)
         self.white = self._upload(Texture("white", white), False)
         self.flat_normal = self._upload(Texture("flat", flat), False)
+        self._instances: dict[tuple[int, bool], moderngl.Buffer] = {}  # (mesh, mirrored) -> instance rows
+        self._single: moderngl.Buffer | None = None  # one instance, for the blended draws
+        self._normals_key: tuple = ()
+        self._normals = None
+        bounds = [scene.meshes[i.mesh].local_bounds() for i in scene.instances]
+        self.local_bounds = (np.array([b[0] for b in bounds]).reshape(-1, 3), np.array([b[1] for b in bounds]).reshape(-1, 3))
 
     # ---- textures -----------------------------------------------------------------------
     def _upload(self, tex: Texture, srgb: bool) -> moderngl.Texture:
@@ -113,24 +179,30 @@ class GpuScene:
             self._textures[key] = t
         return self._textures[key]
 
-    def bind_material(self, program: moderngl.Program, mat: Material, settings) -> None:
-        use_tex = settings.materials.textures
-        anisotropy = float(settings.materials.anisotropy)
+    @staticmethod
+    def material_textures(mat: Material, settings) -> dict[str, Texture]:
+        """The textures a material samples with these settings, by sampler."""
+        if not settings.materials.textures:
+            return {}
+        slots = {"u_base_color_tex": mat.base_color_texture, "u_mr_tex": mat.metallic_roughness_texture,
+                 "u_normal_tex": mat.normal_texture if settings.materials.normal_maps else None,
+                 "u_occlusion_tex": mat.occlusion_texture, "u_emissive_tex": mat.emissive_texture}
+        return {k: t for k, t in slots.items() if t is not None}
 
-        def pick(tex: Texture | None, srgb: bool, default: moderngl.Texture) -> moderngl.Texture:
-            if tex is None or not use_tex:
-                return default
-            t = self._upload(tex, srgb)
+    @classmethod
+    def texture_defines(cls, mat: Material, settings) -> dict:
+        """The defines that compile in the reads of the textures a material has (and no others:
+        a missing texture is its factor alone, exactly what a 1x1 white stand-in would give)."""
+        return {TEXTURE_DEFINES[k]: 1 for k in cls.material_textures(mat, settings)}
+
+    def bind_material(self, program: moderngl.Program, mat: Material, settings) -> None:
+        anisotropy = float(settings.materials.anisotropy)
+        textures = self.material_textures(mat, settings)
+        for sampler, tex in textures.items():
+            t = self._upload(tex, sampler in ("u_base_color_tex", "u_emissive_tex"))
             if t.anisotropy != anisotropy:
                 t.anisotropy = anisotropy
-            return t
-
-        pick(mat.base_color_texture, True, self.white_srgb).use(MATERIAL_UNITS["u_base_color_tex"])
-        pick(mat.metallic_roughness_texture, False, self.white).use(MATERIAL_UNITS["u_mr_tex"])
-        normal_map = mat.normal_texture is not None and use_tex and settings.materials.normal_maps
-        pick(mat.normal_texture if normal_map else None, False, self.flat_normal).use(MATERIAL_UNITS["u_normal_tex"])
-        pick(mat.occlusion_texture, False, self.white).use(MATERIAL_UNITS["u_occlusion_tex"])
-        pick(mat.emissive_texture, True, self.white_srgb).use(MATERIAL_UNITS["u_emissive_tex"])
+            t.use(MATERIAL_UNITS[sampler])
         emissive = np.asarray(mat.emissive, dtype=np.float64) * mat.emissive_strength
         set_uniforms(program, {
             "u_base_color": tuple(float(c) for c in mat.base_color),
@@ -138,80 +210,116 @@ class GpuScene:
             "u_roughness": float(mat.roughness),
             "u_emissive": tuple(float(c) for c in np.clip(emissive, 0.0, 65504.0)),
             "u_normal_scale": float(mat.normal_scale),
-            "u_occlusion_strength": float(mat.occlusion_strength) if use_tex else 0.0,
+            "u_occlusion_strength": float(mat.occlusion_strength),
             "u_alpha_cutoff": float(mat.alpha_cutoff),
             "u_alpha_mode": ALPHA_MODE_INDEX.get(mat.alpha_mode, 0),
-            "u_use_normal_map": bool(normal_map),
             "u_double_sided": bool(mat.double_sided),
             **MATERIAL_UNITS,
         })
 
+    # ---- instances ----------------------------------------------------------------------
+    def normal_matrices(self, matrices, world: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Normal matrices and determinants per instance, recomputed only when a matrix changes
+        (a static scene inverts its matrices once, not every frame)."""
+        if len(matrices) != len(self._normals_key) or not all(a is b for a, b in zip(matrices, self._normals_key)):
+            a = world[:, :3, :3]
+            try:
+                inv = np.linalg.inv(a)
+            except np.linalg.LinAlgError:  # a singular matrix: one by one, pinv where needed
+                inv = np.stack([transforms.normal_matrix(m).T for m in world])
+            self._normals_key, self._normals = tuple(matrices), (inv.transpose(0, 2, 1), np.linalg.det(a))
+        return self._normals
+
+    def _instance_buffer(self, key: tuple[int, bool], data: bytes) -> moderngl.Buffer:
+        buf = self._instances.get(key)
+        if buf is None or buf.size < len(data):
+            if buf is not None:
+                self.meshes[key[0]].forget(buf)
+                buf.release()
+            buf = self._instances[key] = self.ctx.buffer(reserve=max(len(data), INSTANCE_FLOATS * 4))
+        buf.write(data)
+        return buf
+
     # ---- drawing ------------------------------------------------------------------------
-    def draw(self, program: moderngl.Program, camera: FrameCamera, settings, pose: Pose,
-             alpha_modes=("OPAQUE", "MASK", "BLEND"), previous: Pose | None = None) -> int:
-        """Draw every instance in `pose` whose material's alpha mode is listed; returns the draw
-        count. `previous` is the pose one frame ago, for the velocity target."""
-        set_uniforms(program, {"u_view_proj": transforms.gl_bytes(camera.gl_view_proj_rel)})
+    def draw(self, programs: Programs, camera: FrameCamera, settings, pose: Pose, alpha_modes=("OPAQUE", "MASK", "BLEND"),
+             previous: Pose | None = None, prepare: Callable[[moderngl.Program], None] | None = None) -> int:
+        """Draw every instance in `pose` whose material's alpha mode is listed and that is in view;
+        returns the draw calls. `programs(defines)` gives the pass's program for a material's
+        texture defines; `prepare(program)` sets what a pass sets once per program; `previous` is
+        the pose one frame ago, for the velocity target."""
+        table = InstanceTable(self, camera, pose, previous)
+        groups: dict[tuple[int, bool], list[int]] = {}
+        for k in np.argsort(table.distance, kind="stable"):  # nearest first
+            mesh = self.scene.instances[k].mesh
+            if table.visible[k] and self.meshes[mesh].drawable and \
+                    self.scene.materials[self.meshes[mesh].material].alpha_mode in alpha_modes:
+                groups.setdefault((mesh, bool(table.mirrored[k])), []).append(int(k))
+        prepared = set()
         draws = 0
-        previous = previous.matrices if previous is not None else None
-        for k, (inst, matrix) in enumerate(zip(self.scene.instances, pose.matrices)):
-            gmesh = self.meshes[inst.mesh]
+        for (mesh, mirrored), ks in groups.items():
+            gmesh = self.meshes[mesh]
             mat = self.scene.materials[gmesh.material]
-            vao = gmesh.vao(program)
-            if vao is None or mat.alpha_mode not in alpha_modes:
-                continue
-            self._draw_one(program, vao, gmesh, mat, camera.relative(matrix), settings,
-                           camera.relative(previous[k]) if previous is not None else None)
+            program = self._program(programs, mat, settings, camera, prepare, prepared)
+            buf = self._instance_buffer((mesh, mirrored), table.rows[ks].tobytes())
+            self._state(mat, mirrored)
+            self.bind_material(program, mat, settings)
+            gmesh.vao(program, buf).render(moderngl.TRIANGLES, vertices=gmesh.count, instances=len(ks))
             draws += 1
         self.ctx.front_face = "ccw"
         return draws
 
-    def draw_blended(self, program: moderngl.Program, camera: FrameCamera, settings, pose: Pose) -> dict:
-        """Draw the alpha-BLEND instances of `pose` back to front, each small mesh's triangles too.
-        Returns counts for the frame's stats."""
-        set_uniforms(program, {"u_view_proj": transforms.gl_bytes(camera.gl_view_proj_rel)})
-        picked = []
-        for index, (inst, matrix) in enumerate(zip(self.scene.instances, pose.matrices)):
-            gmesh = self.meshes[inst.mesh]
-            if gmesh.vbo is None or gmesh.ibo is None or self.scene.materials[gmesh.material].alpha_mode != "BLEND":
-                continue
-            model = camera.relative(matrix)
-            lo, hi = gmesh.mesh.local_bounds()
-            centre = model[:3, :3] @ ((np.asarray(lo) + np.asarray(hi)) * 0.5) + model[:3, 3]
-            picked.append((gmesh, model, centre, index))
+    def draw_blended(self, programs: Programs, camera: FrameCamera, settings, pose: Pose,
+                     prepare: Callable[[moderngl.Program], None] | None = None) -> dict:
+        """Draw the alpha-BLEND instances of `pose` back to front, one by one, each small mesh's
+        triangles too. Returns counts for the frame's stats."""
+        table = InstanceTable(self, camera, pose, None)
+        picked = [k for k, inst in enumerate(self.scene.instances)
+                  if self.meshes[inst.mesh].drawable and table.visible[k]
+                  and self.scene.materials[self.meshes[inst.mesh].material].alpha_mode == "BLEND"]
         stats = {"blended_draws": len(picked), "blended_sorted": 0}
         if not picked:
             return stats
-        for k in blend_order.instance_order(np.array([c for _, _, c, _ in picked])):
-            gmesh, model, _, index = picked[k]
-            vao = gmesh.sorted_vao(program, blend_order.local_eye(model), index, pose.local_positions(self.scene, index))
+        if self._single is None:
+            self._single = self.ctx.buffer(reserve=INSTANCE_FLOATS * 4)
+        prepared = set()
+        for j in blend_order.instance_order(table.centre[picked]):
+            k = picked[j]
+            gmesh = self.meshes[self.scene.instances[k].mesh]
+            mat = self.scene.materials[gmesh.material]
+            program = self._program(programs, mat, settings, camera, prepare, prepared)
+            self._single.write(table.rows[k].tobytes())
+            vao = gmesh.sorted_vao(program, self._single, blend_order.local_eye(table.model_rel[k]), k,
+                                   pose.local_positions(self.scene, k))
             stats["blended_sorted"] += vao is not None
-            vao = vao or gmesh.vao(program)
-            self._draw_one(program, vao, gmesh, self.scene.materials[gmesh.material], model, settings, None)
+            self._state(mat, bool(table.mirrored[k]))
+            self.bind_material(program, mat, settings)
+            (vao or gmesh.vao(program, self._single)).render(moderngl.TRIANGLES, vertices=gmesh.count, instances=1)
         self.ctx.front_face = "ccw"
         return stats
 
-    def _draw_one(self, program, vao, gmesh: GpuMesh, mat: Material, model: np.ndarray, settings,
-                  previous_model: np.ndarray | None) -> None:
-        mirrored = np.linalg.det(model[:3, :3]) < 0.0
+    def _program(self, programs: Programs, mat: Material, settings, camera: FrameCamera, prepare, prepared: set):
+        program = programs(self.texture_defines(mat, settings))
+        if program.glo not in prepared:
+            set_uniforms(program, {"u_view_proj": transforms.gl_bytes(camera.gl_view_proj_rel)})
+            if prepare is not None:
+                prepare(program)
+            prepared.add(program.glo)
+        return program
+
+    def _state(self, mat: Material, mirrored: bool) -> None:
         if mat.double_sided:
             self.ctx.disable(moderngl.CULL_FACE)
         else:
             self.ctx.enable(moderngl.CULL_FACE)
             self.ctx.cull_face = "back"
         self.ctx.front_face = "cw" if mirrored else "ccw"
-        set_uniforms(program, {
-            "u_model": transforms.gl_bytes(model),
-            "u_normal_matrix": transforms.gl_bytes(transforms.normal_matrix(model)),
-        })
-        if previous_model is not None:
-            set_uniforms(program, {"u_prev_model": transforms.gl_bytes(previous_model)})
-        self.bind_material(program, mat, settings)
-        vao.render(moderngl.TRIANGLES, vertices=gmesh.count)
 
     def release(self) -> None:
         for m in self.meshes:
             m.release()
+        for b in list(self._instances.values()) + ([self._single] if self._single is not None else []):
+            b.release()
+        self._instances.clear()
         for t in self._textures.values():
             t.release()
         self._textures.clear()

@@ -39,7 +39,6 @@ class ForwardPass(Pass):
         return None if t == "forward" else f"lighting.technique = {t}"
 
     def execute(self, frame) -> None:
-        program = frame.shaders.program("mesh.vert", "forward.frag")
         count = punctual_count(frame)
         fbo = frame.pool.framebuffer(("hdr",), "depth")
         fbo.depth_mask = True
@@ -49,9 +48,15 @@ class ForwardPass(Pass):
         ctx = frame.ctx
         ctx.enable(moderngl.DEPTH_TEST)
         ctx.depth_func = frame.camera.depth_nearer
-        binder = mesh_binder(frame, program)
-        frame.lighting.bind(frame, binder, ao=False)  # no G-buffer, so no AO
-        set_uniforms(program, {"u_light_count": count})
+        binders = []
+
+        def prepare(program):
+            binders.append(mesh_binder(frame, program))
+            frame.lighting.bind(frame, binders[-1], ao=False)  # no G-buffer, so no AO
+            set_uniforms(program, {"u_light_count": count})
+
         # Blended materials are composited afterwards by the transparent pass, as in the deferred path.
-        frame.stats["forward_draws"] = frame.gpu.draw(program, frame.camera, frame.settings, frame.pose, OPAQUE_MODES)
-        binder.restore()
+        frame.stats["forward_draws"] = frame.gpu.draw(lambda textures: frame.shaders.program("mesh.vert", "forward.frag", textures),
+                                                      frame.camera, frame.settings, frame.pose, OPAQUE_MODES, prepare=prepare)
+        for binder in binders:
+            binder.restore()

@@ -44,17 +44,18 @@ class GBufferPass(Pass):
     def execute(self, frame) -> None:
         names = tuple(t.name for t in gbuffer.active_targets(frame.settings, frame.live))
         frame.shaders.register("gbuffer_outputs", gbuffer.glsl_outputs(frame.settings, frame.live))
-        defines = {"GB_LAYOUT": "_".join(names)}  # one program per layout
-        program = frame.shaders.program("mesh.vert", "gbuffer.frag", defines)
+        defines = {"GB_LAYOUT": "_".join(names)}  # one program per layout (and material textures)
         fbo = frame.pool.framebuffer(names, "depth")
         fbo.use()
         fbo.clear(0.0, 0.0, 0.0, 0.0, depth=frame.camera.depth_clear)
         ctx = frame.ctx
         ctx.enable(moderngl.DEPTH_TEST)
         ctx.depth_func = frame.camera.depth_nearer
-        set_uniforms(program, {"u_cam_forward": tuple(frame.camera.forward), "u_viewport": tuple(float(v) for v in frame.size)})
         velocity = "velocity" in names
+        uniforms = {"u_cam_forward": tuple(frame.camera.forward), "u_viewport": tuple(float(v) for v in frame.size)}
         if velocity:
-            set_uniforms(program, {"u_prev_view_proj": transforms.gl_bytes(frame.motion.previous_view_proj_rel)})
-        frame.stats["gbuffer_draws"] = frame.gpu.draw(program, frame.camera, frame.settings, frame.pose, OPAQUE_MODES,
-                                                      previous=frame.motion.previous_pose if velocity else None)
+            uniforms["u_prev_view_proj"] = transforms.gl_bytes(frame.motion.previous_view_proj_rel)
+        frame.stats["gbuffer_draws"] = frame.gpu.draw(
+            lambda textures: frame.shaders.program("mesh.vert", "gbuffer.frag", {**defines, **textures}),
+            frame.camera, frame.settings, frame.pose, OPAQUE_MODES,
+            previous=frame.motion.previous_pose if velocity else None, prepare=lambda p: set_uniforms(p, uniforms))

@@ -54,7 +54,6 @@ class TransparentPass(Pass):
             defines, extra = {**DEFINES, "TILE_LISTS": 1}, {"u_tiles_x": bins.tiles[0]}
         else:  # no point or spot lights to list
             defines, extra = {}, {}
-        program = frame.shaders.program("mesh.vert", "transparent.frag", defines)
         fbo = frame.pool.framebuffer(("hdr",), "depth")
         fbo.depth_mask = False
         fbo.use()
@@ -62,12 +61,18 @@ class TransparentPass(Pass):
         ctx.depth_func = frame.camera.depth_nearer
         ctx.blend_func = BLEND_OVER
         ctx.blend_equation = moderngl.FUNC_ADD
-        binder = mesh_binder(frame, program)
-        frame.lighting.bind(frame, binder, ao=False)  # AO is of the opaque surfaces
-        set_uniforms(program, extra)
+        binders = []
+
+        def prepare(program):
+            binders.append(mesh_binder(frame, program))
+            frame.lighting.bind(frame, binders[-1], ao=False)  # AO is of the opaque surfaces
+            set_uniforms(program, extra)
+
         try:
-            frame.stats.update(frame.gpu.draw_blended(program, frame.camera, settings, frame.pose))
+            frame.stats.update(frame.gpu.draw_blended(
+                lambda textures: frame.shaders.program("mesh.vert", "transparent.frag", {**defines, **textures}),
+                frame.camera, settings, frame.pose, prepare=prepare))
         finally:
-            binder.restore()
-            ctx.blend_func = moderngl.ONE, moderngl.ONE
+            for binder in binders:
+                binder.restore()
             fbo.depth_mask = True

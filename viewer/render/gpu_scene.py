@@ -122,14 +122,13 @@ class InstanceTable:
 
     def __init__(self, gpu: "GpuScene", camera: FrameCamera, pose: Pose, previous: Pose | None):
         k = len(gpu.scene.instances)
-        world = np.asarray(pose.matrices, dtype=np.float64).reshape(k, 4, 4)
+        world, normal, det, centre, radius = gpu.placements(pose.matrices)
         rel = world.copy()
         rel[:, :3, 3] -= camera.position  # translation(-camera) @ M, exactly, for affine M
         prev = rel
         if previous is not None:
             prev = np.asarray(previous.matrices, dtype=np.float64).reshape(k, 4, 4).copy()
             prev[:, :3, 3] -= camera.position
-        normal, det = gpu.normal_matrices(pose.matrices, world)
         rows = np.empty((k, INSTANCE_FLOATS), np.float32)
         rows[:, 0:16] = rel.transpose(0, 2, 1).reshape(k, 16)
         rows[:, 16:25] = normal.transpose(0, 2, 1).reshape(k, 9)
@@ -137,9 +136,7 @@ class InstanceTable:
         self.rows = rows
         self.model_rel = rel
         self.mirrored = det < 0.0
-        lo, hi = gpu.local_bounds
-        centre = np.einsum("kij,kj->ki", rel[:, :3, :3], (lo + hi) * 0.5) + rel[:, :3, 3]
-        radius = np.linalg.norm(hi - lo, axis=1) * 0.5 * np.linalg.norm(rel[:, :3, :3], axis=1).max(axis=1)
+        centre = centre - camera.position
         self.centre = centre
         self.distance = np.linalg.norm(centre, axis=1)  # the camera is at the origin
         planes = frustum_planes(camera.view_proj_rel)
@@ -165,6 +162,9 @@ class GpuScene:
         self._normals = None
         bounds = [scene.meshes[i.mesh].local_bounds() for i in scene.instances]
         self.local_bounds = (np.array([b[0] for b in bounds]).reshape(-1, 3), np.array([b[1] for b in bounds]).reshape(-1, 3))
+        self.instance_mesh = np.array([i.mesh for i in scene.instances], dtype=np.int64)
+        self.mesh_drawable = np.array([m.drawable for m in self.meshes], dtype=bool)
+        self.mesh_alpha = np.array([scene.materials[m.material].alpha_mode for m in scene.meshes], dtype=object)
 
     # ---- textures -----------------------------------------------------------------------
     def _upload(self, tex: Texture, srgb: bool) -> moderngl.Texture:
@@ -218,16 +218,22 @@ class GpuScene:
         })
 
     # ---- instances ----------------------------------------------------------------------
-    def normal_matrices(self, matrices, world: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Normal matrices and determinants per instance, recomputed only when a matrix changes
-        (a static scene inverts its matrices once, not every frame)."""
+    def placements(self, matrices) -> tuple[np.ndarray, ...]:
+        """(K, 4, 4) world matrices, (K, 3, 3) normal matrices, (K,) determinants, and the world
+        bounding spheres ((K, 3) centres, (K,) radii) of a pose's instance matrices, made again
+        only when a matrix changes: a static scene stacks and inverts its matrices once."""
         if len(matrices) != len(self._normals_key) or not all(a is b for a, b in zip(matrices, self._normals_key)):
+            world = np.asarray(matrices, dtype=np.float64).reshape(len(matrices), 4, 4)
             a = world[:, :3, :3]
             try:
                 inv = np.linalg.inv(a)
             except np.linalg.LinAlgError:  # a singular matrix: one by one, pinv where needed
                 inv = np.stack([transforms.normal_matrix(m).T for m in world])
-            self._normals_key, self._normals = tuple(matrices), (inv.transpose(0, 2, 1), np.linalg.det(a))
+            lo, hi = self.local_bounds
+            centre = np.einsum("kij,kj->ki", a, (lo + hi) * 0.5) + world[:, :3, 3]
+            radius = np.linalg.norm(hi - lo, axis=1) * 0.5 * np.sqrt((a * a).sum(axis=1).max(axis=1))  # longest column
+            self._normals_key = tuple(matrices)
+            self._normals = (world, inv.transpose(0, 2, 1), np.linalg.det(a), centre, radius)
         return self._normals
 
     def _instance_buffer(self, key: tuple[int, bool], data: bytes) -> moderngl.Buffer:
@@ -248,15 +254,9 @@ class GpuScene:
         texture defines; `prepare(program)` sets what a pass sets once per program; `previous` is
         the pose one frame ago, for the velocity target."""
         table = InstanceTable(self, camera, pose, previous)
-        groups: dict[tuple[int, bool], list[int]] = {}
-        for k in np.argsort(table.distance, kind="stable"):  # nearest first
-            mesh = self.scene.instances[k].mesh
-            if table.visible[k] and self.meshes[mesh].drawable and \
-                    self.scene.materials[self.meshes[mesh].material].alpha_mode in alpha_modes:
-                groups.setdefault((mesh, bool(table.mirrored[k])), []).append(int(k))
         prepared = set()
         draws = 0
-        for (mesh, mirrored), ks in groups.items():
+        for (mesh, mirrored), ks in self._groups(table, alpha_modes):
             gmesh = self.meshes[mesh]
             mat = self.scene.materials[gmesh.material]
             program = self._program(programs, mat, settings, camera, prepare, prepared)
@@ -267,6 +267,23 @@ class GpuScene:
             draws += 1
         self.ctx.front_face = "ccw"
         return draws
+
+    def _groups(self, table: InstanceTable, alpha_modes) -> list[tuple[tuple[int, bool], np.ndarray]]:
+        """The instances to draw, grouped by (mesh, mirrored), nearest first within a group and
+        groups in the order of their nearest instance. Vectorised: no loop over instances."""
+        wanted = np.isin(self.mesh_alpha, list(alpha_modes)) & self.mesh_drawable
+        ks = np.nonzero(table.visible & wanted[self.instance_mesh])[0]
+        ks = ks[np.argsort(table.distance[ks], kind="stable")]
+        keys = self.instance_mesh[ks] * 2 + table.mirrored[ks]
+        firsts = np.unique(keys, return_index=True)[1]
+        order = np.argsort(keys, kind="stable")  # each group's instances, still nearest first
+        sorted_keys = keys[order]
+        out = []
+        for key in keys[np.sort(firsts)]:
+            lo = np.searchsorted(sorted_keys, key, side="left")
+            hi = np.searchsorted(sorted_keys, key, side="right")
+            out.append(((int(key) // 2, bool(key % 2)), ks[order[lo:hi]]))
+        return out
 
     def draw_blended(self, programs: Programs, camera: FrameCamera, settings, pose: Pose,
                      prepare: Callable[[moderngl.Program], None] | None = None) -> dict:

@@ -1,5 +1,5 @@
 """Built-in scenes made by the project's own code: demo:atrium (the default), demo:cornell,
-demo:spheres. Each comes with a camera and a light rig.
+demo:spheres, demo:instances. Each comes with a camera and a light rig.
 
 A demo name may carry options, `demo:atrium?lights=1024` (see `DEMO_OPTIONS`).
 """
@@ -262,9 +262,45 @@ def spheres(options: dict) -> Scene:
     return scene
 
 
-DEMOS = {"atrium": atrium, "cornell": cornell, "spheres": spheres}
+# ---------------------------------------------------------------------------------------------
+# demo:instances
+# ---------------------------------------------------------------------------------------------
+
+MAX_INSTANCES = 1_000_000
+
+
+def instances(options: dict) -> Scene:
+    """A field of n copies of one small mesh (a 12-triangle box), each its own
+    instance as a glTF file with n nodes referencing mesh 0 would make them: what the cost of a
+    frame against the node count is measured on. `?n=N`, 20,000 by default."""
+    n = options.get("n", 20000)
+    if not 1 <= n <= MAX_INSTANCES:
+        raise SceneError(f"n = {n}: expected 1 to {MAX_INSTANCES} instances", f"demo:instances?n={n}")
+    scene = Scene(name="demo:instances")
+    scene.materials = [Material("block", base_color=(0.75, 0.55, 0.35, 1.0), roughness=0.6),
+                       Material("ground", base_color=(0.3, 0.32, 0.35, 1.0), roughness=0.9)]
+    p, nrm, uv, f = shapes.box((0.5, 0.7, 0.5))
+    scene.meshes.append(build_mesh("block", p, f, nrm, uv, material=0))
+    side = int(np.ceil(np.sqrt(n)))
+    rng = np.random.default_rng(3)
+    angles = rng.uniform(0.0, 360.0, n)
+    for k in range(n):
+        x, z = (k % side - (side - 1) / 2) * 1.0, (k // side - (side - 1) / 2) * 1.0
+        scene.instances.append(Instance(0, _at(x, 0.35, z, angles[k]), f"block{k}"))
+    half = side / 2 + 1
+    gp, gn, guv, gf = shapes.quad((-half, 0, half), (2 * half, 0, 0), (0, 0, -2 * half), 1, (4, 4))
+    scene.meshes.append(build_mesh("ground", gp, gf, gn, guv, material=1))
+    scene.instances.append(Instance(1, np.eye(4), "ground"))
+    scene.lights = [Light(type="directional", direction=tuple(_normal((-0.4, -1.0, -0.3))), intensity=2.5, name="sun")]
+    scene.ambient_color, scene.ambient_intensity = (0.6, 0.7, 0.9), 0.3
+    d = max(side * 0.75, 4.0)
+    scene.camera = Camera(position=(0.0, d * 0.8, d), target=(0.0, 0.0, 0.0), fov_y=50.0, near=d * 0.05, far=d * 4.0)
+    return scene
+
+
+DEMOS = {"atrium": atrium, "cornell": cornell, "spheres": spheres, "instances": instances}
 # demo:NAME?key=value options and how each value is parsed.
-DEMO_OPTIONS: dict[str, dict] = {"atrium": {"lights": int}, "cornell": {}, "spheres": {"lights": int}}
+DEMO_OPTIONS: dict[str, dict] = {"atrium": {"lights": int}, "cornell": {}, "spheres": {"lights": int}, "instances": {"n": int}}
 
 
 def load_demo(spec: str) -> Scene:

@@ -292,21 +292,26 @@ class Scene:
 
     # ---- queries used by the frame plan and the CLI ----------------------------------------
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        """World-space axis-aligned bounds of all instances (zeros for an empty scene)."""
-        lows, highs = [], []
-        for inst in self.instances:
-            mesh = self.meshes[inst.mesh]
-            if len(mesh.positions) == 0:
-                continue
-            lo, hi = mesh.local_bounds()
-            corners = np.array([[x, y, z, 1.0] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
-            world = corners @ inst.matrix.T
-            lows.append(world[:, :3].min(axis=0))
-            highs.append(world[:, :3].max(axis=0))
-        if not lows:
+        """World-space axis-aligned bounds of all instances at rest (zeros for an empty scene).
+        Asked several times a frame (AO radius, debug views, the panel): computed once per set of
+        instances and meshes, all instances at once."""
+        key = (tuple(self.instances), tuple(self.meshes))
+        cache = self.__dict__.get("_bounds_at")
+        if cache is None or cache[0] != key:
+            cache = self.__dict__["_bounds_at"] = (key, self._compute_bounds())
+        return cache[1]
+
+    def _compute_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        placed = [i for i in self.instances if len(self.meshes[i.mesh].positions)]
+        if not placed:
             z = np.zeros(3)
             return z, z
-        return np.min(lows, axis=0), np.max(highs, axis=0)
+        local = np.array([self.meshes[i.mesh].local_bounds() for i in placed])  # (K, 2, 3)
+        idx = np.array([[x, y, z] for x in (0, 1) for y in (0, 1) for z in (0, 1)])  # corner -> lo/hi per axis
+        corners = np.concatenate([local[:, idx, np.arange(3)], np.ones((len(placed), 8, 1))], axis=2)  # (K, 8, 4)
+        world = np.matmul(corners, np.array([i.matrix for i in placed]).transpose(0, 2, 1))
+        lo, hi = world[..., :3].min(axis=1), world[..., :3].max(axis=1)
+        return lo.min(axis=0), hi.max(axis=0)
 
     @property
     def radius(self) -> float:
@@ -315,7 +320,11 @@ class Scene:
 
     @property
     def triangle_count(self) -> int:
-        return sum(self.meshes[i.mesh].triangle_count for i in self.instances)
+        key = (tuple(self.instances), tuple(self.meshes))
+        cache = self.__dict__.get("_triangles")
+        if cache is None or cache[0] != key:  # asked every frame by the plan: counted once
+            cache = self.__dict__["_triangles"] = (key, sum(self.meshes[i.mesh].triangle_count for i in self.instances))
+        return cache[1]
 
     def lights_of(self, *types: str) -> list[Light]:
         return [light for light in self.lights if light.type in types]

@@ -30,7 +30,10 @@ void main() {
     if (!light_reaches(light, P)) discard;  // covered on screen only: no G-buffer reads
     Surface s = gbuffer_surface(px);
     vec3 V = normalize(-P);
-    // u_ao is white unless ssao.direct asks AO to scale direct light.
+#ifdef AO_DIRECT  // look-dev (ssao.direct): AO scales direct light too
     out_color = vec4(shade_punctual(light, s, P, s.normal, V) * ambient_occlusion(gl_FragCoord.xy, u_viewport), 0.0);
+#else
+    out_color = vec4(shade_punctual(light, s, P, s.normal, V), 0.0);
+#endif
 #endif
 }

@@ -12,7 +12,6 @@
 #include "common/gbuffer_read.glsl"
 
 uniform vec3 u_background;
-uniform bool u_ao_direct;  // look-dev: AO scales direct light too
 
 out vec4 out_color;
 
@@ -36,7 +35,11 @@ void main() {
     color += ambient_light(s, N, V, u_ambient, ao);
 #endif
 #ifdef DIRECTIONAL
-    color += shade_directional(s, N, V) * (u_ao_direct ? ao : 1.0);
+#ifdef AO_DIRECT  // look-dev (ssao.direct): AO scales direct light too
+    color += shade_directional(s, N, V) * ao;
+#else
+    color += shade_directional(s, N, V);
+#endif
 #endif
     out_color = vec4(finite_clamp(color, u_hdr_clamp), 1.0);
 }

@@ -35,5 +35,8 @@ void main() {
         sum += shade_punctual(lights[tile_lights[base + k]], s, P, s.normal, V);
     }
     // u_ao is white unless ssao.direct asks AO to scale direct light.
-    out_color = vec4(finite_clamp(sum * ambient_occlusion(gl_FragCoord.xy, u_viewport), u_hdr_clamp), 0.0);
+#ifdef AO_DIRECT  // look-dev (ssao.direct): AO scales direct light too
+    sum *= ambient_occlusion(gl_FragCoord.xy, u_viewport);
+#endif
+    out_color = vec4(finite_clamp(sum, u_hdr_clamp), 0.0);
 }

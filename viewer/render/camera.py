@@ -51,6 +51,11 @@ class FrameCamera:
         return ">" if self.reversed_z else "<"
 
     @property
+    def depth_farther(self) -> str:
+        """The function that passes where the fragment is strictly behind the stored depth."""
+        return "<" if self.reversed_z else ">"
+
+    @property
     def depth_behind(self) -> str:
         """The function that passes where the fragment is at or behind the stored surface."""
         return "<=" if self.reversed_z else ">="

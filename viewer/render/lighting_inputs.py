@@ -58,6 +58,11 @@ class LightingInputs:
         self.records: moderngl.Buffer | None = None
         self._filled_for = None  # the FrameContext whose records the buffer holds
 
+    @staticmethod
+    def defines(frame) -> dict:
+        """Shader defines of the lighting inputs: AO_DIRECT where AO scales direct light too."""
+        return {"AO_DIRECT": 1} if frame.settings.ssao.direct else {}
+
     def bind(self, frame, binder: SamplerBinder, ao: bool = True) -> None:
         """Light uniforms, and the AO lighting uses on `u_ao` (white unless `ao` and AO ran)."""
         program = binder.program

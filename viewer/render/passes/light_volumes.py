@@ -123,7 +123,7 @@ class LightVolumePass(PunctualLightingPass):
 
     def execute(self, frame) -> None:
         self.meshes = self.meshes or VolumeMeshes(frame.ctx)
-        program = frame.shaders.program("light_volume.vert", "light_volume.frag")
+        program = frame.shaders.program("light_volume.vert", "light_volume.frag", frame.lighting.defines(frame))
         fbo = frame.pool.framebuffer(("hdr",), "depth")
         frame.stats["light_volume_draws"] = draw_volumes(frame, program, self.meshes, fbo)
         frame.stats["lights_drawn"] = len(frame.light_records)

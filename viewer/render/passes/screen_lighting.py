@@ -2,12 +2,16 @@
 (shaders/screen_lighting.frag); point and spot lights are added on top by the punctual passes.
 
 Each term is compiled in only when the settings enable it and the scene has it (Pass.terms):
-a scene without directional lights runs a shader without the directional loop."""
+a scene without directional lights runs a shader without the directional loop. The background
+is a clear, and the shader runs only where the G-buffer has geometry: a depth test against the
+G-buffer's depth, the one mask that saves work on software GL."""
 
 from __future__ import annotations
 
+import numpy as np
+
 from viewer.render.framegraph import DISABLED, NOT_NEEDED, Pass, Stage
-from viewer.render.fullscreen import draw_fullscreen
+from viewer.render.fullscreen import DepthMask, draw_fullscreen
 from viewer.render.registry import register_pass
 from viewer.render.targets import TargetDesc
 
@@ -27,7 +31,7 @@ class ScreenLightingPass(Pass):
         return {"hdr": HDR}
 
     def io(self, settings):
-        return GBUFFER_READS + ("@ao",), ("hdr",)
+        return GBUFFER_READS + ("@ao", "depth"), ("hdr",)
 
     def disabled(self, settings):
         t = settings.lighting.technique
@@ -45,7 +49,13 @@ class ScreenLightingPass(Pass):
 
     def execute(self, frame) -> None:
         on = frame.terms_on(self.name)
-        draw_fullscreen(frame, "screen_lighting.frag", defines={t.upper(): 1 for t in on}, outputs=("hdr",),
-                        uniforms={"u_background": tuple(float(c) for c in frame.settings.render.background),
-                                  "u_ao_direct": bool(frame.settings.ssao.direct)},
+        defines = {t.upper(): 1 for t in on} | frame.lighting.defines(frame)
+        background = tuple(float(c) for c in frame.settings.render.background)
+        # The background as the shader would write it: finite_clamp to [0, hdr_clamp].
+        clear = np.clip(np.nan_to_num(np.asarray(background, np.float32), nan=0.0), 0.0, np.float32(frame.settings.lighting.hdr_clamp))
+        frame.pool.framebuffer(("hdr",)).clear(*(float(c) for c in clear), 1.0)  # colour only: keep the depth
+        fbo = frame.pool.framebuffer(("hdr",), "depth")
+        mask = DepthMask("depth", frame.camera.depth_farther, frame.camera.depth_clear)  # in front of the clear: geometry
+        draw_fullscreen(frame, "screen_lighting.frag", defines=defines, fbo=fbo, mask=mask,
+                        uniforms={"u_background": background},
                         binder_hook=lambda binder: frame.lighting.bind(frame, binder))

@@ -142,5 +142,5 @@ class TiledShadingPass(PunctualLightingPass):
             frame.lighting.bind(frame, binder, ao=frame.settings.ssao.direct)
             bins.bind(frame)
 
-        draw_fullscreen(frame, "tiled_lighting.frag", defines=DEFINES, outputs=("hdr",), blend=ADDITIVE,
+        draw_fullscreen(frame, "tiled_lighting.frag", defines=DEFINES | frame.lighting.defines(frame), outputs=("hdr",), blend=ADDITIVE,
                         uniforms={"u_tiles_x": bins.tiles[0]}, binder_hook=bind)

@@ -271,3 +271,61 @@ def test_every_target_finite_at_degenerate_sizes(make_renderer, size):
             continue
         a = f.target(name)
         assert np.isfinite(a.astype(np.float32)).all(), (size, name)
+
+
+# ---- still-frame refinement ------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("deg", [7, 17])
+def test_refinement_converges_to_the_supersampled_image(make_renderer, deg):
+    """Four still frames on the 2 x 2 jitter grid average to the 4x supersampled image: edge RMS
+    error falls to a third of no AA (the bench's target: 0.35x after 16 frames)."""
+    sc = tilted_box(deg)
+    size = (160, 120)
+    ref = supersampled(make_renderer, sc, BOX_CAMERA, dark(without_filters(keep=AA)), size, 2, 2)
+    r = make_renderer(size)
+    edges = edge_mask(r.render(sc, BOX_CAMERA, dark(without_filters(render__view="albedo"))))
+
+    def rms(img):
+        d = np.abs(img / 255.0 - ref).mean(axis=-1)[edges]
+        return float(np.sqrt(np.mean(d * d)))
+
+    s = dark(without_filters(keep=AA))
+    none = rms(r.render(sc, BOX_CAMERA, dark(without_filters(keep=AA, aa__mode="none"))).image())
+    errors_by_count = {}
+    for n in range(1, 17):
+        frame = r.render(sc, BOX_CAMERA, s, refine=True)
+        assert frame.refined == min(n, s.render.refine_frames)
+        errors_by_count[n] = rms(frame.image())
+    assert errors_by_count[4] <= 0.35 * none, (none, errors_by_count)
+    assert errors_by_count[16] <= 0.35 * none
+
+
+def test_any_change_starts_the_refinement_over(make_renderer):
+    sc = tilted_box(7)
+    r = make_renderer((64, 48))
+    s = without_filters(keep=AA)
+    assert [r.render(sc, BOX_CAMERA, s, refine=True).refined for _ in range(3)] == [1, 2, 3]
+    moved = BOX_CAMERA.translated((0.01, 0.0, 0.0))
+    assert r.render(sc, moved, s, refine=True).refined == 1  # the camera moved
+    assert r.render(sc, moved, s, refine=True).refined == 2
+    s2 = s.copy()
+    s2.render.exposure = 1.1
+    assert r.render(sc, moved, s2, refine=True).refined == 1  # a setting changed
+    assert r.render(sc, moved, s2, refine=True, time=0.5).refined == 1  # the time changed
+    assert r.render(sc, moved, s2, time=0.5).refined == 0  # not refining: a frame as it is
+    assert r.render(sc, moved, s2, refine=True, time=0.5).refined == 1
+
+
+def test_refinement_jitter_is_not_motion(make_renderer):
+    """The sub-pixel jitter of refinement frames moves no pixel by motion blur's measure: no
+    velocity target and no motion blur while refining, and antialiasing gives way to it."""
+    sc = tilted_box(7)
+    r = make_renderer((64, 48))
+    s = Settings()
+    for _ in range(3):
+        frame = r.render(sc, BOX_CAMERA, s, refine=True)
+        assert not frame.plan.step("motion_blur").runs and "velocity" not in frame.plan.targets
+        assert not frame.plan.step("antialias").runs and frame.plan.step("accumulate").runs
+    plain = r.render(sc, BOX_CAMERA, s)
+    assert not plain.plan.step("accumulate").runs and plain.plan.step("antialias").runs

@@ -60,7 +60,12 @@ def test_view_matches_golden(make_renderer, view):
         prev.position = tuple(np.add(cam.position, (0.0, 0.0, 0.4)))
         prev.target = tuple(np.add(cam.target, (0.0, 0.0, 0.4)))
         motion = {"shutter": 0.1, "previous_camera": prev}
-    frame = make_renderer(SIZE).render(sc, None, s, inputs=inputs, **motion)
+    r = make_renderer(SIZE)
+    if view == "refined":  # still-frame refinement: four jittered frames averaged
+        for _ in range(3):
+            r.render(sc, None, s, refine=True)
+        motion = {"refine": True}
+    frame = r.render(sc, None, s, inputs=inputs, **motion)
     image = frame.image()
     assert image.std() > 3.0, "a view must show something"
     check_golden(f"atrium_{view}", image)

@@ -116,6 +116,10 @@ def cmd_render(args) -> int:
     renderer = Renderer(ctx, size)
     try:
         frame = renderer.render(scene, camera, settings, time=args.time, inputs=inputs, shutter=args.shutter)
+        if args.accumulate:
+            settings.render.refine_frames = max(settings.render.refine_frames, args.accumulate)
+            for _ in range(args.accumulate):
+                frame = renderer.render(scene, camera, settings, time=args.time, inputs=inputs, refine=True)
         try:
             frame.save_png(out)
         except OSError as exc:
@@ -276,6 +280,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--fov", type=float, metavar="DEG", help="vertical field of view in degrees")
     r.add_argument("--time", type=float, default=0.0, help="animation time in seconds")
     r.add_argument("--shutter", type=float, help="render the frame at --time with the motion since time - SHUTTER (motion blur)")
+    r.add_argument("--accumulate", type=positive_int, metavar="N",
+                   help="still-frame refinement: average N sub-pixel-jittered frames (4 make the 2 x 2 supersampled image)")
     r.add_argument("--gbuffer-out", metavar="DIR", help="also write the decoded G-buffer as .npy files")
     r.add_argument("--stats", action="store_true", help="print ms per pass and the G-buffer's memory")
     r.add_argument("--stats-frames", type=positive_int, default=5, metavar="N",

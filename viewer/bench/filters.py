@@ -84,9 +84,31 @@ def aa_rows(make, scene, camera, size, frames) -> list[dict]:
     img = box_downsample(big.image(), 2, 1)
     rows.append({"filter": "aa", "mode": "ssaa 2x", "ms": big_ms - none_ms, "frame_ms": big_ms,
                  **errors(img, ref, edges), "note": "2 x 1 samples; ms is the frame's extra cost"})
+    rows += accumulate_rows(make(size), scene, camera, ref, edges)
     rows.append({"filter": "aa", "mode": "reference", "ms": float("nan"), "frame_ms": float("nan"), "mae_all": 0.0,
                  "mae_edges": 0.0, "rmse_edges": 0.0, "psnr_all": float("inf"), "psnr_edges": float("inf"), "edge_pixels": int(edges.sum()),
                  "note": "4x pixels (2 x 2), box filter in linear light"})
+    return rows
+
+
+def accumulate_rows(renderer, scene, camera, ref, edges, counts=(4, 16)) -> list[dict]:
+    """Still-frame refinement (render(refine=True)): N still frames averaged, against the same
+    reference. ms: the N frames' total wall time (fenced), from the first to the N-th."""
+    from time import perf_counter
+
+    s = without_filters(keep=AA)
+    s.render.refine_frames = max(counts)
+    rows = []
+    renderer.render(scene, camera, s)  # compile outside the timing
+    renderer.ctx.finish()
+    t0 = perf_counter()
+    for n in range(1, max(counts) + 1):
+        frame = renderer.render(scene, camera, s, refine=True)
+        if n in counts:
+            frame.image()  # waits for the frame
+            rows.append({"filter": "aa", "mode": f"accumulate {n}", "ms": (perf_counter() - t0) * 1e3,
+                         "frame_ms": float("nan"), **errors(frame.image() / 255.0, ref, edges),
+                         "note": f"{n} still frames, jittered on the 2 x 2 grid; ms: all {n} frames"})
     return rows
 
 

@@ -25,20 +25,29 @@ class FrameCamera:
     view_proj_rel: np.ndarray  # camera-relative world -> clip (GL convention, for CPU maths)
     reversed_z: bool = False
     gl_view_proj_rel: np.ndarray | None = None  # what the rasteriser gets: reversed-Z when on
+    jitter: tuple[float, float] = (0.0, 0.0)  # sub-pixel offset of the image, pixels (refinement)
+    unjittered: np.ndarray | None = None  # the projection without the jitter (motion is judged on it)
 
     @classmethod
-    def build(cls, camera: Camera, size: tuple[int, int], aspect: float | None = None, reversed_z: bool = False) -> "FrameCamera":
+    def build(cls, camera: Camera, size: tuple[int, int], aspect: float | None = None, reversed_z: bool = False,
+              jitter: tuple[float, float] = (0.0, 0.0)) -> "FrameCamera":
         """`aspect` overrides width / height, for images whose pixels are not square (a 2 x 1
         supersampled render, say). `reversed_z` gives the rasteriser a projection with near at
-        depth 1 and far at 0 (clip control [0, 1], a float depth buffer; see gbuffer.depth)."""
+        depth 1 and far at 0 (clip control [0, 1], a float depth buffer; see gbuffer.depth).
+        `jitter` moves the image by a fraction of a pixel (x right, y up)."""
         w, h = size
         view = camera.view_matrix()
-        proj = camera.projection_matrix(aspect or w / h)
+        unjittered = camera.projection_matrix(aspect or w / h)
+        proj = unjittered
+        if jitter != (0.0, 0.0):
+            proj = unjittered.copy()  # NDC offset 2 j / size: clip.x += offset * w, and w = -z
+            proj[0, 2] -= 2.0 * jitter[0] / w
+            proj[1, 2] -= 2.0 * jitter[1] / h
         rot = np.eye(4)
         rot[:3, :3] = view[:3, :3]
         gl_proj = transforms.reversed_z(proj, camera.near, camera.far) if reversed_z else proj
         return cls(camera, size, np.asarray(camera.position, dtype=np.float64), view, proj, view[:3, :3].copy(), proj @ rot,
-                   reversed_z, gl_proj @ rot)
+                   reversed_z, gl_proj @ rot, tuple(jitter), unjittered)
 
     # Depth-test state for this camera's depth convention.
     @property

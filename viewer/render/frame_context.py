@@ -48,6 +48,7 @@ class FrameContext:
     resources: dict = field(default_factory=dict)  # GPU buffers a pass shares with later passes this frame
     output_size: tuple[int, int] | None = None
     current_step: object = None  # the framegraph.PlanStep being executed
+    refine_index: int = 0  # refinement: how many jittered frames came before this one (0: a new image)
 
     def terms_on(self, pass_name: str) -> tuple[str, ...]:
         """The optional terms the plan keeps for a pass (Pass.terms)."""

@@ -43,6 +43,17 @@ MAX_SIZE = 16384
 PLAN_NEUTRAL_GROUPS = ("profile",)
 
 
+# Sub-pixel offsets of the refinement frames: the ordered 2 x 2 grid of 4x supersampling, so that
+# four still frames average to exactly the supersampled image (a finer pattern converges to the
+# continuous pixel integral instead, which lies further from a 4-sample reference).
+REFINE_GRID = ((-0.25, -0.25), (0.25, -0.25), (-0.25, 0.25), (0.25, 0.25))
+
+
+def refine_jitter(index: int) -> tuple[float, float]:
+    """The sub-pixel offset (pixels) of refinement frame `index`, cycling through REFINE_GRID."""
+    return REFINE_GRID[index % len(REFINE_GRID)]
+
+
 def check_size(size) -> tuple[int, int]:
     w, h = (int(v) for v in size)
     if not (1 <= w <= MAX_SIZE and 1 <= h <= MAX_SIZE):
@@ -73,11 +84,14 @@ class Renderer:
         self.plans_made = 0  # how often the frame was re-planned (tests check it stays put)
         self._previous = None  # (scene id, render size, FrameCamera, Pose) of the last frame
         self.frame_index = 0
+        self._refine_key = None  # what the accumulated image was made of
+        self.refine_index = 0  # jittered frames in the accumulated image, minus one
 
     # ---- planning ---------------------------------------------------------------------
-    def plan(self, scene: Scene, settings: Settings, inputs=(), camera_moving: bool = False) -> Plan:
+    def plan(self, scene: Scene, settings: Settings, inputs=(), camera_moving: bool = False, refining: bool = False) -> Plan:
         """Re-planned only when what the frame calls for, the settings or the sizes change."""
-        traits = SceneTraits.of(scene, inputs, camera_moving, upscaled=self.render_size != self.size, software=self.software)
+        traits = SceneTraits.of(scene, inputs, camera_moving, upscaled=self.render_size != self.size, software=self.software,
+                                refining=refining)
         planned = {k: v for k, v in settings.to_dict().items() if k not in PLAN_NEUTRAL_GROUPS}
         key = (traits, json.dumps(planned, sort_keys=True), self.size, self.render_size)
         if key != self._plan_key:
@@ -102,8 +116,13 @@ class Renderer:
     # ---- rendering --------------------------------------------------------------------
     def render(self, scene: Scene, camera: Camera | None = None, settings: Settings | None = None, time: float = 0.0,
                inputs: dict | None = None, shutter: float | None = None, previous_camera: Camera | None = None,
-               aspect: float | None = None) -> "Frame":
+               aspect: float | None = None, refine: bool = False) -> "Frame":
         """`inputs` hands arrays the renderer cannot make itself, e.g. {"ao_reference": (H, W)}.
+
+        `refine`: still-frame refinement. While a frame is made of exactly what the previous one
+        was (scene, time, camera, settings, sizes), each new frame is drawn with the next sub-pixel
+        jitter (REFINE_GRID) and averaged in linear light with those before it, up to
+        render.refine_frames; any change starts a new image. `Frame.refined` says how many are in.
 
         Motion (the velocity target, motion blur) is measured against the previous frame this
         renderer drew of the same scene, or, with `shutter` S, against the scene at time - S
@@ -116,10 +135,12 @@ class Renderer:
         camera = camera or scene.default_camera(w / h)
         gpu = self._upload(scene)
         reversed_z = settings.gbuffer.depth == "reversed" and self.reversed_z_ok
-        fcam = FrameCamera.build(camera, self.render_size, aspect or w / h, reversed_z)
+        refining = self._refinement(refine, scene, camera, settings, time, inputs, shutter, aspect)
+        jitter = refine_jitter(self.refine_index) if refining else (0.0, 0.0)
+        fcam = FrameCamera.build(camera, self.render_size, aspect or w / h, reversed_z, jitter)
         pose = scene.pose(time)
         motion = self._motion(scene, fcam, pose, time, shutter, previous_camera, aspect or w / h)
-        plan = self.plan(scene, settings, tuple(inputs), motion.camera_moved)
+        plan = self.plan(scene, settings, tuple(inputs), motion.camera_moved, refining)
         self.pool.realize(plan.targets)
         t0 = perf_counter()
         # The light path, all vectorised: animate, pack, frustum-cull. Its Python cost is reported.
@@ -128,7 +149,8 @@ class Renderer:
         light_ms = (perf_counter() - t0) * 1e3
         frame = FrameContext(self.ctx, self.shaders, self.pool, gpu, fcam, settings, records, pose, float(time),
                              self.render_size, self.screen, self.lighting, inputs, directional=scene.directional_at(time),
-                             motion=motion, live=plan.live, plan=plan, output_size=self.size)
+                             motion=motion, live=plan.live, plan=plan, output_size=self.size,
+                             refine_index=self.refine_index)
         frame.stats["light_cpu_ms"] = light_ms
         self.timer.begin_frame(settings.profile.fence)
         if reversed_z:
@@ -157,7 +179,23 @@ class Renderer:
         frame.stats["lights_visible"] = len(records)
         frame.stats["lights_total"] = len(all_records)
         frame.stats["light_cpu_ms"] += frame.stats.pop("light_upload_ms", 0.0)
-        return Frame(self, plan, fcam, settings, dict(self.timer.ms), frame.stats, self.frame_index)
+        out = Frame(self, plan, fcam, settings, dict(self.timer.ms), frame.stats, self.frame_index)
+        out.refined = self.refine_index + 1 if refining else 0
+        return out
+
+    def _refinement(self, refine, scene, camera, settings, time, inputs, shutter, aspect) -> bool:
+        """Whether this frame refines, and which jittered frame it is (self.refine_index)."""
+        limit = settings.render.refine_frames
+        if not (refine and limit > 0 and shutter is None):
+            self._refine_key, self.refine_index = None, 0
+            return False
+        key = (id(scene), time, repr(camera), json.dumps(settings.to_dict(), sort_keys=True), self.size, self.render_size,
+               tuple(sorted((k, id(v)) for k, v in inputs.items())), aspect)
+        if key == self._refine_key:
+            self.refine_index = min(self.refine_index + 1, limit - 1)
+        else:
+            self._refine_key, self.refine_index = key, 0
+        return True
 
     def _default_state(self, camera: FrameCamera) -> None:
         """The GL state every pass starts from (and the frame ends with): no depth test, blending
@@ -180,8 +218,8 @@ class Renderer:
             prev_cam, prev_pose = fcam, pose
         prev_vp = prev_cam.projection @ prev_cam.view @ transforms.translation(fcam.position)
         # Compared as matrices, not through prev_vp: view @ translation(position) is only equal
-        # to the rotation up to rounding.
-        moved = not (np.array_equal(prev_cam.view, fcam.view) and np.array_equal(prev_cam.projection, fcam.projection))
+        # to the rotation up to rounding. A refinement's sub-pixel jitter is no motion.
+        moved = not (np.array_equal(prev_cam.view, fcam.view) and np.array_equal(prev_cam.unjittered, fcam.unjittered))
         return MotionState(prev_vp, prev_pose, moved)
 
     def _upload(self, scene: Scene) -> GpuScene:

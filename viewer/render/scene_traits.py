@@ -32,6 +32,7 @@ class SceneTraits:
     inputs: frozenset = frozenset()  # names of arrays handed to render(..., inputs=...)
     upscaled: bool = False  # the render size differs from the output size
     software: bool = True  # the GL is a software rasteriser (llvmpipe): its costs are not a GPU's
+    refining: bool = False  # a still frame: jittered frames are being averaged (render(refine=True))
 
     @property
     def moving(self) -> bool:
@@ -43,7 +44,8 @@ class SceneTraits:
         return self.point_lights + self.spot_lights
 
     @classmethod
-    def of(cls, scene, inputs=(), camera_moving: bool = False, upscaled: bool = False, software: bool = True) -> "SceneTraits":
+    def of(cls, scene, inputs=(), camera_moving: bool = False, upscaled: bool = False, software: bool = True,
+           refining: bool = False) -> "SceneTraits":
         rig = scene.light_rig
         rig_spots = int(rig.is_spot.sum()) if rig is not None else 0
         rig_points = len(rig) - rig_spots if rig is not None else 0
@@ -60,6 +62,7 @@ class SceneTraits:
             inputs=frozenset(inputs),
             upscaled=bool(upscaled),
             software=bool(software),
+            refining=bool(refining),
             **material_traits(scene),
         )
 

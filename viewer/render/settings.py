@@ -59,6 +59,8 @@ class RenderSettings:
     exposure: float = option(1.0, "linear exposure multiplier before tone mapping", lo=1e-6, hi=1e6, log=True)
     tonemap: str = option("aces", "tone-mapping operator", choices=("aces", "reinhard", "none"))
     background: tuple = option((0.55, 0.70, 0.90), "linear HDR colour where no geometry is")
+    refine_frames: int = option(32, "still-frame refinement: while nothing changes, this many frames with sub-pixel "
+                                "jitter are averaged towards a supersampled image (0: off)", lo=0, hi=4096)
 
 
 @settings_group("lighting")

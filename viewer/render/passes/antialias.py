@@ -59,6 +59,9 @@ class AntialiasPass(FullscreenPass):
     def disabled(self, settings):
         return "aa.mode = none" if settings.aa.mode == "none" else None
 
+    def not_needed(self, traits, settings):
+        return "the still frame is supersampled by refinement instead" if traits.refining else None
+
     def inputs(self, frame):
         return {"u_ldr": linear(frame.alias("final"))}
 

@@ -54,8 +54,11 @@ class ScreenLightingPass(Pass):
         # The background as the shader would write it: finite_clamp to [0, hdr_clamp].
         clear = np.clip(np.nan_to_num(np.asarray(background, np.float32), nan=0.0), 0.0, np.float32(frame.settings.lighting.hdr_clamp))
         frame.pool.framebuffer(("hdr",)).clear(*(float(c) for c in clear), 1.0)  # colour only: keep the depth
-        fbo = frame.pool.framebuffer(("hdr",), "depth")
-        mask = DepthMask("depth", frame.camera.depth_farther, frame.camera.depth_clear)  # in front of the clear: geometry
+        if frame.pool.has("depth"):
+            fbo = frame.pool.framebuffer(("hdr",), "depth")
+            mask = DepthMask("depth", frame.camera.depth_farther, frame.camera.depth_clear)  # in front of the clear: geometry
+        else:  # no G-buffer (a scene without triangles): the shader finds no geometry anywhere
+            fbo, mask = frame.pool.framebuffer(("hdr",)), None
         draw_fullscreen(frame, "screen_lighting.frag", defines=defines, fbo=fbo, mask=mask,
                         uniforms={"u_background": background},
                         binder_hook=lambda binder: frame.lighting.bind(frame, binder))

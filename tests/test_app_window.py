@@ -116,7 +116,10 @@ def test_resize_storm_and_minimise(isolated):
 
 
 def _test_resize_storm_and_minimise(make_app, tmp_path):
-    app = make_app(size=(320, 240))
+    settings = Settings()
+    settings.render.refine_frames = 0  # resizing alone: no refinement frames,
+    app = make_app(size=(320, 240), settings=settings)
+    app.resolution.min_scale = 1.0  # and no dynamic resolution
     rng = np.random.default_rng(3)
     sizes = [(1, 1), (2, 1), (1, 3)] + [tuple(int(v) for v in rng.integers(1, 500, 2)) for _ in range(47)]
     app.step()
@@ -263,3 +266,23 @@ def _test_keys_and_file_drop(make_app, tmp_path):
     assert app.scene.name == "demo:spheres"
     press(keys.ESCAPE)
     assert app.wnd.is_closing
+
+
+def test_orbit_log_and_refinement(tmp_path):
+    """--orbit-seconds turns the camera, --log records each frame: while it turns the render
+    scale follows the frame time (below full size on software GL), and once it stops the picture
+    is full size and then refined (nothing more is rendered: the log's last frames are still)."""
+    import json
+
+    log = tmp_path / "log.json"
+    env = dict(os.environ, VIEWER_SETTINGS=str(tmp_path / "s.json"))
+    proc = subprocess.run([sys.executable, "-m", "viewer", "view", "demo:cornell", "--frames", "300", "--size", "640x360",
+                           "--orbit-seconds", "1", "--log", str(log)], capture_output=True, text=True, timeout=240, env=env)
+    assert proc.returncode == 0, proc.stderr
+    frames = json.loads(log.read_text())["frames"]
+    assert len(frames) == 300 and all(set(f) == {"t", "frame_ms", "scale", "moving", "full_quality"} for f in frames)
+    moving = [f for f in frames if f["moving"]]
+    assert moving and all(f["t"] < 1.0 + 1.0 for f in moving)  # it turned only while asked to
+    still = [f for f in frames if not f["moving"]]
+    assert still and all(f["scale"] == 1.0 and f["full_quality"] for f in still)
+    assert [f["moving"] for f in frames] == [True] * len(moving) + [False] * len(still)  # turned, then stopped

@@ -197,9 +197,10 @@ def cmd_view(args) -> int:
     store = SettingsStore()
     # Scripted runs start from defaults so that their pictures do not depend on the user's file.
     settings = build_settings(args, None if (scripted or args.settings) else store.load())
-    app = ViewerApp(args.scene, settings, parse_size(args.size), args.window, store=store, scripted=scripted)
+    app = ViewerApp(args.scene, settings, parse_size(args.size), args.window, store=store, scripted=scripted,
+                    orbit_seconds=args.orbit_seconds)
     try:
-        app.run(frames=args.frames, screenshot=args.screenshot)
+        app.run(frames=args.frames, screenshot=args.screenshot, log=args.log)
     finally:
         app.close()
     return 0
@@ -296,6 +297,9 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--frames", type=positive_int, help="run this many frames, then exit (for scripts and tests)")
     v.add_argument("--screenshot", metavar="FILE", help="with --frames: save the window, panel included, as PNG")
     v.add_argument("--window", default="pyglet", choices=("pyglet", "glfw"), help="moderngl-window backend")
+    v.add_argument("--orbit-seconds", type=float, default=0.0, metavar="S",
+                   help="turn the orbit camera at 45 deg/s for the first S seconds of wall time (measurement)")
+    v.add_argument("--log", metavar="FILE.json", help="write each frame's time, render scale and state as JSON")
     v.set_defaults(func=cmd_view)
 
     i = sub.add_parser("info", help="print what a scene holds")

@@ -41,6 +41,8 @@ class PanelState:
     error: str | None = None
     fps: float = 0.0
     note: str = ""  # e.g. that the reference AO is being computed
+    scale: float = 1.0  # dynamic resolution: the render size per axis, of the window's
+    refined: int = 0  # still-frame refinement: jittered frames in the picture
 
 
 @dataclass
@@ -227,6 +229,9 @@ class Panel:
         if not imgui.collapsing_header("Timing"):
             return
         imgui.text_colored(DIM_COLOR, state.timing_label)
+        quality = f"render scale {state.scale:.2f}" + (f", refined x{state.refined}" if state.refined else "")
+        imgui.text_colored(DIM_COLOR, f"{state.fps:.1f} fps, {quality}")
+        self._record("scale")
         total = sum(state.timings.values())
         for name, ms in state.timings.items():
             imgui.progress_bar(ms / total if total > 0 else 0.0, imgui.ImVec2(-1, 0), f"{name}  {ms:.2f} ms")

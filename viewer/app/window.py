@@ -3,6 +3,11 @@
 The app is thin. It turns input into a camera (viewer.app.camera_control) and settings (the
 panel), calls the same `Renderer` that the CLI and the tests call, copies the frame's output to
 the window and draws the panel over it. No rendering logic lives here.
+
+Interactive on software GL: while the view moves, the scene is rendered at the scale the
+dynamic-resolution controller picks (viewer.app.dynamic_resolution) and upsampled to the window;
+when it stops, the next frame is full size and still-frame refinement averages jittered frames
+into a supersampled image, after which nothing is rendered until something changes.
 """
 
 from __future__ import annotations
@@ -23,6 +28,9 @@ from viewer.scene import load_scene
 
 FLY_KEYS = "wasdqe"
 FIXED_DT = 1.0 / 60.0  # scripted runs (--frames) advance time by this per frame
+
+
+ORBIT_DEG_PER_S = 45.0  # --orbit-seconds: the scripted orbit's speed
 
 
 def has_display() -> bool:
@@ -51,7 +59,7 @@ def create_window(size: tuple[int, int], backend: str = "pyglet"):
 
 class ViewerApp:
     def __init__(self, scene_spec: str, settings: Settings, size=(1280, 800), backend: str = "pyglet",
-                 store=None, scripted: bool = False):
+                 store=None, scripted: bool = False, orbit_seconds: float = 0.0):
         from imgui_bundle import imgui
 
         from viewer.app.camera_control import CameraController
@@ -86,6 +94,14 @@ class ViewerApp:
         self.reference = ReferenceWorker()
         self._last = _time.perf_counter()
         self._previous_view = "final"
+        from viewer.app.dynamic_resolution import DynamicResolution
+
+        self.resolution = DynamicResolution()
+        self.orbit_seconds = float(orbit_seconds)
+        self._started = _time.perf_counter()
+        self._last_view_key = None
+        self.moving = False
+        self.log: list[dict] = []  # one entry per frame: what --log writes
         self._connect()
 
     # ---- wiring -------------------------------------------------------------------------
@@ -231,6 +247,11 @@ class ViewerApp:
             self._want_screenshot = True
 
     # ---- the frame ----------------------------------------------------------------------
+    def _view_key(self, camera) -> tuple:
+        """What the picture depends on: camera, time, settings, scene, window size."""
+        return (repr(camera), self.time, repr(self.settings.to_dict()), id(self.scene), self.fb_size,
+                self.settings.render.view)
+
     def step(self) -> None:
         """One frame: input state -> panel -> render -> panel on top. (Events are pumped by swap.)"""
         from imgui_bundle import imgui
@@ -238,12 +259,15 @@ class ViewerApp:
         from viewer.app.panel import PanelState
 
         now = _time.perf_counter()
-        dt = FIXED_DT if self.scripted else min(now - self._last, 0.25)
+        interval = now - self._last
+        dt = FIXED_DT if self.scripted else min(interval, 0.25)
         self._last = now
-        if self.playing:
+        if self.playing and self.scene.animated:
             self.time += dt * self.settings.animation.speed
         if self.controller.mode == "fly" and self._held:
             self.controller.fly_step(self._held, dt)
+        if now - self._started < self.orbit_seconds:  # --orbit-seconds: turn at 45 deg/s of wall time
+            self.controller.yaw += np.radians(ORBIT_DEG_PER_S) * min(interval, 0.25)
 
         win_w, win_h = self.wnd.size
         fb_w, fb_h = self.fb_size
@@ -259,28 +283,41 @@ class ViewerApp:
         state = PanelState(self.settings, self.scene, self.frame.plan if self.frame else r.plan(self.scene, self.settings),
                            self.frame.timings if self.frame else {}, r.timer.label, self.frame_ms, self.controller.mode,
                            self.time, self.playing, self.error, 1000.0 / np.mean(self.frame_ms[-30:]) if self.frame_ms else 0.0,
-                           self.reference.status if self.settings.render.view in views_needing("ao_reference") else "")
+                           self.reference.status if self.settings.render.view in views_needing("ao_reference") else "",
+                           scale=self.resolution.scale, refined=self.frame.refined if self.frame else 0)
         self.apply(self.panel.draw(state))
         imgui.render()
 
-        r.resize((fb_w, fb_h))
         from viewer.render.ao_params import ssao_radius
 
         camera = self.controller.camera()
-        inputs = self.reference.inputs(self.settings.render.view, self.scene, camera, (fb_w, fb_h),
-                                       ssao_radius(self.scene, self.settings))
-        t0 = _time.perf_counter()
-        self.frame = r.render(self.scene, camera, self.settings, self.time, inputs=inputs)
-        self.frame_ms.append((_time.perf_counter() - t0) * 1e3)
-        del self.frame_ms[:-240]
-        self.ctx.copy_framebuffer(self.wnd.fbo, r.pool.framebuffer((self.frame.plan.output,)))
+        key = self._view_key(camera)
+        self.moving = key != self._last_view_key
+        self._last_view_key = key
+        scale = self.resolution.update(interval * 1e3, self.moving)
+        refined_enough = (self.frame is not None and not self.moving
+                          and self.frame.refined >= max(self.settings.render.refine_frames, 1))
+        if not refined_enough:  # a still, fully refined picture needs no new frame
+            r.resize((fb_w, fb_h), self.resolution.render_size((fb_w, fb_h)))
+            inputs = self.reference.inputs(self.settings.render.view, self.scene, camera, (fb_w, fb_h),
+                                           ssao_radius(self.scene, self.settings))
+            t0 = _time.perf_counter()
+            self.frame = r.render(self.scene, camera, self.settings, self.time, inputs=inputs, refine=not self.moving,
+                                  present_into=self.wnd.fbo)
+            self.frame_ms.append((_time.perf_counter() - t0) * 1e3)
+            del self.frame_ms[:-240]
+        if not (self.frame.presented and not refined_enough):  # else the present pass drew into the window
+            self.ctx.copy_framebuffer(self.wnd.fbo, r.pool.framebuffer((self.frame.plan.output,)))
         self.gui.render(imgui.get_draw_data(), self.wnd.fbo)
+        # t: when this frame's picture is on screen; frame_ms: the interval since the previous frame
+        self.log.append({"t": _time.perf_counter() - self._started, "frame_ms": interval * 1e3, "scale": scale,
+                         "moving": self.moving, "full_quality": (not self.moving) and self.frame.size == (fb_w, fb_h)})
         if self._want_screenshot:
             self.save_screenshot()
         if self.store is not None and not self.scripted:
             self.store.save(self.settings)
 
-    def run(self, frames: int | None = None, screenshot: str | None = None) -> None:
+    def run(self, frames: int | None = None, screenshot: str | None = None, log: str | None = None) -> None:
         n = 0
         try:
             while not self.wnd.is_closing:
@@ -292,6 +329,10 @@ class ViewerApp:
                     break
                 self.wnd.swap_buffers()
         finally:
+            if log:
+                import json
+
+                Path(log).write_text(json.dumps({"frames": self.log}, indent=1) + "\n")
             if self.store is not None and not self.scripted:
                 self.store.save(self.settings)
 

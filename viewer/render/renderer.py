@@ -116,13 +116,18 @@ class Renderer:
     # ---- rendering --------------------------------------------------------------------
     def render(self, scene: Scene, camera: Camera | None = None, settings: Settings | None = None, time: float = 0.0,
                inputs: dict | None = None, shutter: float | None = None, previous_camera: Camera | None = None,
-               aspect: float | None = None, refine: bool = False) -> "Frame":
+               aspect: float | None = None, refine: bool = False,
+               present_into: moderngl.Framebuffer | None = None) -> "Frame":
         """`inputs` hands arrays the renderer cannot make itself, e.g. {"ao_reference": (H, W)}.
 
         `refine`: still-frame refinement. While a frame is made of exactly what the previous one
         was (scene, time, camera, settings, sizes), each new frame is drawn with the next sub-pixel
         jitter (REFINE_GRID) and averaged in linear light with those before it, up to
         render.refine_frames; any change starts a new image. `Frame.refined` says how many are in.
+
+        `present_into`: a framebuffer of the output size (a window's) that the present pass draws
+        into directly, where it runs, instead of its own target: one full-size copy less.
+        `Frame.presented` says whether it did; if not, the picture is in `plan.output`.
 
         Motion (the velocity target, motion blur) is measured against the previous frame this
         renderer drew of the same scene, or, with `shutter` S, against the scene at time - S
@@ -150,7 +155,7 @@ class Renderer:
         frame = FrameContext(self.ctx, self.shaders, self.pool, gpu, fcam, settings, records, pose, float(time),
                              self.render_size, self.screen, self.lighting, inputs, directional=scene.directional_at(time),
                              motion=motion, live=plan.live, plan=plan, output_size=self.size,
-                             refine_index=self.refine_index)
+                             refine_index=self.refine_index, present_into=present_into)
         frame.stats["light_cpu_ms"] = light_ms
         self.timer.begin_frame(settings.profile.fence)
         if reversed_z:
@@ -181,6 +186,7 @@ class Renderer:
         frame.stats["light_cpu_ms"] += frame.stats.pop("light_upload_ms", 0.0)
         out = Frame(self, plan, fcam, settings, dict(self.timer.ms), frame.stats, self.frame_index)
         out.refined = self.refine_index + 1 if refining else 0
+        out.presented = present_into is not None and plan.step("present").runs
         return out
 
     def _refinement(self, refine, scene, camera, settings, time, inputs, shutter, aspect) -> bool:
@@ -258,6 +264,8 @@ class Frame:
         self.timings = timings
         self.stats = stats
         self.index = index
+        self.refined = 0  # still-frame refinement: jittered frames averaged in this picture
+        self.presented = False  # the present pass drew into the caller's framebuffer (present_into)
 
     @property
     def size(self) -> tuple[int, int]:

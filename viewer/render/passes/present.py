@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from viewer.render.bindings import linear
 from viewer.render.framegraph import OUTPUT, Stage
-from viewer.render.fullscreen import FullscreenPass
+from viewer.render.fullscreen import FullscreenPass, draw_fullscreen
 from viewer.render.registry import register_pass
 from viewer.render.targets import OUTPUT_SIZE, TargetDesc
 
@@ -38,4 +38,12 @@ class PresentPass(FullscreenPass):
         return {"u_source": linear(frame.alias("view"))}
 
     def uniforms(self, frame):
-        return {"u_output_size": tuple(float(v) for v in frame.pool.texture(OUTPUT).size)}
+        w, h = frame.output_size
+        return {"u_output_size": (float(w), float(h))}
+
+    def execute(self, frame) -> None:
+        if frame.present_into is None:
+            return super().execute(frame)
+        w, h = frame.output_size  # straight into the caller's framebuffer (a window's)
+        draw_fullscreen(frame, self.shader, inputs=self.inputs(frame), fbo=frame.present_into, viewport=(0, 0, w, h),
+                        uniforms=self.uniforms(frame))

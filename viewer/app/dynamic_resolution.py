@@ -1,0 +1,57 @@
+"""Dynamic resolution: the render size follows the frame time, in the spirit of Filament's
+DynamicResolutionOptions. No window or GL here: frame times in, a scale out.
+
+While the view moves, the scene is rendered at `scale` of the window per axis and the present
+pass upsamples it. The controller takes the median of the last frame intervals (one slow frame
+does not move it), assumes the cost of a frame grows with its pixels (scale squared), and steps
+towards the scale that would meet the target with some margin (at once when two frames in a row
+take more than twice the target). A dead band keeps it still when
+the frame time is near the target, scales are multiples of `step` (every change reallocates the
+targets), and after a change it waits for fresh measurements. When the view stops, the next
+frame is full size (then refinement takes over).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass
+class DynamicResolution:
+    target_ms: float = 33.0
+    min_scale: float = 0.25  # model-viewer's floor
+    max_scale: float = 1.0
+    history: int = 7  # frames in the median
+    aim: float = 0.9  # aim below the target, so that noise does not push it over
+    low: float = 0.75  # dead band: no change while the median is within [low, 1] x target
+    step: float = 1.0 / 32.0
+    scale: float = 1.0
+    _samples: list = field(default_factory=list)
+
+    def update(self, frame_ms: float, moving: bool) -> float:
+        """The scale for the next frame, given the last frame's interval and whether the view moves."""
+        if not moving:
+            self._samples.clear()
+            self.scale = self.max_scale
+            return self.scale
+        self._samples.append(float(frame_ms))
+        del self._samples[:-self.history]
+        far_over = len(self._samples) >= 2 and min(self._samples[-2:]) > 2.0 * self.target_ms
+        if len(self._samples) < self.history and not far_over:
+            return self.scale  # fresh measurements at this scale first (unless far too slow: act now)
+        median = float(np.median(self._samples))
+        if self.low * self.target_ms <= median <= self.target_ms:
+            return self.scale
+        wanted = self.scale * math.sqrt(self.aim * self.target_ms / max(median, 1e-6))
+        wanted = min(max(round(wanted / self.step) * self.step, self.min_scale), self.max_scale)
+        if wanted != self.scale:
+            self.scale = wanted
+            self._samples.clear()
+        return self.scale
+
+    def render_size(self, output_size: tuple[int, int]) -> tuple[int, int]:
+        w, h = output_size
+        return max(1, int(round(w * self.scale))), max(1, int(round(h * self.scale)))

@@ -335,6 +335,11 @@ def build_parser() -> argparse.ArgumentParser:
     al.add_argument("--out", required=True, metavar="DIR", help="where report.md, the JSON and the plots go")
     al.add_argument("--quick", action="store_true", help="small sizes and few frames: checks that all run")
     al.set_defaults(func=lambda a: _bench("everything", a))
+    fr = _bench_parser(bsub, "frame", "ms per pass of the default frame in calibration units, the window's frame "
+                       "interval while orbiting, G-buffer ms against the instance count")
+    fr.add_argument("scene", nargs="?", default="demo:atrium")
+    fr.add_argument("--window-seconds", type=float, default=6.0, help="orbit this long in a window (0: no window rows)")
+    fr.add_argument("--instances", metavar="N,N,...", help="instance counts for the G-buffer rows (default 100 to 100000)")
     st = _bench_parser(bsub, "stability", "the numerically hard cases: finiteness and error against each bound")
     st.add_argument("cases", nargs="*", help="case names (default: all)")
     return parser

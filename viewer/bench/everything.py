@@ -21,6 +21,8 @@ BENCHES = [
     ("lights", "Many lights: volumes, tiled and forward", [], ["--size", "320x180", "--frames", "2", "--counts", "1,64,256"]),
     ("filters", "Filters against their references", [], ["--size", "320x180", "--frames", "2"]),
     ("plan", "What the scene-driven plan saves", [], ["--size", "320x180", "--frames", "2"]),
+    ("frame", "What a frame costs, in calibration units", [],
+     ["--size", "320x180", "--frames", "2", "--window-seconds", "0", "--instances", "100,1000"]),
     ("soak", "Soak: GL objects and memory over a long run", [], ["--frames", "600", "--toggle-every", "20", "--resize-every", "100"]),
 ]
 

@@ -1,0 +1,174 @@
+"""`viewer bench frame`: what a frame costs, pass by pass, in units of this machine.
+
+The machines are shared and their speed swings, so a millisecond means little from one run to
+the next. Each run therefore times a calibration pass beside the frame: a full-screen pass that
+reads 8 RGBA16F texels at 8 neighbouring pixels and writes RGBA8, at the same size. The frame's
+cost in calibration units is comparable across runs and machines of one kind.
+
+Rows: every pass of the default frame (fenced medians); the whole frame; the window's frame
+interval while orbiting (p50, p95, from `viewer view --orbit-seconds --log`, where a display is
+available); and the G-buffer pass against the number of instances of one mesh (demo:instances).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from viewer.bench.common import figure, markdown_table, progress, report, timed_frames
+
+CALIBRATION = """#version 430 core
+uniform sampler2D u_source;
+out vec4 out_color;
+void main() {
+    ivec2 p = ivec2(gl_FragCoord.xy);
+    ivec2 top = textureSize(u_source, 0) - 1;
+    vec4 s = vec4(0.0);
+    for (int i = 0; i < 8; ++i) s += texelFetch(u_source, clamp(p + ivec2(i - 4, (i * 3) % 5 - 2), ivec2(0), top), 0);
+    out_color = s * 0.125;
+}
+"""
+INSTANCE_COUNTS = (100, 1000, 10000, 20000, 100000)
+COLUMNS = [("row", "row", ""), ("ms", "ms", ".2f"), ("units", "calibration units", ".2f"), ("note", "note", "")]
+
+
+def calibration_ms(ctx, size, repeats: int = 9) -> float:
+    """Median fenced ms of the calibration pass at `size`."""
+    rng = np.random.default_rng(0)
+    src = ctx.texture(size, 4, rng.random((size[1], size[0], 4)).astype(np.float16).tobytes(), dtype="f2")
+    dst = ctx.texture(size, 4, dtype="f1")
+    fbo = ctx.framebuffer([dst])
+    prog = ctx.program(vertex_shader="#version 430 core\nvoid main() { vec2 p = vec2((gl_VertexID << 1) & 2, gl_VertexID & 2);"
+                                     " gl_Position = vec4(p * 2.0 - 1.0, 0.0, 1.0); }", fragment_shader=CALIBRATION)
+    vao = ctx.vertex_array(prog, [])
+    try:
+        fbo.use()
+        src.use(0)
+        prog["u_source"].value = 0
+        times = []
+        for _ in range(repeats + 1):
+            ctx.finish()
+            t0 = time.perf_counter()
+            vao.render(vertices=3)
+            ctx.finish()
+            times.append((time.perf_counter() - t0) * 1e3)
+        return float(np.median(times[1:]))
+    finally:
+        ctx.detect_framebuffer(0).use()
+        for obj in (vao, prog, fbo, dst, src):
+            obj.release()
+
+
+def frame_rows(scene_spec: str, size, frames: int, log=progress) -> tuple[list[dict], float]:
+    from viewer.bench.common import renderer_session
+    from viewer.render.settings import Settings
+    from viewer.scene import load_scene
+
+    scene = load_scene(scene_spec)
+    with renderer_session(size) as r:
+        timed = timed_frames(r, scene, None, Settings(), frames)
+        unit = calibration_ms(r.ctx, size)
+    log(f"{scene_spec} at {size[0]}x{size[1]}: calibration pass {unit:.2f} ms")
+    rows = [{"row": f"pass {name}", "ms": float(np.median([f.timings[name] for f in timed]))} for name in timed[0].timings]
+    total = float(np.median([f.total_ms for f in timed]))
+    rows.append({"row": "frame", "ms": total, "note": f"{scene_spec}, {size[0]}x{size[1]}, default settings"})
+    rows.append({"row": "calibration", "ms": unit, "note": "8 RGBA16F texel fetches -> RGBA8, full screen"})
+    for row in rows:
+        row["units"] = row["ms"] / unit
+        row.setdefault("note", "")
+    return rows, unit
+
+
+def window_rows(scene_spec: str, size, unit: float, seconds: float = 6.0, log=progress) -> list[dict]:
+    """The window's frame interval while orbiting, from a scripted `viewer view` run."""
+    if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        return [{"row": "window orbit p50", "ms": float("nan"), "units": float("nan"),
+                 "note": "no display: run under Xvfb (xvfb-run viewer bench frame) for the window rows"}]
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "log.json"
+        env = dict(os.environ, VIEWER_SETTINGS=str(Path(tmp) / "settings.json"))
+        frames = int(seconds * 40) + 60  # the orbit, then still frames (refined, then nothing to render)
+        cmd = [sys.executable, "-m", "viewer", "view", scene_spec, "--size", f"{size[0]}x{size[1]}", "--frames", str(frames),
+               "--orbit-seconds", str(seconds), "--log", str(path)]
+        log("window: " + " ".join(cmd[2:]))
+        subprocess.run(cmd, check=True, capture_output=True, timeout=600, env=env)
+        frames = json.loads(path.read_text())["frames"]
+    moving = [f for f in frames if f["moving"]][5:]  # after the controller's first steps
+    intervals = np.array([f["frame_ms"] for f in moving]) if moving else np.array([np.nan])
+    stop = next((f["t"] for f in frames if not f["moving"]), float("nan"))
+    full = next((f["t"] for f in frames if f["full_quality"]), float("nan"))
+    scales = [f["scale"] for f in moving]
+    note = f"orbit at 45 deg/s; render scale {min(scales, default=1):.2f}-{max(scales, default=1):.2f}"
+    return [{"row": "window orbit p50", "ms": float(np.percentile(intervals, 50)), "note": note},
+            {"row": "window orbit p95", "ms": float(np.percentile(intervals, 95)), "note": note},
+            {"row": "window full quality after stop", "ms": (full - stop) * 1e3, "note": "from the last moving frame"}]
+
+
+def instance_rows(size=(320, 180), counts=INSTANCE_COUNTS, frames: int = 3, log=progress) -> list[dict]:
+    """G-buffer ms against the number of instances of one 12-triangle mesh."""
+    from viewer.bench.common import renderer_session
+    from viewer.render.settings import Settings
+    from viewer.scene import load_scene
+
+    rows = []
+    with renderer_session(size) as r:
+        for n in counts:
+            scene = load_scene(f"demo:instances?n={n}")
+            timed = timed_frames(r, scene, None, Settings(), frames)
+            ms = float(np.median([f.timings["gbuffer"] for f in timed]))
+            log(f"demo:instances?n={n}: G-buffer {ms:.1f} ms")
+            rows.append({"row": f"gbuffer, {n} instances", "ms": ms, "instances": n, "per_instance_us": ms * 1e3 / n,
+                         "note": f"{size[0]}x{size[1]}, {timed[-1].stats['gbuffer_draws']} draw calls, "
+                                 f"{ms * 1e3 / n:.2f} us per instance"})
+    return rows
+
+
+def run(scene_spec="demo:atrium", size=(1280, 720), frames: int = 5, window_seconds: float = 6.0,
+        instances=INSTANCE_COUNTS, log=progress) -> list[dict]:
+    rows, unit = frame_rows(scene_spec, size, frames, log)
+    if window_seconds > 0:
+        for row in window_rows(scene_spec, size, unit, window_seconds, log):
+            row["units"] = row["ms"] / unit
+            rows.append(row)
+    for row in instance_rows(counts=instances, log=log):
+        row["units"] = float("nan")  # another size: not comparable with the frame's unit
+        rows.append(row)
+    return rows
+
+
+def table(rows) -> str:
+    return markdown_table(rows, COLUMNS)
+
+
+def plot(rows, path) -> None:
+    passes = [r for r in rows if r["row"].startswith("pass ")]
+    inst = [r for r in rows if "instances" in r]
+    with figure(path, 1, 2, figsize=(11, 4.2)) as (fig, (ax, bx)):
+        names = [r["row"][5:] for r in passes]
+        ax.barh(names, [r["ms"] for r in passes], color="#4c72b0")
+        ax.invert_yaxis()
+        frame = next((r for r in rows if r["row"] == "frame"), None)
+        ax.set_xlabel("ms per pass (median, fenced)" + (f"; frame {frame['ms']:.0f} ms = {frame['units']:.1f} units" if frame else ""))
+        ax.grid(True, axis="x", alpha=0.3)
+        if inst:
+            bx.loglog([r["instances"] for r in inst], [r["ms"] for r in inst], marker="o", label="G-buffer ms")
+            bx.loglog([r["instances"] for r in inst], [r["per_instance_us"] for r in inst], marker=".", linestyle=":",
+                      label="us per instance")
+            bx.set_xlabel("instances of one mesh (demo:instances, 320x180)")
+            bx.legend()
+            bx.grid(True, which="both", alpha=0.3)
+
+
+def main(args) -> int:
+    from viewer.cli import parse_size
+
+    counts = tuple(int(c) for c in args.instances.split(",")) if args.instances else INSTANCE_COUNTS
+    rows = run(args.scene, parse_size(args.size), args.frames, args.window_seconds, counts)
+    return report(rows, table(rows), plot, args)

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import moderngl
 
 from viewer.render import gbuffer
-from viewer.render.gpu_scene import MATERIAL_UNITS
+from viewer.render.gpu_scene import MATERIAL_UNITS, declares
 
 
 @dataclass(frozen=True)
@@ -38,7 +38,7 @@ class SamplerBinder:
 
     def bind(self, sampler: str, source) -> None:
         """Bind a target name, a texture or a Sampled to `sampler`, if the program declares it."""
-        if sampler not in self.program:
+        if not declares(self.program, sampler):
             return
         spec = source if isinstance(source, Sampled) else Sampled(source)
         tex = spec.source

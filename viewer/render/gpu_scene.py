@@ -109,8 +109,8 @@ def buffer_layout(program: moderngl.Program, fmt: str, names: tuple[str, ...]) -
     A trailing '/i' (per instance) in `fmt` is kept."""
     per = "/i" if fmt.endswith("/i") else ""
     parts = fmt[: len(fmt) - len(per)].split()
-    kept = [n for n in names if n in program]
-    layout = " ".join(f if n in program else f"{int(f[:-1]) * 4}x" for f, n in zip(parts, names))
+    kept = [n for n in names if declares(program, n)]
+    layout = " ".join(f if declares(program, n) else f"{int(f[:-1]) * 4}x" for f, n in zip(parts, names))
     return (layout + per, *kept)
 
 
@@ -342,11 +342,19 @@ class GpuScene:
         self._textures.clear()
 
 
+def declares(program, name: str) -> bool:
+    """Whether a program (or compute shader) has a uniform, sampler, block or attribute `name`.
+    `name in program` would walk every member (moderngl defines no __contains__): a dict lookup."""
+    members = getattr(program, "_members", None)
+    return name in members if members is not None else name in program
+
+
 def set_uniforms(program: moderngl.Program, values: dict) -> None:
     """Set the uniforms a program declares; the GLSL compiler drops unused ones, so a missing
     name is normal and is skipped. bytes values are written raw (matrices)."""
+    members = getattr(program, "_members", None)
     for name, value in values.items():
-        if name not in program:
+        if not (name in members if members is not None else name in program):
             continue
         member = program[name]
         if isinstance(value, (bytes, bytearray)):

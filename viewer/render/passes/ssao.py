@@ -4,6 +4,10 @@ the input pass that brings the ray-traced reference in for the ao_reference / ao
 Targets: `ao` (raw), `ao_blurred`, both one channel at full or half resolution, and at half
 resolution `ao_upsampled`, the depth-aware upsample to every pixel. Each AO pass publishes the
 name "ao" for the AO it makes, so lighting reads the last of them that runs.
+
+The sky has no AO (1): each AO target is cleared to 1 and its pass draws depth-tested against a
+mask of the pixels with geometry (the G-buffer's depth at full resolution, `ao_mask` made by the
+SSAO pass at half), so that a frame that is mostly background costs mostly nothing.
 """
 
 from __future__ import annotations
@@ -14,7 +18,7 @@ import moderngl
 import numpy as np
 
 from viewer.render.ao_params import ssao_radius
-from viewer.render.fullscreen import draw_fullscreen
+from viewer.render.fullscreen import DepthMask, draw_fullscreen
 from viewer.render.framegraph import Pass, Stage
 from viewer.render.registry import register_pass
 from viewer.render.targets import TargetDesc
@@ -78,6 +82,24 @@ def noise_texture(ctx: moderngl.Context) -> moderngl.Texture:
     return tex
 
 
+def geometry_mask(frame, full_resolution: bool) -> DepthMask:
+    """The depth test that passes where an AO target's texel has geometry (see the docstring)."""
+    if full_resolution:
+        return DepthMask("depth", frame.camera.depth_farther, frame.camera.depth_clear)
+    return DepthMask("ao_mask", "<", 0.5)
+
+
+def masked_draw(frame, shader, output: str, full_resolution: bool, **kw) -> None:
+    """Clear `output` to 1 (no occlusion), then draw `shader` into it only where there is geometry."""
+    mask = geometry_mask(frame, full_resolution)
+    frame.pool.framebuffer((output,)).clear(1.0, 1.0, 1.0, 1.0)
+    draw_fullscreen(frame, shader, fbo=frame.pool.framebuffer((output,), mask.target), mask=mask, **kw)
+
+
+def _full(frame) -> bool:
+    return ao_scale(frame.settings, frame.plan.traits) == 1.0
+
+
 def _ao_uniforms(frame) -> dict:
     return {"u_radius": ssao_radius(frame.scene, frame.settings), "u_scale": ao_scale(frame.settings, frame.plan.traits)}
 
@@ -93,10 +115,15 @@ class SSAOPass(Pass):
         self.noise: moderngl.Texture | None = None
 
     def targets(self, settings, traits):
-        return {"ao": ao_target(settings, traits)}
+        mask = TargetDesc(1, "f4", depth=True, scale=ao_scale(settings, traits))
+        return {"ao": ao_target(settings, traits), "ao_mask": mask}
 
     def io(self, settings):
-        return ("vdepth", "normal"), ("ao",)
+        # The mask is made at half resolution only; at full the G-buffer's depth serves.
+        return ("vdepth", "normal", "depth"), ("ao", "ao_mask")
+
+    def optional_writes(self, settings):
+        return ("ao_mask",) if settings.ssao.resolution == "full" else ()
 
     def publish(self, settings):
         return {"ao": "ao"}
@@ -124,7 +151,10 @@ class SSAOPass(Pass):
             shader = "ssao_hemisphere.frag"
             extra = {"u_kernel": _kernel_bytes(int(s.samples)), "u_samples": min(int(s.samples), MAX_KERNEL),
                      "u_bias": float(s.bias)}
-        draw_fullscreen(frame, shader, inputs={"u_noise": self.noise}, outputs=("ao",), uniforms={**extra, **_ao_uniforms(frame)})
+        full = _full(frame)
+        if not full:
+            draw_fullscreen(frame, "ssao_mask.frag", write_depth="ao_mask", uniforms=_ao_uniforms(frame))
+        masked_draw(frame, shader, "ao", full, inputs={"u_noise": self.noise}, uniforms={**extra, **_ao_uniforms(frame)})
 
     def release(self) -> None:
         if self.noise is not None:
@@ -143,7 +173,7 @@ class SSAOBlurPass(Pass):
         return {"ao_blur_tmp": ao_target(settings, traits), "ao_blurred": ao_target(settings, traits)}
 
     def io(self, settings):
-        return ("ao", "vdepth", "normal"), ("ao_blurred", "ao_blur_tmp")
+        return ("ao", "vdepth", "normal", "ao_mask", "depth"), ("ao_blurred", "ao_blur_tmp")
 
     def publish(self, settings):
         return {"ao": "ao_blurred"}
@@ -157,8 +187,8 @@ class SSAOBlurPass(Pass):
     def execute(self, frame) -> None:
         size = frame.pool.texture("ao").size
         for src, dst, direction in (("ao", "ao_blur_tmp", (1, 0)), ("ao_blur_tmp", "ao_blurred", (0, 1))):
-            draw_fullscreen(frame, "ssao_blur.frag", inputs={"u_ao": src}, outputs=(dst,),
-                            uniforms={**_ao_uniforms(frame), "u_ao_size": size, "u_direction": direction})
+            masked_draw(frame, "ssao_blur.frag", dst, _full(frame), inputs={"u_ao": src},
+                        uniforms={**_ao_uniforms(frame), "u_ao_size": size, "u_direction": direction})
 
 
 @register_pass
@@ -173,7 +203,7 @@ class AOUpsamplePass(Pass):
         return {"ao_upsampled": TargetDesc(1, "f2")}
 
     def io(self, settings):
-        return ("@ao", "vdepth", "normal"), ("ao_upsampled",)
+        return ("@ao", "vdepth", "normal", "depth"), ("ao_upsampled",)
 
     def publish(self, settings):
         return {"ao": "ao_upsampled"}
@@ -189,8 +219,8 @@ class AOUpsamplePass(Pass):
 
     def execute(self, frame) -> None:
         source = frame.alias("ao")
-        draw_fullscreen(frame, "ssao_upsample.frag", inputs={"u_ao": source}, outputs=("ao_upsampled",),
-                        uniforms={**_ao_uniforms(frame), "u_ao_size": frame.pool.texture(source).size})
+        masked_draw(frame, "ssao_upsample.frag", "ao_upsampled", True, inputs={"u_ao": source},
+                    uniforms={**_ao_uniforms(frame), "u_ao_size": frame.pool.texture(source).size})
 
 
 @register_pass

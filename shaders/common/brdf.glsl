@@ -28,8 +28,13 @@ float v_smith_ggx_correlated(float n_dot_v, float n_dot_l, float a) {
     return s > 0.0 ? 0.5 / s : 0.0;
 }
 
+float pow5(float x) {  // pow() costs an exp2 and a log2 per call on llvmpipe; this is 3 multiplies
+    float x2 = x * x;
+    return x2 * x2 * x;
+}
+
 vec3 f_schlick(vec3 f0, float v_dot_h) {
-    return f0 + (1.0 - f0) * pow(1.0 - clamp(v_dot_h, 0.0, 1.0), 5.0);
+    return f0 + (1.0 - f0) * pow5(1.0 - clamp(v_dot_h, 0.0, 1.0));
 }
 
 // BRDF times cos(theta_l) for light arriving from direction L.

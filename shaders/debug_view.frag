@@ -37,7 +37,9 @@ void main() {
     } else if (u_mode == MODE_NORMAL) {
         c = bg ? vec3(0.0) : decode_normal(texelFetch(u_source, px, 0).rg) * 0.5 + 0.5;
     } else if (u_mode == MODE_DEPTH) {
-        c = vec3(bg ? 1.0 : clamp((vdepth - u_near) / (u_far - u_near), 0.0, 1.0));
+        // An infinite far plane (u_far 1e30) is shown as 1 - near / depth.
+        float shade = u_far > 1e29 ? 1.0 - u_near / vdepth : (vdepth - u_near) / (u_far - u_near);
+        c = vec3(bg ? 1.0 : clamp(shade, 0.0, 1.0));
     } else if (u_mode == MODE_POSITION) {
         // Rebuilt from depth exactly as lighting does it (u_viewport = source size), shown
         // within the scene's bounds.

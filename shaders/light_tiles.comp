@@ -114,20 +114,28 @@ void main() {
     float near_max = uintBitsToFloat(s_near_max);
     float far_min = uintBitsToFloat(s_far_min);
 
-    // Side planes through the eye, from the rays at the tile's corners, facing inwards.
+    // The tile's four side planes (n, d), facing inwards: through the eye, from the view rays at
+    // the tile's corners, for a perspective camera; parallel to the view axis for an orthographic.
     vec2 lo = vec2(gl_WorkGroupID.xy * 16u);
     vec2 hi = min(lo + 16.0, u_viewport);
-    vec3 r00 = view_ray(lo), r10 = view_ray(vec2(hi.x, lo.y)), r01 = view_ray(vec2(lo.x, hi.y)), r11 = view_ray(hi);
-    vec3 centre = view_ray((lo + hi) * 0.5);
-    vec3 planes[4] = vec3[4](normalize(cross(r01, r00)), normalize(cross(r10, r11)), normalize(cross(r00, r10)), normalize(cross(r11, r01)));
-    for (int k = 0; k < 4; ++k) planes[k] *= sign(dot(planes[k], centre));
+    vec4 planes[4];
+    if (u_ortho > 0.5) {
+        vec2 a = view_position(lo, 1.0).xy, b = view_position(hi, 1.0).xy;
+        planes = vec4[4](vec4(1.0, 0.0, 0.0, -a.x), vec4(-1.0, 0.0, 0.0, b.x), vec4(0.0, 1.0, 0.0, -a.y), vec4(0.0, -1.0, 0.0, b.y));
+    } else {
+        vec3 r00 = view_position(lo, 1.0), r10 = view_position(vec2(hi.x, lo.y), 1.0);
+        vec3 r01 = view_position(vec2(lo.x, hi.y), 1.0), r11 = view_position(hi, 1.0);
+        vec3 centre = view_position((lo + hi) * 0.5, 1.0);
+        vec3 n[4] = vec3[4](normalize(cross(r01, r00)), normalize(cross(r10, r11)), normalize(cross(r00, r10)), normalize(cross(r11, r01)));
+        for (int k = 0; k < 4; ++k) planes[k] = vec4(n[k] * sign(dot(n[k], centre)), 0.0);
+    }
 
     for (uint i = local; i < uint(u_light_count); i += GROUP) {
         vec4 b = light_bounds(lights[i]);
         vec3 c = u_view_rot * b.xyz;
         float r = b.w;
         bool inside = true;
-        for (int k = 0; k < 4 && inside; ++k) inside = dot(planes[k], c) >= -r;
+        for (int k = 0; k < 4 && inside; ++k) inside = dot(planes[k].xyz, c) + planes[k].w >= -r;
         if (!inside) continue;
         uint bit = 1u << (i & 31u);
         if (covered && has_near && sphere_in_range(c, r, zmin, near_max)) atomicOr(s_mask[i >> 5u], bit);

@@ -44,8 +44,8 @@ void main() {
     vec3 N = u_view_rot * decode_normal(texelFetch(gb_normal_tex, px, 0).rg);
     vec3 Ng = geometric_normal(px, here.xyz);
     Ng = dot(Ng, Ng) > 0.0 ? u_view_rot * Ng : N;
-    vec3 V = normalize(-P);
-    float radius_px = u_radius * u_proj.y * 0.5 * u_viewport.y / here.w;
+    vec3 V = view_direction(P);
+    float radius_px = u_radius * pixels_per_unit(here.w);
     if (radius_px < 1.0) { out_ao = 1.0; return; }  // R is below one pixel: the screen holds nothing to find
     vec2 noise = texelFetch(u_noise, ivec2(gl_FragCoord.xy) & 3, 0).rg;
 

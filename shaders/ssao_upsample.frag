@@ -27,7 +27,7 @@ void main() {
     // In view space: positions are rays times depth, no rotation per tap.
     vec3 n0 = u_view_rot * decode_normal(texelFetch(gb_normal_tex, px, 0).rg) * (8.0 / u_radius);
     vec2 centre = vec2(px) + 0.5;
-    float plane0 = dot(view_ray(centre) * z0, n0);
+    float plane0 = dot(view_position(centre, z0), n0);
     vec2 a0 = floor(centre * u_scale - 0.5);
     vec2 c0 = texel_centre(a0), c1 = texel_centre(a0 + 1.0);
     vec2 f = clamp((centre - c0) / (c1 - c0), 0.0, 1.0);
@@ -37,7 +37,7 @@ void main() {
         ivec2 a = clamp(ivec2(a0) + o, ivec2(0), u_ao_size - 1);
         vec2 c = texel_centre(vec2(a));
         float z = texelFetch(gb_vdepth_tex, clamp(ivec2(c), ivec2(0), ivec2(u_viewport) - 1), 0).r;
-        float plane = dot(view_ray(c) * z, n0) - plane0;
+        float plane = dot(view_position(c, z), n0) - plane0;
         float near_plane = z > 0.0 ? 1.0 / (1.0 + plane * plane) : 0.0;  // as exp(-plane^2), at less cost
         float ao = texelFetch(u_ao, a, 0).r;
         vec2 b = mix(1.0 - f, f, vec2(o));

@@ -29,7 +29,7 @@ void main() {
     uint base = (2u * tile + half_) * TILE_CAPACITY;
     Surface s = gbuffer_surface(px);
     vec3 P = reconstruct_position(gl_FragCoord.xy, vdepth);
-    vec3 V = normalize(-P);
+    vec3 V = view_direction(P);
     vec3 sum = vec3(0.0);
     for (uint k = 0u; k < n; ++k) {
         sum += shade_punctual(lights[tile_lights[base + k]], s, P, s.normal, V);

@@ -8,6 +8,7 @@
 
 #include "common/color.glsl"
 #include "common/brdf.glsl"
+#include "common/camera.glsl"
 #include "common/lights.glsl"
 #include "common/material.glsl"
 
@@ -30,7 +31,7 @@ out vec4 out_color;
 void main() {
     Surface s = sample_material();
     vec3 P = v_position;
-    vec3 V = normalize(-P);
+    vec3 V = view_direction(P);
     vec3 N = s.normal;
     vec3 color = finite_clamp(s.emissive, 65504.0);
     if (u_use_ambient) color += ambient_light(s, N, V, u_ambient, 1.0);

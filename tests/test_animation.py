@@ -90,7 +90,8 @@ def test_instance_follows_the_node_hierarchy():
         world = g.local(0, t) @ g.local(1, t) @ g.local(2, t)
         got = sc.pose(t).matrices[sc.instances.index(inst)]
         assert np.allclose(got, world @ inst.offset, atol=1e-9)
-    assert not np.allclose(sc.pose(0.0).matrices[0], sc.pose(2.0).matrices[0])
+    k = sc.instances.index(inst)
+    assert not np.allclose(sc.pose(0.0).matrices[k], sc.pose(2.0).matrices[k])
 
 
 def test_step_holds_and_cubic_follows_hermite():

@@ -199,7 +199,7 @@ def test_points_and_lines_are_skipped_with_a_warning(tmp_path):
     tree["scenes"][0]["nodes"] = [0, 1, 2]
     sc = load_scene(str(write_gltf(tmp_path, tree)))
     assert sc.triangle_count == 2
-    skipped = [w for w in sc.warnings if "points or lines" in w]
+    skipped = [w for w in sc.warnings if w.endswith(("points are not drawn", "lines are not drawn"))]
     assert len(skipped) == 2, sc.warnings
 
 

@@ -79,7 +79,7 @@ def test_mirrored_instances_face_the_camera(make_renderer):
 
 
 def test_the_instance_table_holds_what_the_shader_reads(make_renderer):
-    """Per instance: model matrix (camera-relative), normal matrix and previous model, column-major."""
+    """Per instance: model matrix (camera-relative) and previous model, column-major (the shader derives the normal matrix)."""
     sc = scene("demo:cornell")
     r = make_renderer((64, 36))
     frame = r.render(sc, None, Settings())
@@ -89,5 +89,4 @@ def test_the_instance_table_holds_what_the_shader_reads(make_renderer):
     for k in range(len(sc.instances)):
         model = frame.camera.relative(pose.matrices[k])
         assert np.allclose(t.rows[k, 0:16].reshape(4, 4).T, model, atol=1e-6)
-        assert np.allclose(t.rows[k, 16:25].reshape(3, 3).T, transforms.normal_matrix(model), atol=1e-6)
-        assert np.allclose(t.rows[k, 25:41].reshape(4, 4).T, frame.camera.relative(moved[k]), atol=1e-6)
+        assert np.allclose(t.rows[k, 16:32].reshape(4, 4).T, frame.camera.relative(moved[k]), atol=1e-6)

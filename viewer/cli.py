@@ -75,7 +75,17 @@ def build_camera(args, scene, size):
     """The scene's camera, or one from --look-from/--look-at/--fov with near/far fitted to the scene."""
     from viewer.scene.model import Camera, fit_clip_planes
 
-    base = scene.default_camera(size[0] / size[1])
+    time = float(getattr(args, "time", 0.0) or 0.0)
+    index = getattr(args, "camera", None)
+    if index is not None:
+        if not scene.cameras:
+            raise ViewerError(f"--camera {index}: {scene.name} has no cameras")
+        if not 0 <= index < len(scene.cameras):
+            raise ViewerError(f"--camera {index}: {scene.name} has {len(scene.cameras)} camera"
+                              f"{'s' if len(scene.cameras) > 1 else ''} (0..{len(scene.cameras) - 1})")
+        base = scene.file_camera(index, time)
+    else:
+        base = scene.default_camera(size[0] / size[1], time)
     if not (args.look_from or args.look_at or args.fov):
         return base
     eye = parse_vec3(args.look_from, "--look-from") if args.look_from else tuple(base.position)
@@ -198,7 +208,7 @@ def cmd_view(args) -> int:
     # Scripted runs start from defaults so that their pictures do not depend on the user's file.
     settings = build_settings(args, None if (scripted or args.settings) else store.load())
     app = ViewerApp(args.scene, settings, parse_size(args.size), args.window, store=store, scripted=scripted,
-                    orbit_seconds=args.orbit_seconds)
+                    orbit_seconds=args.orbit_seconds, camera=args.camera)
     try:
         app.run(frames=args.frames, screenshot=args.screenshot, log=args.log)
     finally:
@@ -265,6 +275,8 @@ def _common(p: argparse.ArgumentParser, scene=True) -> None:
     p.add_argument("--settings", metavar="FILE", help="a JSON settings file")
     p.add_argument("--view", help="debug view to show (see `viewer render --help`)")
     p.add_argument("--size", default="1280x720", help="WxH in pixels (default 1280x720)")
+    p.add_argument("--camera", type=int, metavar="N", help="view through the file's camera N (viewer info lists them; "
+                   "default: the first one, else a camera framing the whole animation)")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -43,6 +43,7 @@ class PanelState:
     note: str = ""  # e.g. that the reference AO is being computed
     scale: float = 1.0  # dynamic resolution: the render size per axis, of the window's
     refined: int = 0  # still-frame refinement: jittered frames in the picture
+    file_camera: int | None = None  # the file's camera the view follows (None: the free camera)
 
 
 @dataclass
@@ -58,6 +59,7 @@ class PanelActions:
     toggle_play: bool = False
     settings_changed: bool = False
     light_count: int | None = None
+    file_camera: int | None = None  # follow the file's camera N; -1: the free camera
 
 
 class Panel:
@@ -150,6 +152,14 @@ class Panel:
         if imgui.button("Frame (F)"):
             actions.frame_scene = True
         self._record("frame")
+        cameras = getattr(state.scene, "cameras", [])
+        if cameras:
+            names = ["free (orbit / fly)"] + [f"{i}: {c.name} ({c.projection})" for i, c in enumerate(cameras)]
+            current = 0 if state.file_camera is None else state.file_camera + 1
+            changed, picked = imgui.combo("camera", current, names)
+            if changed and picked != current:
+                actions.file_camera = picked - 1
+            self._record("file_camera")
 
     def _view_section(self, state: PanelState, actions: PanelActions) -> None:
         imgui.set_next_item_open(True, imgui.Cond_.first_use_ever)

@@ -59,7 +59,7 @@ def create_window(size: tuple[int, int], backend: str = "pyglet"):
 
 class ViewerApp:
     def __init__(self, scene_spec: str, settings: Settings, size=(1280, 800), backend: str = "pyglet",
-                 store=None, scripted: bool = False, orbit_seconds: float = 0.0):
+                 store=None, scripted: bool = False, orbit_seconds: float = 0.0, camera: int | None = None):
         from imgui_bundle import imgui
 
         from viewer.app.camera_control import CameraController
@@ -69,6 +69,8 @@ class ViewerApp:
 
         self.scene = load_scene(scene_spec)  # a bad scene at start is a one-line error, before any window
         self._warn(self.scene)
+        if camera is not None and not 0 <= camera < len(self.scene.cameras):  # before any window opens
+            raise ViewerError(f"--camera {camera}: {self.scene.name} has {len(self.scene.cameras)} cameras")
         self.settings = settings
         self.store = store
         self.scripted = scripted
@@ -83,6 +85,9 @@ class ViewerApp:
         self.renderer = Renderer(self.ctx, self._render_size())
         aspect = self.fb_size[0] / max(self.fb_size[1], 1)
         self.controller = CameraController.from_camera(self.scene.default_camera(aspect), self.scene.bounds())
+        # The file's camera that the view follows (None: the free orbit/fly camera). A file with
+        # cameras opens in its first one; moving the view leaves it for the free camera.
+        self.file_camera: int | None = camera if camera is not None else (0 if self.scene.cameras else None)
         self.time = 0.0
         self.playing = True
         self.error: str | None = None
@@ -145,14 +150,14 @@ class ViewerApp:
         states = self.wnd.mouse_states
         shift = self.wnd.modifiers.shift
         if self.controller.mode == "orbit" and (states.middle or (states.left and shift)):
-            self.controller.pan(dx, dy, self.wnd.size[1])
+            self._free().pan(dx, dy, self.wnd.size[1])
         elif states.left or states.right:
-            self.controller.rotate(dx, dy)
+            self._free().rotate(dx, dy)
 
     def on_scroll(self, dx, dy) -> None:
         self.input.scroll(dx, dy)
         if not self.input.wants_mouse:
-            self.controller.zoom(dy)
+            self._free().zoom(dy)
 
     def on_key(self, key, action, modifiers) -> None:
         keys = self.wnd.keys
@@ -170,7 +175,7 @@ class ViewerApp:
         elif key == keys.SPACE:
             self.playing = not self.playing
         elif key == keys.F:
-            self.controller.frame_scene(self.fb_size[0] / max(self.fb_size[1], 1))
+            self._free().frame_scene(self.fb_size[0] / max(self.fb_size[1], 1))
         elif key == keys.F12:
             self.save_screenshot()
         elif key == keys.G:
@@ -206,7 +211,27 @@ class ViewerApp:
         self.time = 0.0
         aspect = self.fb_size[0] / max(self.fb_size[1], 1)
         self.controller = CameraController.from_camera(scene.default_camera(aspect), scene.bounds())
+        self.file_camera = 0 if scene.cameras else None
         return True
+
+    # ---- the camera ---------------------------------------------------------------------
+    def current_camera(self):
+        """The file camera being followed (where its node is now), else the free camera."""
+        if self.file_camera is not None:
+            return self.scene.file_camera(self.file_camera, self.time)
+        return self.controller.camera()
+
+    def _free(self):
+        """The free camera's controller, taking over from a file camera where the view is now."""
+        from viewer.app.camera_control import CameraController
+
+        if self.file_camera is not None:
+            cam = self.scene.file_camera(self.file_camera, self.time)
+            mode = self.controller.mode
+            self.controller = CameraController.from_camera(cam, self.scene.bounds())
+            self.controller.mode = mode
+            self.file_camera = None
+        return self.controller
 
     def save_screenshot(self, path: str | Path | None = None) -> Path:
         """The window's framebuffer, panel included, as a PNG."""
@@ -236,9 +261,14 @@ class ViewerApp:
         if actions.reset_settings:
             self.settings = Settings()
         if actions.frame_scene:
-            self.controller.frame_scene(self.fb_size[0] / max(self.fb_size[1], 1))
+            self._free().frame_scene(self.fb_size[0] / max(self.fb_size[1], 1))
         if actions.camera_mode:
             self.controller.mode = actions.camera_mode
+        if actions.file_camera is not None:
+            if actions.file_camera < 0:
+                self._free()
+            else:
+                self.file_camera = actions.file_camera
         if actions.time is not None:
             self.time = actions.time
         if actions.toggle_play:
@@ -265,9 +295,9 @@ class ViewerApp:
         if self.playing and self.scene.animated:
             self.time += dt * self.settings.animation.speed
         if self.controller.mode == "fly" and self._held:
-            self.controller.fly_step(self._held, dt)
+            self._free().fly_step(self._held, dt)
         if now - self._started < self.orbit_seconds:  # --orbit-seconds: turn at 45 deg/s of wall time
-            self.controller.yaw += np.radians(ORBIT_DEG_PER_S) * min(interval, 0.25)
+            self._free().yaw += np.radians(ORBIT_DEG_PER_S) * min(interval, 0.25)
 
         win_w, win_h = self.wnd.size
         fb_w, fb_h = self.fb_size
@@ -284,13 +314,14 @@ class ViewerApp:
                            self.frame.timings if self.frame else {}, r.timer.label, self.frame_ms, self.controller.mode,
                            self.time, self.playing, self.error, 1000.0 / np.mean(self.frame_ms[-30:]) if self.frame_ms else 0.0,
                            self.reference.status if self.settings.render.view in views_needing("ao_reference") else "",
-                           scale=self.resolution.scale, refined=self.frame.refined if self.frame else 0)
+                           scale=self.resolution.scale, refined=self.frame.refined if self.frame else 0,
+                           file_camera=self.file_camera)
         self.apply(self.panel.draw(state))
         imgui.render()
 
         from viewer.render.ao_params import ssao_radius
 
-        camera = self.controller.camera()
+        camera = self.current_camera()
         key = self._view_key(camera)
         self.moving = key != self._last_view_key
         self._last_view_key = key

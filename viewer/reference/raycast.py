@@ -58,21 +58,33 @@ class WorldMesh:
 
 
 def camera_rays(camera: Camera, size: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
-    """(origin (3,), unit directions (H, W, 3)) through pixel centres, row 0 = top."""
+    """(origin (3,), unit directions (H, W, 3)) through pixel centres, row 0 = top, of a
+    perspective camera (an orthographic one: see camera_ray_bundle)."""
+    origins, dirs = camera_ray_bundle(camera, size)
+    return origins[0, 0], dirs
+
+
+def camera_ray_bundle(camera: Camera, size: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
+    """(origins (H, W, 3), unit directions (H, W, 3)) through pixel centres, row 0 = top. A
+    perspective camera's rays leave the eye; an orthographic camera's are parallel, leaving the
+    plane through the eye at each pixel's place in the view volume."""
     w, h = size
     eye = np.asarray(camera.position, dtype=np.float64)
-    forward = np.asarray(camera.target, dtype=np.float64) - eye
-    forward /= np.linalg.norm(forward)
+    forward = _forward(camera)
     right = np.cross(forward, np.asarray(camera.up, dtype=np.float64))
     right /= np.linalg.norm(right)
     up = np.cross(right, forward)
+    sx = (np.arange(w) + 0.5) / w * 2.0 - 1.0
+    sy = 1.0 - (np.arange(h) + 0.5) / h * 2.0  # row 0 at the top
+    gx, gy = np.meshgrid(sx, sy)
+    if camera.orthographic:
+        half_h = camera.ortho_height
+        origins = eye + (gx[..., None] * half_h * w / h) * right + (gy[..., None] * half_h) * up
+        return origins, np.broadcast_to(forward, origins.shape).copy()
     tan_y = np.tan(np.radians(camera.fov_y) / 2.0)
     tan_x = tan_y * w / h
-    sx = ((np.arange(w) + 0.5) / w * 2.0 - 1.0) * tan_x
-    sy = (1.0 - (np.arange(h) + 0.5) / h * 2.0) * tan_y  # row 0 at the top
-    gx, gy = np.meshgrid(sx, sy)
-    d = forward + gx[..., None] * right + gy[..., None] * up
-    return eye, d / np.linalg.norm(d, axis=-1, keepdims=True)
+    d = forward + (gx * tan_x)[..., None] * right + (gy * tan_y)[..., None] * up
+    return np.broadcast_to(eye, d.shape).copy(), d / np.linalg.norm(d, axis=-1, keepdims=True)
 
 
 def raycast_gbuffer(scene: Scene, camera: Camera, size: tuple[int, int], world: WorldMesh | None = None,
@@ -82,10 +94,11 @@ def raycast_gbuffer(scene: Scene, camera: Camera, size: tuple[int, int], world: 
     as clipping discards them. The scene is in `pose` (default scene.pose(0)), or `world`."""
     world = world or WorldMesh.of(scene, pose)
     w, h = size
-    eye, dirs = camera_rays(camera, size)
+    origin_grid, dirs = camera_ray_bundle(camera, size)
     forward = _forward(camera)
     d = dirs.reshape(-1, 3)
-    origins = np.broadcast_to(eye, d.shape).copy()
+    origins = origin_grid.reshape(-1, 3)
+    eye = np.asarray(camera.position, dtype=np.float64)
     intersector = trimesh.ray.ray_pyembree.RayMeshIntersector(world.mesh) if trimesh.ray.has_embree else world.mesh.ray
     tri, ray, loc = intersector.intersects_id(origins, d, multiple_hits=True, return_locations=True, max_hits=16)
     n = len(d)
@@ -96,7 +109,7 @@ def raycast_gbuffer(scene: Scene, camera: Camera, size: tuple[int, int], world: 
         face_n = world.mesh.face_normals[tri]
         front = np.sum(face_n * d[ray], axis=1) < 0.0
         keep = front | world.double_sided[tri]
-        view_depth = (loc - eye) @ forward
+        view_depth = (loc - eye) @ forward  # along the view axis, from the eye's plane
         keep &= (view_depth >= camera.near) & (view_depth <= camera.far)
         tri, ray, loc, view_depth = tri[keep], ray[keep], loc[keep], view_depth[keep]
         order = np.lexsort((view_depth, ray))  # per ray, nearest first
@@ -116,8 +129,9 @@ def raycast_gbuffer(scene: Scene, camera: Camera, size: tuple[int, int], world: 
         plane_n = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
         denom = np.einsum("ij,ij->i", d[hit], plane_n)
         ok = np.abs(denom) > 1e-300
-        dist = np.einsum("ij,ij->i", corners[:, 0] - eye, plane_n) / np.where(ok, denom, 1.0)
-        exact = eye + d[hit] * dist[:, None]
+        o = origins[hit]
+        dist = np.einsum("ij,ij->i", corners[:, 0] - o, plane_n) / np.where(ok, denom, 1.0)
+        exact = o + d[hit] * dist[:, None]
         loc_hit = np.where(ok[:, None], exact, best_loc[hit])
         best_loc[hit] = loc_hit
         best[hit] = (loc_hit - eye) @ forward

@@ -40,9 +40,13 @@ class FrameCamera:
         unjittered = camera.projection_matrix(aspect or w / h)
         proj = unjittered
         if jitter != (0.0, 0.0):
-            proj = unjittered.copy()  # NDC offset 2 j / size: clip.x += offset * w, and w = -z
-            proj[0, 2] -= 2.0 * jitter[0] / w
-            proj[1, 2] -= 2.0 * jitter[1] / h
+            proj = unjittered.copy()  # NDC offset 2 j / size: clip.x += offset * w
+            if camera.orthographic:  # w = 1
+                proj[0, 3] += 2.0 * jitter[0] / w
+                proj[1, 3] += 2.0 * jitter[1] / h
+            else:  # w = -z
+                proj[0, 2] -= 2.0 * jitter[0] / w
+                proj[1, 2] -= 2.0 * jitter[1] / h
         rot = np.eye(4)
         rot[:3, :3] = view[:3, :3]
         gl_proj = transforms.reversed_z(proj, camera.near, camera.far) if reversed_z else proj
@@ -82,9 +86,22 @@ class FrameCamera:
         return float(self.camera.far)
 
     @property
+    def orthographic(self) -> bool:
+        return self.camera.orthographic
+
+    @property
     def proj_params(self) -> tuple[float, float, float, float]:
+        """(P00, P11, c_x, c_y) such that a view point at depth d and NDC (x, y) has view
+        x = (x + c_x) / P00 * s and y likewise, s = d in perspective and 1 orthographic."""
         p = self.projection
+        if self.orthographic:
+            return float(p[0, 0]), float(p[1, 1]), -float(p[0, 3]), -float(p[1, 3])
         return float(p[0, 0]), float(p[1, 1]), float(p[0, 2]), float(p[1, 2])
+
+    @property
+    def display_far(self) -> float:
+        """The far plane for shaders (an infinite one is passed as 1e30 and shown as near / d)."""
+        return min(self.far, 1e30)
 
     def relative(self, model: np.ndarray) -> np.ndarray:
         """mesh -> camera-relative world, computed in float64."""
@@ -97,12 +114,14 @@ class FrameCamera:
             "u_proj": self.proj_params,
             "u_viewport": tuple(float(v) for v in self.size),
             "u_near": self.near,
-            "u_far": self.far,
+            "u_far": self.display_far,
+            "u_ortho": 1.0 if self.orthographic else 0.0,
             "u_cam_forward": tuple(self.forward),
         }
 
     def pixel_rays(self) -> np.ndarray:
-        """(H, W, 3) view-space rays through pixel centres with z = -1, row 0 = top."""
+        """(H, W, 3) view-space rays through pixel centres with z = -1, row 0 = top (for an
+        orthographic camera: the pixel's x, y in the view plane, and z = -1)."""
         w, h = self.size
         p00, p11, p02, p12 = self.proj_params
         xs = (np.arange(w) + 0.5) / w * 2.0 - 1.0
@@ -112,9 +131,16 @@ class FrameCamera:
 
     def relative_positions(self, view_depth: np.ndarray) -> np.ndarray:
         """(H, W, 3) camera-relative world positions from (H, W) positive linear view depth."""
-        return (self.pixel_rays() * view_depth[..., None]) @ self.view_rot  # view -> world is the transpose
+        r = self.pixel_rays()
+        if self.orthographic:
+            view = np.concatenate([r[..., :2], -view_depth[..., None]], axis=-1)
+        else:
+            view = r * view_depth[..., None]
+        return view @ self.view_rot  # view -> world is the transpose
 
     def world_rays(self) -> np.ndarray:
         """(H, W, 3) unit world-space ray directions through pixel centres, row 0 = top."""
+        if self.orthographic:
+            return np.broadcast_to(self.forward, (self.size[1], self.size[0], 3)).copy()
         d = self.pixel_rays() @ self.view_rot  # view -> world is the transpose
         return d / np.linalg.norm(d, axis=-1, keepdims=True)

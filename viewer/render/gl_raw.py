@@ -1,6 +1,7 @@
 """The few GL calls moderngl does not wrap, made through ctypes on libGL (GLVND dispatches them
 to whichever context is current, EGL or GLX): glClipControl for reversed-Z, glTexImage2D to give
-a depth texture a 32-bit float format, and glIs* for the object census."""
+a depth texture a 32-bit float format, glTexParameteri for the wrap modes moderngl lacks, and glIs*
+for the object census."""
 
 from __future__ import annotations
 
@@ -51,3 +52,17 @@ def make_depth_float32(texture) -> None:
                    ctypes.c_uint, ctypes.c_uint, ctypes.c_void_p]
     w, h = texture.size
     fn(GL_TEXTURE_2D, 0, GL_DEPTH_COMPONENT32F, w, h, 0, GL_DEPTH_COMPONENT, GL_FLOAT, None)
+
+
+GL_TEXTURE_WRAP_S = 0x2802
+GL_TEXTURE_WRAP_T = 0x2803
+
+
+def texture_wrap(texture, wrap_s: int, wrap_t: int) -> None:
+    """Set a texture's wrap modes by GL enum: moderngl's repeat_x/repeat_y know REPEAT and
+    CLAMP_TO_EDGE only, and glTF also has MIRRORED_REPEAT."""
+    texture.use(0)
+    fn = libgl().glTexParameteri
+    fn.argtypes = [ctypes.c_uint, ctypes.c_uint, ctypes.c_int]
+    fn(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, int(wrap_s))
+    fn(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, int(wrap_t))

@@ -6,7 +6,9 @@ cost of a frame does not grow with the node count (20,000 instances of one mesh 
 Instances are culled against the view frustum on the CPU and drawn nearest first, which spares
 the fragment work of surfaces that would be hidden. A material's program has the texture reads
 it needs compiled in and no others (common/material.glsl): a 1x1 stand-in texture costs its
-fetch on software GL.
+fetch on software GL. Likewise its vertex program has only the vertex data the mesh has (a
+second UV set, colours, a skin, morph targets). A skinned or morphed instance is drawn on its
+own, after its joint palette and weights are bound (viewer/render/deform_buffers.py).
 """
 
 from __future__ import annotations
@@ -17,7 +19,9 @@ import moderngl
 import numpy as np
 
 from viewer.render import blend_order
+from viewer.render import gl_raw
 from viewer.render.camera import FrameCamera
+from viewer.render.deform_buffers import DeformBuffers, morph_delta_bytes
 from viewer.render.lights import frustum_planes
 from viewer.scene import transforms
 from viewer.scene.model import Material, Scene, Texture
@@ -25,9 +29,9 @@ from viewer.scene.pose import Pose
 
 VERTEX_FORMAT = "3f 3f 2f 4f"
 VERTEX_ATTRIBUTES = ("in_position", "in_normal", "in_uv", "in_tangent")
-INSTANCE_FORMAT = "16f 9f 16f/i"  # see InstanceTable
-INSTANCE_ATTRIBUTES = ("in_model", "in_normal_matrix", "in_prev_model")
-INSTANCE_FLOATS = 41
+INSTANCE_FORMAT = "16f 16f/i"  # see InstanceTable
+INSTANCE_ATTRIBUTES = ("in_model", "in_prev_model")
+INSTANCE_FLOATS = 32
 ALPHA_MODE_INDEX = {"OPAQUE": 0, "MASK": 1, "BLEND": 2}
 OPAQUE_MODES = ("OPAQUE", "MASK")  # in the G-buffer; BLEND is drawn after lighting by the transparent pass
 GL_SRGB8_ALPHA8 = 0x8C43
@@ -40,11 +44,51 @@ TEXTURE_DEFINES = {"u_base_color_tex": "HAS_BASE_COLOR_TEX", "u_mr_tex": "HAS_MR
 Programs = Callable[[dict], moderngl.Program]  # texture defines -> the pass's program with them
 
 
+def mesh_defines(mesh) -> dict:
+    """The vertex program variant a mesh needs (shaders/mesh.vert)."""
+    d = {}
+    if mesh.uvs1 is not None:
+        d["HAS_UV1"] = 1
+    if mesh.colors is not None:
+        d["HAS_COLOR"] = 1
+    if mesh.skinned:
+        d["SKINNED"] = 1
+        d["SKIN_SETS"] = mesh.joints.shape[1] // 4
+    if mesh.morph_targets:
+        d["MORPHED"] = 1
+    if mesh.flat_normals:
+        d["FLAT_NORMALS"] = 1
+    return d
+
+
+def _extra_vertex_data(mesh) -> tuple[np.ndarray | None, str, tuple[str, ...]]:
+    """The optional per-vertex attributes as one float32 block, its format and attribute names."""
+    parts, fmt, names = [], [], []
+    for values, name in ((mesh.uvs1, "in_uv1"), (mesh.colors, "in_color")):
+        if values is not None:
+            parts.append(values.astype(np.float32))
+            fmt.append(f"{values.shape[1]}f")
+            names.append(name)
+    if mesh.skinned:
+        for s in range(mesh.joints.shape[1] // 4):
+            parts += [mesh.joints[:, 4 * s: 4 * s + 4].astype(np.float32), mesh.skin_weights[:, 4 * s: 4 * s + 4].astype(np.float32)]
+            fmt += ["4f", "4f"]
+            names += [f"in_joints{s}", f"in_weights{s}"]
+    if not parts:
+        return None, "", ()
+    return np.ascontiguousarray(np.concatenate(parts, axis=1)), " ".join(fmt), tuple(names)
+
+
 class GpuMesh:
     def __init__(self, ctx: moderngl.Context, mesh):
         data = np.concatenate([mesh.positions, mesh.normals, mesh.uvs, mesh.tangents], axis=1).astype(np.float32)
         self.vbo = ctx.buffer(np.ascontiguousarray(data).tobytes()) if len(data) else None
         self.ibo = ctx.buffer(np.ascontiguousarray(mesh.indices, dtype=np.uint32).tobytes()) if mesh.triangle_count else None
+        extra, self.extra_format, self.extra_names = _extra_vertex_data(mesh)
+        self.extra_vbo = ctx.buffer(extra.tobytes()) if extra is not None and len(extra) else None
+        self.deltas = ctx.buffer(morph_delta_bytes(mesh)) if mesh.morph_targets and len(mesh.positions) else None
+        self.defines = mesh_defines(mesh)
+        self.deforms = mesh.deforms
         self.material = mesh.material
         self.count = mesh.triangle_count * 3
         self.ctx = ctx
@@ -59,8 +103,12 @@ class GpuMesh:
         return self.vbo is not None and self.ibo is not None
 
     def _content(self, program, instances) -> list:
-        return [(self.vbo, *buffer_layout(program, VERTEX_FORMAT, VERTEX_ATTRIBUTES)),
-                (instances, *buffer_layout(program, INSTANCE_FORMAT, INSTANCE_ATTRIBUTES))]
+        content = [(self.vbo, *buffer_layout(program, VERTEX_FORMAT, VERTEX_ATTRIBUTES))]
+        if self.extra_vbo is not None and any(declares(program, n) for n in self.extra_names):
+            content.append((self.extra_vbo, *buffer_layout(program, self.extra_format, self.extra_names)))
+        if any(declares(program, n) for n in INSTANCE_ATTRIBUTES):  # a skinned program has none
+            content.append((instances, *buffer_layout(program, INSTANCE_FORMAT, INSTANCE_ATTRIBUTES)))
+        return content
 
     def vao(self, program: moderngl.Program, instances: moderngl.Buffer) -> moderngl.VertexArray:
         key = (program.glo, instances.glo)
@@ -97,7 +145,7 @@ class GpuMesh:
     def release(self) -> None:
         for vao in list(self._vaos.values()) + [v for e in self._sorted.values() for v in e[2].values()]:
             vao.release()
-        for b in [self.vbo, self.ibo] + [e[1] for e in self._sorted.values()]:
+        for b in [self.vbo, self.ibo, self.extra_vbo, self.deltas] + [e[1] for e in self._sorted.values()]:
             if b is not None:
                 b.release()
 
@@ -116,13 +164,14 @@ def buffer_layout(program: moderngl.Program, fmt: str, names: tuple[str, ...]) -
 
 class InstanceTable:
     """Every instance of a pose as the instanced draws read it, built with numpy in one go: per
-    instance its model matrix (mesh -> camera-relative world, float64 until the cast), normal
-    matrix and previous model matrix, float32 in GLSL's column-major order; whether it is
-    mirrored; its distance; whether its bounding sphere touches the view frustum."""
+    instance its model matrix (mesh -> camera-relative world, float64 until the cast) and
+    previous model matrix, float32 in GLSL's column-major order (the vertex shader derives the
+    normal matrix); whether it is mirrored; its distance; whether its bounding sphere touches the
+    view frustum."""
 
     def __init__(self, gpu: "GpuScene", camera: FrameCamera, pose: Pose, previous: Pose | None):
         k = len(gpu.scene.instances)
-        world, normal, det, centre, radius = gpu.placements(pose.matrices)
+        world, det, centre, radius = gpu.placements(pose.matrices)
         rel = world.copy()
         rel[:, :3, 3] -= camera.position  # translation(-camera) @ M, exactly, for affine M
         prev = rel
@@ -131,8 +180,7 @@ class InstanceTable:
             prev[:, :3, 3] -= camera.position
         rows = np.empty((k, INSTANCE_FLOATS), np.float32)
         rows[:, 0:16] = rel.transpose(0, 2, 1).reshape(k, 16)
-        rows[:, 16:25] = normal.transpose(0, 2, 1).reshape(k, 9)
-        rows[:, 25:41] = prev.transpose(0, 2, 1).reshape(k, 16)
+        rows[:, 16:32] = prev.transpose(0, 2, 1).reshape(k, 16)
         self.rows = rows
         self.model_rel = rel
         self.mirrored = det < 0.0
@@ -140,7 +188,8 @@ class InstanceTable:
         self.centre = centre
         self.distance = np.linalg.norm(centre, axis=1)  # the camera is at the origin
         planes = frustum_planes(camera.view_proj_rel)
-        self.visible = ((centre @ planes[:, :3].T + planes[:, 3]) >= -radius[:, None]).all(axis=1)
+        # A deformed instance's vertices go where its joints and weights take them: not culled.
+        self.visible = ((centre @ planes[:, :3].T + planes[:, 3]) >= -radius[:, None]).all(axis=1) | gpu.instance_deforms
 
 
 class GpuScene:
@@ -165,6 +214,8 @@ class GpuScene:
         self.instance_mesh = np.array([i.mesh for i in scene.instances], dtype=np.int64)
         self.mesh_drawable = np.array([m.drawable for m in self.meshes], dtype=bool)
         self.mesh_alpha = np.array([scene.materials[m.material].alpha_mode for m in scene.meshes], dtype=object)
+        self.instance_deforms = np.array([scene.meshes[i.mesh].deforms for i in scene.instances], dtype=bool)
+        self.deform = DeformBuffers(ctx) if self.instance_deforms.any() else None
 
     # ---- textures -----------------------------------------------------------------------
     def _upload(self, tex: Texture, srgb: bool) -> moderngl.Texture:
@@ -174,8 +225,11 @@ class GpuScene:
             pixels = np.ascontiguousarray(np.flipud(tex.pixels))
             kw = {"internal_format": GL_SRGB8_ALPHA8} if srgb else {}
             t = self.ctx.texture(tex.size, 4, pixels.tobytes(), **kw)
-            t.build_mipmaps()
-            t.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
+            s = tex.sampler
+            if s.min_filter not in (moderngl.NEAREST, moderngl.LINEAR):
+                t.build_mipmaps()
+            t.filter = (s.min_filter, s.mag_filter)
+            gl_raw.texture_wrap(t, s.wrap_s, s.wrap_t)
             self._textures[key] = t
         return self._textures[key]
 
@@ -198,8 +252,10 @@ class GpuScene:
     def bind_material(self, program: moderngl.Program, mat: Material, settings) -> None:
         anisotropy = float(settings.materials.anisotropy)
         textures = self.material_textures(mat, settings)
-        for sampler, tex in textures.items():
-            t = self._upload(tex, sampler in ("u_base_color_tex", "u_emissive_tex"))
+        # Upload first (an upload binds the new texture to set its wrap modes), then bind.
+        uploaded = {sampler: self._upload(tex, sampler in ("u_base_color_tex", "u_emissive_tex"))
+                    for sampler, tex in textures.items()}
+        for sampler, t in uploaded.items():
             if t.anisotropy != anisotropy:
                 t.anisotropy = anisotropy
             t.use(MATERIAL_UNITS[sampler])
@@ -216,24 +272,28 @@ class GpuScene:
             "u_double_sided": bool(mat.double_sided),
             **MATERIAL_UNITS,
         })
+        # Only the slots the program reads are active: the compiler shortens the arrays to them.
+        n = _array_length(program, "u_uv_set")
+        if n:
+            program["u_uv_set"].value = [mat.uv_set(slot) for slot in Material.SLOTS[:n]] if n > 1 else mat.uv_set(Material.SLOTS[0])
+        n = _array_length(program, "u_uv_transform")
+        if n:
+            program["u_uv_transform"].write(b"".join(np.asarray(mat.uv_transform(slot), np.float32).T.tobytes()
+                                                     for slot in Material.SLOTS[:n]))
 
     # ---- instances ----------------------------------------------------------------------
     def placements(self, matrices) -> tuple[np.ndarray, ...]:
-        """(K, 4, 4) world matrices, (K, 3, 3) normal matrices, (K,) determinants, and the world
-        bounding spheres ((K, 3) centres, (K,) radii) of a pose's instance matrices, made again
-        only when a matrix changes: a static scene stacks and inverts its matrices once."""
+        """(K, 4, 4) world matrices, (K,) determinants, and the world bounding spheres ((K, 3)
+        centres, (K,) radii) of a pose's instance matrices, made again only when a matrix
+        changes: a static scene stacks its matrices once."""
         if len(matrices) != len(self._normals_key) or not all(a is b for a, b in zip(matrices, self._normals_key)):
             world = np.asarray(matrices, dtype=np.float64).reshape(len(matrices), 4, 4)
             a = world[:, :3, :3]
-            try:
-                inv = np.linalg.inv(a)
-            except np.linalg.LinAlgError:  # a singular matrix: one by one, pinv where needed
-                inv = np.stack([transforms.normal_matrix(m).T for m in world])
             lo, hi = self.local_bounds
             centre = np.einsum("kij,kj->ki", a, (lo + hi) * 0.5) + world[:, :3, 3]
             radius = np.linalg.norm(hi - lo, axis=1) * 0.5 * np.sqrt((a * a).sum(axis=1).max(axis=1))  # longest column
             self._normals_key = tuple(matrices)
-            self._normals = (world, inv.transpose(0, 2, 1), np.linalg.det(a), centre, radius)
+            self._normals = (world, np.linalg.det(a), centre, radius)
         return self._normals
 
     def _instance_buffer(self, key: tuple[int, bool], data: bytes) -> moderngl.Buffer:
@@ -259,14 +319,27 @@ class GpuScene:
         for (mesh, mirrored), ks in self._groups(table, alpha_modes):
             gmesh = self.meshes[mesh]
             mat = self.scene.materials[gmesh.material]
-            program = self._program(programs, mat, settings, camera, prepare, prepared)
-            buf = self._instance_buffer((mesh, mirrored), table.rows[ks].tobytes())
+            program = self._program(programs, mat, gmesh, settings, camera, prepare, prepared)
             self._state(mat, mirrored)
             self.bind_material(program, mat, settings)
-            gmesh.vao(program, buf).render(moderngl.TRIANGLES, vertices=gmesh.count, instances=len(ks))
-            draws += 1
+            if not gmesh.deforms:
+                buf = self._instance_buffer((mesh, mirrored), table.rows[ks].tobytes())
+                gmesh.vao(program, buf).render(moderngl.TRIANGLES, vertices=gmesh.count, instances=len(ks))
+                draws += 1
+                continue
+            for k in ks:  # each with its own joints and weights
+                vao = gmesh.vao(program, self._single_row(table.rows[k]))
+                set_uniforms(program, self.deform.bind(self.scene, int(k), pose, previous, camera.position, gmesh.deltas))
+                vao.render(moderngl.TRIANGLES, vertices=gmesh.count, instances=1)
+                draws += 1
         self.ctx.front_face = "ccw"
         return draws
+
+    def _single_row(self, row: np.ndarray) -> moderngl.Buffer:
+        if self._single is None:
+            self._single = self.ctx.buffer(reserve=INSTANCE_FLOATS * 4)
+        self._single.write(row.tobytes())
+        return self._single
 
     def _groups(self, table: InstanceTable, alpha_modes) -> list[tuple[tuple[int, bool], np.ndarray]]:
         """The instances to draw, grouped by (mesh, mirrored), nearest first within a group and
@@ -296,15 +369,15 @@ class GpuScene:
         stats = {"blended_draws": len(picked), "blended_sorted": 0}
         if not picked:
             return stats
-        if self._single is None:
-            self._single = self.ctx.buffer(reserve=INSTANCE_FLOATS * 4)
         prepared = set()
         for j in blend_order.instance_order(table.centre[picked]):
             k = picked[j]
             gmesh = self.meshes[self.scene.instances[k].mesh]
             mat = self.scene.materials[gmesh.material]
-            program = self._program(programs, mat, settings, camera, prepare, prepared)
-            self._single.write(table.rows[k].tobytes())
+            program = self._program(programs, mat, gmesh, settings, camera, prepare, prepared)
+            self._single_row(table.rows[k])
+            if gmesh.deforms:
+                set_uniforms(program, self.deform.bind(self.scene, k, pose, None, camera.position, gmesh.deltas))
             vao = gmesh.sorted_vao(program, self._single, blend_order.local_eye(table.model_rel[k]), k,
                                    pose.local_positions(self.scene, k))
             stats["blended_sorted"] += vao is not None
@@ -314,8 +387,9 @@ class GpuScene:
         self.ctx.front_face = "ccw"
         return stats
 
-    def _program(self, programs: Programs, mat: Material, settings, camera: FrameCamera, prepare, prepared: set):
-        program = programs(self.texture_defines(mat, settings))
+    def _program(self, programs: Programs, mat: Material, gmesh: GpuMesh, settings, camera: FrameCamera, prepare,
+                 prepared: set):
+        program = programs({**self.texture_defines(mat, settings), **gmesh.defines})
         if program.glo not in prepared:
             set_uniforms(program, {"u_view_proj": transforms.gl_bytes(camera.gl_view_proj_rel)})
             if prepare is not None:
@@ -336,10 +410,16 @@ class GpuScene:
             m.release()
         for b in list(self._instances.values()) + ([self._single] if self._single is not None else []):
             b.release()
+        if self.deform is not None:
+            self.deform.release()
         self._instances.clear()
         for t in self._textures.values():
             t.release()
         self._textures.clear()
+
+
+def _array_length(program, name: str) -> int:
+    return program[name].array_length if declares(program, name) else 0
 
 
 def declares(program, name: str) -> bool:

@@ -15,8 +15,22 @@ import numpy as np
 
 from viewer.scene import transforms
 
-PATHS = ("translation", "rotation", "scale")
+PATHS = ("translation", "rotation", "scale")  # what moves a node
+WEIGHTS = "weights"  # morph target weights of the node's mesh
 INTERPOLATIONS = ("LINEAR", "STEP", "CUBICSPLINE")
+
+
+@dataclass(frozen=True)
+class AnimationInfo:
+    """What `viewer info` says of one glTF animation."""
+
+    name: str
+    duration: float
+    channels: int
+    nodes: int  # nodes it moves (translation, rotation, scale) ...
+    joints: int  # ... of which joints of a skin
+    weights: int  # nodes whose morph weights it drives
+    playing: bool  # the first animation is the one played
 
 
 @dataclass
@@ -104,8 +118,29 @@ class NodeGraph:
             cache = self.__dict__["_moving"] = (self.channels, len(self.channels), frozenset(self._find_moving()))
         return cache[2]
 
+    def morphing_nodes(self) -> frozenset[int]:
+        """Nodes whose morph weights animate."""
+        return frozenset(c.node for c in self.channels if c.path == WEIGHTS)
+
+    def weights(self, node: int, t: float) -> np.ndarray | None:
+        """The animated morph weights of a node at t, or None where no channel drives them."""
+        for c in self._node_channels().get(node, ()):
+            if c.path == WEIGHTS:
+                return np.asarray(c.sampler(t), dtype=np.float64).reshape(-1)
+        return None
+
+    def _node_channels(self) -> dict[int, list[Channel]]:
+        """Channels by node (a skeleton has hundreds: not scanned per node per frame)."""
+        cache = self.__dict__.get("_by_node")
+        if cache is None or cache[0] is not self.channels or cache[1] != len(self.channels):
+            by_node: dict[int, list[Channel]] = {}
+            for c in self.channels:
+                by_node.setdefault(c.node, []).append(c)
+            cache = self.__dict__["_by_node"] = (self.channels, len(self.channels), by_node)
+        return cache[2]
+
     def _find_moving(self) -> set[int]:
-        direct = {c.node for c in self.channels}
+        direct = {c.node for c in self.channels if c.path != WEIGHTS}
         moving = set()
         for i in range(len(self.parents)):
             j, seen = i, 0
@@ -119,14 +154,14 @@ class NodeGraph:
     def local(self, node: int, t: float) -> np.ndarray:
         rest = self.rest[node]
         if isinstance(rest[0], str):  # ("matrix", M)
-            if not any(c.node == node for c in self.channels):
+            if not any(c.path != WEIGHTS for c in self._node_channels().get(node, ())):
                 return rest[1]
             tr, rot, sc = transforms.decompose(rest[1])
         else:
             tr, rot, sc = rest
         trs = {"translation": np.asarray(tr, float), "rotation": np.asarray(rot, float), "scale": np.asarray(sc, float)}
-        for c in self.channels:
-            if c.node == node:
+        for c in self._node_channels().get(node, ()):
+            if c.path != WEIGHTS:
                 trs[c.path] = c.sampler(t, c.path == "rotation")[:4 if c.path == "rotation" else 3]
         return transforms.trs(trs["translation"], trs["rotation"], trs["scale"])
 

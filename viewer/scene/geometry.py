@@ -104,11 +104,16 @@ def build_mesh(
     material: int = 0,
     repairs: Counter | None = None,
     missing_normals: str = "smooth",
+    extras: dict | None = None,
+    keep_degenerate: bool = False,
 ) -> Mesh:
     """Validate and complete vertex data; record what was repaired in `repairs`.
 
     Missing normals are area-weighted vertex normals ("smooth", right for scanned OBJ meshes)
-    or face normals on unwelded vertices ("flat", which glTF 2.0 requires of a loader)."""
+    or face normals on unwelded vertices ("flat", which glTF 2.0 requires of a loader).
+    `extras` are more per-vertex arrays by Mesh field name (uvs1, colors, joints, skin_weights;
+    morph_deltas as (N, T, 3, 3)): they follow the vertices wherever these are rebuilt.
+    `keep_degenerate` keeps zero-area triangles, which a morph target or skin may open up."""
     repairs = repairs if repairs is not None else Counter()
     p = np.asarray(positions, dtype=np.float64).reshape(-1, 3)
     f = np.asarray(indices, dtype=np.int64).reshape(-1, 3)
@@ -125,7 +130,7 @@ def build_mesh(
         finite_f = np.all(finite_v[f], axis=1)
         repairs["non-finite triangles dropped"] += int((~finite_f).sum())
         f = f[finite_f]
-    if len(f):
+    if len(f) and not keep_degenerate:
         _, area2 = face_normals(p, f)
         scale = max(float(np.abs(p[finite_v]).max()) if finite_v.any() else 1.0, 1e-30)
         degenerate = ~(area2 > (scale * 1e-12) ** 2)
@@ -141,8 +146,10 @@ def build_mesh(
         repairs["non-finite uvs zeroed"] += int(bad_uv.sum())
         uv[bad_uv] = 0.0
 
+    extras = dict(extras or {})
     if (normals is None or len(normals) != nv) and missing_normals == "flat" and len(f):
         p, uv = p[f].reshape(-1, 3), uv[f].reshape(-1, 2)
+        extras = {k: np.asarray(v)[f.reshape(-1)] for k, v in extras.items()}
         f = np.arange(len(p)).reshape(-1, 3)
         nv = len(p)
         tangents = None
@@ -173,7 +180,7 @@ def build_mesh(
         else:
             t = np.concatenate([_any_perpendicular(n) if nv else np.zeros((0, 3)), np.ones((nv, 1))], axis=1)
 
-    return Mesh(
+    mesh = Mesh(
         name=name,
         positions=p.astype(np.float32),
         normals=n.astype(np.float32),
@@ -183,6 +190,12 @@ def build_mesh(
         material=material,
         has_uvs=have_uv,
     )
+    for key, value in extras.items():
+        value = np.asarray(value)
+        if key == "morph_deltas":
+            value = np.ascontiguousarray(value.transpose(1, 0, 2, 3))  # (N, T, 3, 3) -> (T, N, 3, 3)
+        setattr(mesh, key, value.astype(np.uint32 if key == "joints" else np.float32))
+    return mesh
 
 
 def merge(parts: list[tuple]) -> tuple:

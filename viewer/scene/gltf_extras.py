@@ -1,9 +1,4 @@
-"""What the loader adds to trimesh's reading of a glTF file: the node tree with its animation,
-and KHR_lights_punctual lights.
-
-trimesh flattens the node tree into its own scene graph, naming frames after the glTF nodes (or
-their indices). The names are rebuilt here the way trimesh makes them, so that each trimesh
-geometry frame maps back to its glTF node and can follow that node's animation.
+"""The glTF node tree with its animations, and KHR_lights_punctual lights.
 
 Light units: KHR_lights_punctual gives point and spot intensity in candela (lm/sr) and
 directional intensity in lux (lm/m^2). The renderer works in radiometric units, so both are
@@ -15,25 +10,14 @@ inverse-square falloff drops below a cut-off (viewer.render.lights.RANGE_CUTOFF)
 from __future__ import annotations
 
 import numpy as np
-from trimesh.util import unique_name
 
 from viewer.scene import transforms
-from viewer.scene.animation import INTERPOLATIONS, PATHS, Channel, NodeGraph, Sampler
+from viewer.scene.animation import INTERPOLATIONS, PATHS, WEIGHTS, AnimationInfo, Channel, NodeGraph, Sampler
 from viewer.scene.gltf_json import GltfDocument
 from viewer.scene.model import Light
 
 LUMENS_PER_WATT = 683.0
 EXTENSION = "KHR_lights_punctual"
-
-
-def trimesh_node_names(doc: GltfDocument) -> dict[str, int]:
-    """trimesh's frame name -> glTF node index (trimesh.exchange.gltf, `name_index`)."""
-    name_index: dict[str, int] = {}
-    counts: dict = {}
-    for i, n in enumerate(doc.list("nodes")):
-        name = n.get("name", str(i)) if isinstance(n, dict) else str(i)
-        name_index[unique_name(str(name), name_index, counts=counts)] = i
-    return name_index
 
 
 def node_graph(doc: GltfDocument, warnings: list[str]) -> NodeGraph:
@@ -60,9 +44,7 @@ def node_graph(doc: GltfDocument, warnings: list[str]) -> NodeGraph:
     graph = NodeGraph(parents, rest)
     animations = doc.list("animations")
     if animations:
-        graph.channels = _channels(doc, animations[0], len(nodes))
-        if len(animations) > 1:
-            warnings.append(f"{len(animations)} animations: playing the first")
+        graph.channels = _channels(doc, animations[0], len(nodes), warnings)
     return graph
 
 
@@ -73,14 +55,23 @@ def _vec(doc, node: dict, key: str, default, i: int) -> np.ndarray:
     return v
 
 
-def _channels(doc: GltfDocument, anim: dict, node_count: int) -> list[Channel]:
+def morph_target_count(doc: GltfDocument, node: int) -> int:
+    """How many morph targets the mesh of a node has (0 without a mesh)."""
+    n = doc.list("nodes")[node]
+    if "mesh" not in n:
+        return 0
+    prims = doc.list("meshes")[n["mesh"]].get("primitives", [])
+    return max((len(p.get("targets", [])) for p in prims), default=0)
+
+
+def _channels(doc: GltfDocument, anim: dict, node_count: int, warnings: list[str] | None = None) -> list[Channel]:
     samplers = anim.get("samplers", [])
     out = []
     for c in anim.get("channels", []):
         target = c.get("target", {})
         node, path = target.get("node"), target.get("path")
-        if path not in PATHS:
-            continue  # morph weights: not drawn
+        if path not in PATHS + (WEIGHTS,) or node is None:
+            continue  # no node: the spec says to ignore the channel
         if not (isinstance(node, int) and 0 <= node < node_count):
             doc.fail(f"an animation channel targets node {node!r}, which does not exist")
         si = c.get("sampler")
@@ -93,11 +84,33 @@ def _channels(doc: GltfDocument, anim: dict, node_count: int) -> list[Channel]:
         times = doc.accessor(s.get("input"))[:, 0]
         values = doc.accessor(s.get("output"))
         per_key = 3 if interp == "CUBICSPLINE" else 1
-        width = 4 if path == "rotation" else 3
+        if path == WEIGHTS:
+            width = morph_target_count(doc, node)
+            if width == 0:
+                if warnings is not None:
+                    warnings.append(f"an animation drives the morph weights of node {node}, which has no morph targets: ignored")
+                continue
+            if values.size == len(times) * per_key * width:
+                values = values.reshape(len(times) * per_key, width)
+        else:
+            width = 4 if path == "rotation" else 3
         if len(times) == 0 or values.shape != (len(times) * per_key, width) or not np.all(np.diff(times) >= 0) \
                 or not (np.all(np.isfinite(times)) and np.all(np.isfinite(values))):
-            doc.fail(f"animation sampler {si} has {len(times)} key times but {values.shape[0]} values of {values.shape[1]}")
+            doc.fail(f"animation sampler {si} has {len(times)} key times but {values.shape[0]} values of {values.shape[1]}"
+                     + (f" (node {node} has {width} morph targets)" if path == WEIGHTS else ""))
         out.append(Channel(node, path, Sampler(times, values, interp)))
+    return out
+
+
+def animation_infos(doc: GltfDocument, joints: set[int]) -> list[AnimationInfo]:
+    """Name, duration and what each animation drives, for `viewer info`."""
+    out = []
+    for i, anim in enumerate(doc.list("animations")):
+        channels = _channels(doc, anim, len(doc.list("nodes")))
+        moved = {c.node for c in channels if c.path != WEIGHTS}
+        out.append(AnimationInfo(str(anim.get("name", f"animation {i}")), max((float(c.sampler.times[-1]) for c in channels), default=0.0),
+                                 len(channels), len(moved), len(moved & joints), len({c.node for c in channels if c.path == WEIGHTS}),
+                                 i == 0))
     return out
 
 
@@ -135,25 +148,3 @@ def light_from(doc, d: dict, matrix: np.ndarray, node: int) -> Light:
     pos, direction = transforms.placement(matrix)
     return Light(kind, color, intensity / LUMENS_PER_WATT, tuple(pos), tuple(direction),
                  float(rng) if rng is not None else float("inf"), inner, outer, d.get("name", f"light{node}"), node=node)
-
-
-def instance_nodes(loaded, name_index: dict[str, int], geometry_node: str) -> int | None:
-    """The glTF node a trimesh geometry frame belongs to (its own, or its nearest ancestor's)."""
-    parents = loaded.graph.transforms.parents
-    name = geometry_node
-    for _ in range(len(parents) + 1):
-        if name in name_index:
-            return name_index[name]
-        name = parents.get(name)
-        if name is None:
-            return None
-    return None
-
-
-def rest_offset(world_rest: np.ndarray, trimesh_world: np.ndarray) -> np.ndarray:
-    """The fixed transform from a glTF node's frame to a trimesh geometry frame below it."""
-    try:
-        return np.linalg.inv(world_rest) @ trimesh_world
-    except np.linalg.LinAlgError:
-        return np.linalg.pinv(world_rest) @ trimesh_world
-

@@ -128,11 +128,26 @@ class GltfDocument:
         else:
             out = np.zeros((count, comps), dtype=dtype)
         out = out.astype(np.float64)
+        if "sparse" in a:  # replaces some elements (glTF 2.0, 3.6.2.3), before normalisation
+            rows, values = self._sparse(a["sparse"], index, dtype, comps, count)
+            out[rows] = values
         if a.get("normalized") and ctype in NORMALIZE:
             out = np.maximum(out / NORMALIZE[ctype], -1.0)
-        if "sparse" in a:
-            self.fail(f"accessor {index} is sparse, which the viewer does not read for animation or lights")
         return out
+
+    def _sparse(self, s: dict, index: int, dtype: np.dtype, comps: int, count: int) -> tuple[np.ndarray, np.ndarray]:
+        n = s.get("count")
+        ind, val = s.get("indices", {}), s.get("values", {})
+        itype = DTYPES.get(ind.get("componentType"))
+        if not isinstance(n, int) or n < 1 or itype not in (np.uint8, np.uint16, np.uint32):
+            self.fail(f"accessor {index} has a bad sparse count or index type")
+        rows = self._view_array({"bufferView": ind.get("bufferView"), "byteOffset": ind.get("byteOffset", 0)}, index,
+                                np.dtype(itype).newbyteorder("<"), 1, n)[:, 0].astype(np.int64)
+        if np.any(rows >= count) or np.any(np.diff(rows) <= 0):
+            self.fail(f"accessor {index} has sparse indices that are out of range or not increasing")
+        values = self._view_array({"bufferView": val.get("bufferView"), "byteOffset": val.get("byteOffset", 0)}, index,
+                                  dtype, comps, n)
+        return rows, values.astype(np.float64)
 
     def _view_array(self, a: dict, index: int, dtype: np.dtype, comps: int, count: int) -> np.ndarray:
         views = self.list("bufferViews")

@@ -1,4 +1,5 @@
-"""Load a scene from `demo:NAME`, a .gltf/.glb file or an .obj (+ .mtl) file, through trimesh.
+"""Load a scene from `demo:NAME`, a .gltf/.glb file (viewer/scene/gltf_loader.py) or an .obj
+(+ .mtl) file (through trimesh).
 
 Whatever the file holds becomes the project's own scene model (viewer.scene.model): meshes with
 complete vertex data, glTF metallic-roughness materials with their textures, and instances
@@ -8,7 +9,6 @@ Nothing outside the scene's folder is read: `SceneFolderResolver` refuses it.
 
 from __future__ import annotations
 
-import base64
 import io
 import json
 import logging
@@ -24,7 +24,8 @@ import trimesh
 from PIL import Image
 
 from viewer.errors import SceneError
-from viewer.scene import gltf_extras, transforms
+from viewer.scene import transforms
+from viewer.scene.gltf_loader import load_gltf
 from viewer.scene.demos import load_demo
 from viewer.scene.gltf_json import GltfDocument, _split_glb
 from viewer.scene.gltf_validate import MAX_FILE_BYTES, validate as validate_gltf
@@ -101,6 +102,9 @@ class SceneFolderResolver(trimesh.resolvers.FilePathResolver):
 def _load_file(path: Path) -> Scene:
     warnings: list[str] = []
     doc = _precheck(path)  # the glTF document, read once for everything below; None for OBJ
+    if doc is not None:
+        scene = load_gltf(doc, warnings)
+        return _finish(scene)
     try:
         loaded = _trimesh_load(path, warnings, doc)
     except SceneError:
@@ -113,8 +117,7 @@ def _load_file(path: Path) -> Scene:
     centers: dict[str, np.ndarray] = {}
     materials: dict[int, int] = {}
     textures: dict[int, Texture] = {}
-    bound_texture = _obj_texture_without_mtl(path, warnings) if path.suffix.lower() == ".obj" else None
-    gltf = _gltf_structure(doc, warnings) if doc is not None else None
+    bound_texture = _obj_texture_without_mtl(path, warnings)
 
     for node in loaded.graph.nodes_geometry:
         matrix, geom_name = loaded.graph[node]
@@ -124,7 +127,7 @@ def _load_file(path: Path) -> Scene:
             continue
         if geom_name not in converted:
             mat_index = _material(geom, scene, materials, textures, bound_texture)
-            mesh = _mesh(geom_name, geom, mat_index, repairs, "flat" if gltf is not None else "smooth", str(path))
+            mesh = _mesh(geom_name, geom, mat_index, repairs, "smooth", str(path))
             if mesh is None:
                 warnings.append(f"skipped '{geom_name}': no valid triangles")
                 continue
@@ -133,32 +136,21 @@ def _load_file(path: Path) -> Scene:
             converted[geom_name] = len(scene.meshes) - 1
             centers[geom_name] = center
         world = np.asarray(matrix, dtype=np.float64) @ transforms.translation(centers[geom_name])
-        inst = Instance(converted[geom_name], world, str(node))
-        if gltf is not None:
-            graph, names, rest = gltf
-            inst.gltf_node = gltf_extras.instance_nodes(loaded, names, str(node))
-            if inst.gltf_node is not None:
-                inst.offset = gltf_extras.rest_offset(rest[inst.gltf_node], world)
-        scene.instances.append(inst)
+        scene.instances.append(Instance(converted[geom_name], world, str(node)))
     scene.repairs.update({k: v for k, v in repairs.items() if v})
     if not scene.instances:
         warnings.append("the scene has no triangles to draw: only the background is rendered")
     if not scene.materials:
         scene.materials.append(Material())
+    return _finish(scene)
+
+
+def _finish(scene: Scene) -> Scene:
+    """What every file scene gets: ambient light, and a light rig where the file has no lights."""
     scene.ambient_intensity = 0.3
-    if gltf is not None:
-        graph, names, rest = gltf
-        scene.node_graph = graph
-        scene.lights = gltf_extras.lights(doc, rest)
     if not scene.lights:
         scene.lights = _default_rig(scene)
     return scene
-
-
-def _gltf_structure(doc: GltfDocument, warnings: list[str]):
-    """The node tree, trimesh's names for it and the rest pose (None where it cannot be read)."""
-    graph = gltf_extras.node_graph(doc, warnings)
-    return graph, gltf_extras.trimesh_node_names(doc), graph.world_rest()
 
 
 def _precheck(path: Path) -> GltfDocument | None:
@@ -214,39 +206,8 @@ def _trimesh_load(path: Path, warnings: list[str], doc: GltfDocument | None):
 
 
 def _trimesh_read(path: Path, warnings: list[str], resolver, doc: GltfDocument | None):
-    if path.suffix.lower() == ".obj":
-        text = obj_absolute_indices(path.read_bytes().decode("utf-8"))
-        return trimesh.load(io.BytesIO(text.encode("utf-8")), file_type="obj", force="scene", process=False, resolver=resolver)
-    patched = _gltf_with_placeholders(doc, warnings)
-    if patched is not None:
-        data, kind = patched
-        return trimesh.load(io.BytesIO(data), file_type=kind, force="scene", process=False, resolver=resolver)
-    return trimesh.load(str(path), force="scene", process=False, resolver=resolver)
-
-
-def _gltf_with_placeholders(doc: GltfDocument, warnings: list[str]) -> tuple[bytes, str] | None:
-    """The glTF document with its missing or unreadable images replaced by placeholders (as
-    data: URIs), re-encoded for trimesh; None when every image is fine."""
-    slots = doc.image_slots()
-    broken = {}
-    for i in range(len(doc.list("images"))):
-        problem = image_problem(doc.image_bytes(i))
-        if problem:
-            slot = slots.get(i, "baseColor")
-            label = doc.list("images")[i].get("uri", f"bufferView {doc.list('images')[i].get('bufferView')}")
-            warnings.append(f"image {i} ('{str(label)[:40]}') {problem}: a {slot} placeholder is used")
-            broken[i] = {"uri": "data:image/png;base64," + base64.b64encode(PLACEHOLDERS[slot]).decode()}
-    if not broken:
-        return None
-    tree = dict(doc.tree)
-    tree["images"] = [broken.get(i, im) for i, im in enumerate(doc.list("images"))]
-    js = json.dumps(tree).encode("utf-8")
-    if doc.bin is None:
-        return js, "gltf"
-    js += b" " * (-len(js) % 4)
-    body = doc.bin + b"\0" * (-len(doc.bin) % 4)
-    chunks = struct.pack("<I", len(js)) + b"JSON" + js + struct.pack("<I", len(body)) + b"BIN\0" + body
-    return b"glTF" + struct.pack("<II", 2, 12 + len(chunks)) + chunks, "glb"
+    text = obj_absolute_indices(path.read_bytes().decode("utf-8"))
+    return trimesh.load(io.BytesIO(text.encode("utf-8")), file_type="obj", force="scene", process=False, resolver=resolver)
 
 
 def obj_absolute_indices(text: str) -> str:

@@ -19,12 +19,34 @@ ALPHA_MODES = ("OPAQUE", "MASK", "BLEND")
 LIGHT_TYPES = ("point", "spot", "directional")
 
 
+# GL (and glTF) sampler enums.
+REPEAT, CLAMP_TO_EDGE, MIRRORED_REPEAT = 10497, 33071, 33648
+NEAREST, LINEAR = 9728, 9729
+NEAREST_MIPMAP_NEAREST, LINEAR_MIPMAP_NEAREST, NEAREST_MIPMAP_LINEAR, LINEAR_MIPMAP_LINEAR = 9984, 9985, 9986, 9987
+WRAP_MODES = (REPEAT, CLAMP_TO_EDGE, MIRRORED_REPEAT)
+MAG_FILTERS = (NEAREST, LINEAR)
+MIN_FILTERS = (NEAREST, LINEAR, NEAREST_MIPMAP_NEAREST, LINEAR_MIPMAP_NEAREST, NEAREST_MIPMAP_LINEAR, LINEAR_MIPMAP_LINEAR)
+
+
+@dataclass(frozen=True)
+class Sampler:
+    """How a texture is sampled (a glTF sampler): wrap modes and filters as GL enums. A filter
+    the file leaves open is trilinear (minification) and bilinear (magnification)."""
+
+    wrap_s: int = REPEAT
+    wrap_t: int = REPEAT
+    min_filter: int = LINEAR_MIPMAP_LINEAR
+    mag_filter: int = LINEAR
+
+
 @dataclass(eq=False)
 class Texture:
-    """An 8-bit RGBA image. `srgb` is decided by the slot that samples it, not here."""
+    """An 8-bit RGBA image and how to sample it. `srgb` is decided by the slot that samples it,
+    not here. Two glTF textures over one image with different samplers share `pixels`."""
 
     name: str
     pixels: np.ndarray  # (H, W, 4) uint8, row 0 = top
+    sampler: Sampler = Sampler()
 
     @property
     def size(self) -> tuple[int, int]:
@@ -52,6 +74,19 @@ class Material:
     alpha_mode: str = "OPAQUE"
     alpha_cutoff: float = 0.5
     double_sided: bool = False
+    # Per texture slot (SLOTS): which UV set it reads and the 3x3 KHR_texture_transform matrix,
+    # both in the mesh's UV convention (v = 0 at the bottom). Absent: set 0, identity.
+    uv_sets: dict = field(default_factory=dict)
+    uv_transforms: dict = field(default_factory=dict)
+
+    SLOTS = ("base_color", "metallic_roughness", "normal", "occlusion", "emissive")
+
+    def uv_set(self, slot: str) -> int:
+        return int(self.uv_sets.get(slot, 0))
+
+    def uv_transform(self, slot: str) -> np.ndarray:
+        m = self.uv_transforms.get(slot)
+        return np.eye(3) if m is None else np.asarray(m, dtype=np.float64)
 
     @property
     def is_emissive(self) -> bool:
@@ -81,6 +116,27 @@ class Mesh:
     indices: np.ndarray  # (M, 3) uint32
     material: int = 0
     has_uvs: bool = True
+    # Optional per-vertex data (None where the file has none):
+    uvs1: np.ndarray | None = None  # (N, 2) float32, TEXCOORD_1
+    colors: np.ndarray | None = None  # (N, 4) float32 linear RGBA, COLOR_0 (multiplies the base colour)
+    joints: np.ndarray | None = None  # (N, 4 S) uint32 joint indices into the skin, S = 1 or 2 sets
+    skin_weights: np.ndarray | None = None  # (N, 4 S) float32, each row summing to 1
+    morph_deltas: np.ndarray | None = None  # (T, N, 3, 3) float32: per target, position, normal, tangent deltas
+    morph_weights: tuple = ()  # the mesh's default weights, one per target
+    flat_normals: bool = False  # the file has no normals and the mesh deforms: face normals per frame
+
+    @property
+    def morph_targets(self) -> int:
+        return 0 if self.morph_deltas is None else int(self.morph_deltas.shape[0])
+
+    @property
+    def skinned(self) -> bool:
+        return self.joints is not None and self.skin_weights is not None
+
+    @property
+    def deforms(self) -> bool:
+        """Whether its vertices move with the pose (a skin or morph targets)."""
+        return self.skinned or self.morph_targets > 0
 
     @property
     def triangle_count(self) -> int:
@@ -111,6 +167,19 @@ class Instance:
     node: str = ""
     gltf_node: int | None = None
     offset: np.ndarray | None = None  # (4, 4) from the glTF node's frame to the mesh
+    skin: int | None = None  # index into Scene.skins: its joints place the vertices, not `matrix`
+    morph_weights: tuple | None = None  # the node's default morph weights (else the mesh's)
+
+
+@dataclass(eq=False)
+class Skin:
+    """A glTF skin: the nodes that act as joints and their inverse bind matrices. A joint
+    matrix is world(joint) @ inverse_bind; a skinned vertex is the weighted sum of its joints'
+    matrices applied to its bind-pose position (the mesh node's own transform is ignored)."""
+
+    joints: tuple  # node indices
+    inverse_binds: np.ndarray  # (J, 4, 4) float64
+    name: str = ""
 
 
 @dataclass(eq=False)
@@ -130,9 +199,14 @@ class Light:
     node: int | None = None  # the glTF node that carries it (it follows that node's animation)
 
 
+PROJECTIONS = ("perspective", "orthographic")
+
+
 @dataclass
 class Camera:
-    """A perspective camera that looks from `position` at `target`."""
+    """A camera that looks from `position` at `target`: perspective (`fov_y`; `far` may be
+    infinite, as a glTF camera without zfar is) or orthographic (`ortho_height` is half the
+    height of the view volume, glTF's ymag; the width follows the image's aspect)."""
 
     position: tuple = (0.0, 0.0, 5.0)
     target: tuple = (0.0, 0.0, 0.0)
@@ -140,12 +214,27 @@ class Camera:
     fov_y: float = 45.0  # degrees
     near: float = 0.1
     far: float = 100.0
+    projection: str = "perspective"
+    ortho_height: float = 1.0
+    name: str = ""
+
+    @property
+    def orthographic(self) -> bool:
+        return self.projection == "orthographic"
 
     def view_matrix(self) -> np.ndarray:
         return transforms.look_at(self.position, self.target, self.up)
 
     def projection_matrix(self, aspect: float) -> np.ndarray:
+        if self.orthographic:
+            return transforms.orthographic(self.ortho_height, aspect, self.near, self.far)
         return transforms.perspective(self.fov_y, aspect, self.near, self.far)
+
+    def pixels_per_unit(self, height_px: float, view_depth: float) -> float:
+        """How many pixels one world unit spans at a view depth, vertically."""
+        if self.orthographic:
+            return height_px / (2.0 * self.ortho_height)
+        return height_px / (2.0 * np.tan(np.radians(self.fov_y) / 2.0) * max(view_depth, 1e-300))
 
     @property
     def forward(self) -> np.ndarray:
@@ -215,6 +304,10 @@ class Scene:
     repairs: dict = field(default_factory=dict)  # what the loader fixed, for `viewer info`
     node_graph: object | None = None  # viewer.scene.animation.NodeGraph for glTF files
     light_rig: object | None = None  # viewer.scene.lightset.ProceduralLights, for many-light demos
+    skins: list[Skin] = field(default_factory=list)
+    cameras: list = field(default_factory=list)  # viewer.scene.cameras.FileCamera, in file order
+    animations: list = field(default_factory=list)  # viewer.scene.animation.AnimationInfo, for `viewer info`
+    extensions: dict = field(default_factory=dict)  # glTF extensionsUsed -> "supported" or "ignored"
 
     # ---- the scene at time t ---------------------------------------------------------------
     @property
@@ -229,7 +322,8 @@ class Scene:
         if g is None or not g.animated:
             return False
         moving = g.moving_nodes()
-        return any(i.gltf_node in moving for i in self.instances if i.gltf_node is not None)
+        return any(i.gltf_node in moving for i in self.instances if i.gltf_node is not None and i.skin is None) \
+            or self.deforming
 
     def _world(self, t: float):
         """World matrices of the node graph at t; a frame asks for them for instances, punctual
@@ -243,12 +337,52 @@ class Scene:
         return cache[2]
 
     def pose(self, t: float = 0.0) -> Pose:
-        """The scene at time t as a frame draws it (viewer/scene/pose.py)."""
+        """The scene at time t as a frame draws it (viewer/scene/pose.py): instance matrices, the
+        joint matrices of every skin and the morph weights of every morphed instance."""
         world = self._world(t)
         if world is None:
-            return Pose(float(t), tuple(i.matrix for i in self.instances))
-        return Pose(float(t), tuple(world[i.gltf_node] @ i.offset if i.gltf_node is not None else i.matrix
-                                    for i in self.instances))
+            matrices = tuple(i.matrix for i in self.instances)
+        else:
+            matrices = tuple(world[i.gltf_node] @ i.offset if i.gltf_node is not None and i.offset is not None
+                             else i.matrix for i in self.instances)
+        return Pose(float(t), matrices, self._joints(world), self._weights(t))
+
+    def _joints(self, world) -> dict:
+        if not self.skins:
+            return {}
+        if world is None:  # at rest: the same arrays every frame
+            cache = self.__dict__.get("_rest_joints")
+            if cache is None or cache[0] is not self.skins:
+                rest = self.node_graph.world_rest()
+                cache = self.__dict__["_rest_joints"] = (self.skins, {s: np.stack([rest[j] for j in skin.joints]) @ skin.inverse_binds
+                                                                      for s, skin in enumerate(self.skins)})
+            return cache[1]
+        return {s: np.stack([world[j] for j in skin.joints]) @ skin.inverse_binds for s, skin in enumerate(self.skins)}
+
+    def _weights(self, t: float) -> dict:
+        g = self.node_graph
+        out = {}
+        for k, inst in enumerate(self.instances):
+            mesh = self.meshes[inst.mesh]
+            if not mesh.morph_targets:
+                continue
+            animated = g.weights(inst.gltf_node, t) if g is not None and inst.gltf_node is not None and g.animated else None
+            w = animated if animated is not None else (inst.morph_weights if inst.morph_weights is not None else mesh.morph_weights)
+            out[k] = np.asarray(w, dtype=np.float64)[: mesh.morph_targets]
+        return out
+
+    @property
+    def deforming(self) -> bool:
+        """Whether any vertex moves with time: an animated joint of a skin in use, or animated
+        morph weights of a drawn morphed mesh."""
+        g = self.node_graph
+        if g is None or not g.animated:
+            return False
+        moving, morphing = g.moving_nodes(), g.morphing_nodes()
+        skins = {i.skin for i in self.instances if i.skin is not None}
+        if any(j in moving for s in skins for j in self.skins[s].joints):
+            return True
+        return any(i.gltf_node in morphing and self.meshes[i.mesh].morph_targets for i in self.instances)
 
     def lights_at(self, t: float = 0.0) -> list["Light"]:
         """The scene's own lights (not the procedural rig), moved by their nodes' animation."""
@@ -302,6 +436,8 @@ class Scene:
         return cache[1]
 
     def _compute_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        if any(self.meshes[i.mesh].deforms for i in self.instances):  # its joints and weights place it
+            return self.pose_bounds(self.pose(0.0))
         placed = [i for i in self.instances if len(self.meshes[i.mesh].positions)]
         if not placed:
             z = np.zeros(3)
@@ -329,10 +465,66 @@ class Scene:
     def lights_of(self, *types: str) -> list[Light]:
         return [light for light in self.lights if light.type in types]
 
-    def default_camera(self, aspect: float = 16 / 9) -> Camera:
+    def default_camera(self, aspect: float = 16 / 9, t: float = 0.0) -> Camera:
+        """The scene's own view (a demo's), else the file's first camera, else a camera that
+        frames everything the animation ever reaches."""
         if self.camera is not None:
             return self.camera
-        return Camera.framing(self.bounds(), aspect=aspect)
+        if self.cameras:
+            return self.file_camera(0, t)
+        return Camera.framing(self.clip_bounds(), aspect=aspect)
+
+    def file_camera(self, index: int, t: float = 0.0) -> Camera:
+        """The file's camera `index` where its node is at time t; its target (the window's orbit
+        pivot) is the point ahead nearest the centre of the scene."""
+        cam = self.cameras[index]
+        world = self._world(t)
+        m = world[cam.node] if world is not None else self.node_graph.world_rest()[cam.node]
+        lo, hi = self.clip_bounds()
+        centre = (np.asarray(lo) + np.asarray(hi)) / 2.0
+        forward = -np.asarray(m[:3, 2], dtype=np.float64)
+        forward /= max(float(np.linalg.norm(forward)), 1e-300)
+        focus = float(np.dot(centre - m[:3, 3], forward))
+        if not focus > cam.near:
+            focus = max(float(np.linalg.norm(hi - lo)) / 2.0, cam.near * 10.0, 1e-6)
+        return cam.at(m, focus)
+
+    CLIP_SAMPLES = 48  # times at which an animated scene's bounds are taken for framing
+
+    def clip_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """World bounds of every instance over the whole animation clip (sampled; the rest bounds
+        for a still scene), so that a framing camera keeps a moving model in the picture."""
+        g = self.node_graph
+        if g is None or not g.animated or not self.instances:
+            return self.bounds()
+        key = (tuple(self.instances), tuple(self.meshes), g.channels, len(g.channels))
+        cache = self.__dict__.get("_clip_bounds")
+        if cache is None or cache[0] != key:
+            lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
+            for time in np.linspace(0.0, g.duration, self.CLIP_SAMPLES):
+                plo, phi = self.pose_bounds(self.pose(float(time)))
+                lo, hi = np.minimum(lo, plo), np.maximum(hi, phi)
+            cache = self.__dict__["_clip_bounds"] = (key, (lo, hi))
+        return cache[1]
+
+    def pose_bounds(self, pose: Pose) -> tuple[np.ndarray, np.ndarray]:
+        """World bounds of the instances in a pose (deformed meshes vertex by vertex)."""
+        lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
+        for k, inst in enumerate(self.instances):
+            mesh = self.meshes[inst.mesh]
+            if not len(mesh.positions):
+                continue
+            if mesh.deforms:
+                p = pose.world_positions(self, k)
+            else:
+                a, b = mesh.local_bounds()
+                corners = np.array([[x, y, z] for x in (a[0], b[0]) for y in (a[1], b[1]) for z in (a[2], b[2])])
+                m = np.asarray(pose.matrices[k], dtype=np.float64)
+                p = corners @ m[:3, :3].T + m[:3, 3]
+            lo, hi = np.minimum(lo, p.min(axis=0)), np.maximum(hi, p.max(axis=0))
+        if not np.all(np.isfinite(lo)):
+            return np.zeros(3), np.zeros(3)
+        return lo, hi
 
     def textures(self) -> list[Texture]:
         seen: dict[int, Texture] = {}

@@ -25,18 +25,45 @@ def look_at(eye, target, up=(0.0, 1.0, 0.0)) -> np.ndarray:
 
 
 def perspective(fov_y_deg: float, aspect: float, near: float, far: float) -> np.ndarray:
-    return _np(glm.perspective(np.radians(fov_y_deg), aspect, near, far))
+    """OpenGL's perspective projection (as gluPerspective), in float64. An infinite `far` gives
+    the limit far -> inf, which glTF uses for a camera without zfar."""
+    f = 1.0 / np.tan(np.radians(fov_y_deg) / 2.0)
+    p = np.zeros((4, 4))
+    p[0, 0], p[1, 1], p[3, 2] = f / aspect, f, -1.0
+    if np.isinf(far):
+        p[2, 2], p[2, 3] = -1.0, -2.0 * near
+    else:
+        p[2, 2], p[2, 3] = (far + near) / (near - far), 2.0 * far * near / (near - far)
+    return p
+
+
+def orthographic(half_height: float, aspect: float, near: float, far: float) -> np.ndarray:
+    """OpenGL's orthographic projection of a view volume 2 half_height high, centred on the axis."""
+    p = np.eye(4)
+    p[0, 0], p[1, 1] = 1.0 / (half_height * aspect), 1.0 / half_height
+    p[2, 2], p[2, 3] = -2.0 / (far - near), -(far + near) / (far - near)
+    return p
+
+
+def is_orthographic(projection: np.ndarray) -> bool:
+    return projection[3, 2] == 0.0
 
 
 def reversed_z(projection: np.ndarray, near: float, far: float) -> np.ndarray:
-    """`projection` with its depth rows replaced so that, with clip control [0, 1], view depth
+    """`projection` with its depth row replaced so that, with clip control [0, 1], view depth
     `near` maps to 1 and `far` to 0. Floats are densest near 0, and 1/z is densest near the
     camera: the two cancel, and a 32-bit float depth buffer keeps about the same relative
-    precision at every distance (Reed 2015, "Depth Precision Visualized")."""
+    precision at every distance (Reed 2015, "Depth Precision Visualized"). With an infinite far
+    the depth is near / d, which reaches 0 only at infinity; an orthographic depth is linear."""
     p = np.array(projection, dtype=np.float64)
     p[2, :] = 0.0
-    p[2, 2] = near / (far - near)
-    p[2, 3] = far * near / (far - near)
+    if is_orthographic(projection):
+        p[2, 2], p[2, 3] = 1.0 / (far - near), far / (far - near)
+    elif np.isinf(far):
+        p[2, 3] = near
+    else:
+        p[2, 2] = near / (far - near)
+        p[2, 3] = far * near / (far - near)
     return p
 
 

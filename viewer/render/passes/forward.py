@@ -54,6 +54,7 @@ class ForwardPass(Pass):
             binders.append(mesh_binder(frame, program))
             frame.lighting.bind(frame, binders[-1], ao=False)  # no G-buffer, so no AO
             set_uniforms(program, {"u_light_count": count})
+            set_uniforms(program, frame.camera.uniforms())  # view_direction() of common/camera.glsl
 
         # Blended materials are composited afterwards by the transparent pass, as in the deferred path.
         frame.stats["forward_draws"] = frame.gpu.draw(lambda textures: frame.shaders.program("mesh.vert", "forward.frag", textures),

@@ -67,6 +67,7 @@ class TransparentPass(Pass):
             binders.append(mesh_binder(frame, program))
             frame.lighting.bind(frame, binders[-1], ao=False)  # AO is of the opaque surfaces
             set_uniforms(program, extra)
+            set_uniforms(program, frame.camera.uniforms())  # view_direction() of common/camera.glsl
 
         try:
             frame.stats.update(frame.gpu.draw_blended(

@@ -93,3 +93,11 @@ def write_obj(folder: Path, text: str = OBJ_TEXT, mtl: str = MTL_TEXT) -> Path:
 
 def lights_gltf() -> dict:
     return json.loads((REPO / "assets" / "scenes" / "lights.gltf").read_text())
+
+
+def deformed_and_camera_gltfs() -> dict:
+    """Seeds with a skin, morph targets and cameras (made by viewer.scene.gltf_builder)."""
+    from viewer.scene import gltf_builder
+
+    return {"skinned": gltf_builder.skinned_tube(two_sets=True), "morphed": gltf_builder.morphed_grid(),
+            "camera": gltf_builder.camera_scene({"type": "perspective", "perspective": {"yfov": 0.8, "znear": 0.1}})}

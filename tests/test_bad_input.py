@@ -242,3 +242,98 @@ def test_no_gl_43_context_says_which_package_is_missing():
         create_headless_context(require=990)  # no driver offers OpenGL 9.9
     text = str(info.value)
     assert "\n" not in text and "OpenGL 9.9" in text and "libegl-mesa0" in text
+
+
+# ---- skins, morph targets and cameras: refused or repaired, one line each ----------------------
+
+def skinned_quad(joints, weights, inverse_binds=True, joint_count=2) -> dict:
+    """A quad skinned to `joint_count` joints, with the JOINTS_0 / WEIGHTS_0 rows given."""
+    from viewer.scene.gltf_builder import GltfBuilder
+
+    b = GltfBuilder()
+    pos = np.array([[-1.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [-1.0, 1.0, 0.0]])
+    attrs = {"POSITION": b.accessor(pos), "NORMAL": b.accessor(np.tile([0.0, 0.0, 1.0], (4, 1))),
+             "JOINTS_0": b.accessor(np.asarray(joints), 5121), "WEIGHTS_0": b.accessor(np.asarray(weights, float))}
+    mesh = b.mesh([{"attributes": attrs, "indices": b.indices([[0, 1, 2], [0, 2, 3]])}])
+    nodes = [b.node(translation=[0.0, 0.5 * k, 0.0]) for k in range(joint_count)]
+    skin = b.skin(nodes, np.tile(np.eye(4), (joint_count, 1, 1)) if inverse_binds else None)
+    b.node(root=True, mesh=mesh, skin=skin)
+    b.node(root=True, children=nodes)
+    return b.tree()
+
+
+def render_warnings(capsys, tmp_path, tree) -> list[str]:
+    """Render the file (it must work) and return its warning lines."""
+    path = write_gltf(tmp_path, tree)
+    assert main(["render", str(path), "--size", "48x32", "-o", str(tmp_path / "out.png")]) == 0
+    return [l for l in capsys.readouterr().err.splitlines() if "warning" in l]
+
+
+GOOD_JOINTS = [[0, 1, 0, 0]] * 4
+GOOD_WEIGHTS = [[0.5, 0.5, 0.0, 0.0]] * 4
+
+
+@pytest.mark.parametrize("joints,weights,needle", [
+    ([[0, 7, 0, 0]] + GOOD_JOINTS[1:], GOOD_WEIGHTS, "1 skinned vertices with joint indices beyond the skin (weights dropped)"),
+    (GOOD_JOINTS, [[0.3, 0.3, 0.0, 0.0]] * 2 + GOOD_WEIGHTS[2:], "2 skinned vertices whose weights did not sum to 1 (renormalised)"),
+    (GOOD_JOINTS, [[0.0, 0.0, 0.0, 0.0]] + GOOD_WEIGHTS[1:], "1 skinned vertices without weight (bound to their first joint)"),
+])
+def test_bad_skin_weights_are_repaired_with_one_line(capsys, tmp_path, joints, weights, needle):
+    lines = render_warnings(capsys, tmp_path, skinned_quad(joints, weights))
+    assert len(lines) == 1 and needle in lines[0], lines
+    sc = load_scene(str(tmp_path / "scene.gltf"))
+    assert np.allclose(sc.meshes[0].skin_weights.sum(axis=1), 1.0)
+    assert sc.meshes[0].joints.max() < 2
+
+
+def test_a_skin_without_inverse_bind_matrices_uses_identities_and_says_so(capsys, tmp_path):
+    lines = render_warnings(capsys, tmp_path, skinned_quad(GOOD_JOINTS, GOOD_WEIGHTS, inverse_binds=False))
+    assert len(lines) == 1 and "skins[0] has no inverseBindMatrices: identity matrices are used" in lines[0], lines
+
+
+def test_morph_targets_whose_count_differs_from_the_base_are_refused(capsys, tmp_path):
+    from viewer.scene.gltf_builder import morphed_grid
+
+    tree = morphed_grid()
+    target = tree["meshes"][0]["primitives"][0]["targets"][1]
+    tree["accessors"][target["POSITION"]]["count"] = 40  # 81 vertices in the base
+    line = one_line_error(capsys, "info", str(write_gltf(tmp_path, tree)))
+    assert "meshes[0].primitives[0].targets[1].POSITION has 40 values, POSITION has 81" in line, line
+
+
+def test_morph_weights_of_the_wrong_length_are_repaired_with_one_line(capsys, tmp_path):
+    from viewer.scene.gltf_builder import morphed_grid
+
+    tree = morphed_grid(animated=False)
+    tree["meshes"][0]["weights"] = [0.5]
+    lines = render_warnings(capsys, tmp_path, tree)
+    assert len(lines) == 1 and "meshes[0] has 1 morph weights for 2 targets: the rest are 0" in lines[0], lines
+
+
+@pytest.mark.parametrize("camera,needle", [
+    ({"type": "perspective", "perspective": {"yfov": 0.8, "znear": 0.0, "zfar": 40.0}},
+     "cameras[0].perspective.znear is 0.0, not above 0: 0.04 is used"),
+    ({"type": "perspective", "perspective": {"yfov": 0.8, "znear": -1.0}}, "cameras[0].perspective.znear is -1.0, not above 0: 1 is used"),
+    ({"type": "perspective", "perspective": {"yfov": 0.8, "znear": 0.1, "aspectRatio": 0.0}},
+     "cameras[0].perspective.aspectRatio is 0: ignored (the image's aspect ratio is used)"),
+])
+def test_camera_repairs_take_one_line(capsys, tmp_path, camera, needle):
+    from viewer.scene.gltf_builder import camera_scene
+
+    lines = render_warnings(capsys, tmp_path, camera_scene(camera))
+    assert len(lines) == 1 and needle in lines[0], lines
+
+
+@pytest.mark.parametrize("camera,needle", [
+    ({"type": "orthographic", "orthographic": {"xmag": 0.0, "ymag": 1.0, "znear": 0.1, "zfar": 10.0}},
+     "cameras[0].orthographic: xmag 0.0 and ymag 1.0 must both be non-zero"),
+    ({"type": "orthographic", "orthographic": {"xmag": 1.0, "ymag": 1.0, "znear": 5.0, "zfar": 1.0}},
+     "must satisfy 0 <= znear < zfar"),
+    ({"type": "perspective", "perspective": {"yfov": 0.0, "znear": 0.1}}, "cameras[0].perspective.yfov: 0.0 is not between 0 and pi"),
+    ({"type": "fisheye"}, "cameras[0].type: 'fisheye' is not perspective or orthographic"),
+])
+def test_degenerate_cameras_are_refused(capsys, tmp_path, camera, needle):
+    from viewer.scene.gltf_builder import camera_scene
+
+    line = one_line_error(capsys, "info", str(write_gltf(tmp_path, camera_scene(camera))))
+    assert needle in line, line

@@ -108,9 +108,9 @@ EDITS = st.lists(st.tuples(st.integers(min_value=0, max_value=10**6), JSON_VALUE
 
 
 @FUZZ
-@given(seed=st.sampled_from(["textured", "lights"]), edits=EDITS)
+@given(seed=st.sampled_from(["textured", "lights", "skinned", "morphed", "camera"]), edits=EDITS)
 def test_mutated_gltf_loads_or_fails_cleanly(world, seed, edits):
-    tree = seeds.textured_gltf() if seed == "textured" else seeds.lights_gltf()
+    tree = {"textured": seeds.textured_gltf, "lights": seeds.lights_gltf}.get(seed, lambda: seeds.deformed_and_camera_gltfs()[seed])()
     path = world / "fuzz.gltf"
     path.write_text(json.dumps(mutate(tree, edits)))
     load_checked(path)

@@ -238,6 +238,21 @@ def cmd_info(args) -> int:
         extra = f" range {light.range:g}" if light.type != "directional" else ""
         print(f"  {light.type} '{light.name}': intensity {light.intensity:g} colour {tuple(round(c, 3) for c in light.color)}{extra}")
     print(f"bounds: min {tuple(round(float(v), 6) for v in lo)} max {tuple(round(float(v), 6) for v in hi)}")
+    if scene.skins or any(m.morph_targets for m in scene.meshes):
+        morphed = [m for m in scene.meshes if m.morph_targets]
+        print(f"skins: {len(scene.skins)}" + "".join(f"\n  {s.name}: {len(s.joints)} joints" for s in scene.skins)
+              + f"\nmorphed meshes: {len(morphed)}" + "".join(f"\n  {m.name}: {m.morph_targets} targets" for m in morphed))
+    print(f"cameras: {len(scene.cameras)}" + "".join(f"\n  [{i}] {c.name}: {c.describe()}" for i, c in enumerate(scene.cameras)))
+    if scene.animations:
+        print(f"animations: {len(scene.animations)}")
+        for a in scene.animations:
+            drives = [f"{a.nodes} node{'s' if a.nodes != 1 else ''}" + (f" ({a.joints} joints)" if a.joints else "")]
+            if a.weights:
+                drives.append(f"morph weights of {a.weights} node{'s' if a.weights != 1 else ''}")
+            print(f"  {a.name}: {a.duration:.3g} s, {a.channels} channels, drives {', '.join(drives)}"
+                  + (" (playing)" if a.playing else ""))
+    if scene.extensions:
+        print("extensions used: " + ", ".join(f"{e} ({state})" for e, state in scene.extensions.items()))
     if scene.repairs:
         print("repaired at load: " + ", ".join(f"{k}: {v}" for k, v in scene.repairs.items()))
     for w in scene.warnings:

@@ -160,6 +160,49 @@ def _grazing_ssao(session):
 
 
 
+ROOM_LIGHTS = [dict(type="point", position=(0.0, 2.0, 0.5), intensity=6.0, range=6.0),
+               dict(type="spot", position=(-1.0, 3.5, 1.0), direction=(0.2, -1.0, -0.3), intensity=20.0, range=5.0,
+                    inner_cone=0.3, outer_cone=0.5)]
+
+
+def _room_camera(projection: str) -> Camera:
+    """Inside both room lights' volumes: orthographic (2.4 units high), or perspective with no far plane."""
+    if projection == "orthographic":
+        return Camera((0.2, 1.6, 1.2), (0.4, 1.0, -1.5), near=0.05, far=20, projection="orthographic", ortho_height=1.2)
+    return Camera((0.2, 1.6, 1.2), (0.4, 1.0, -1.5), fov_y=70, near=0.05, far=float("inf"))
+
+
+def _projection_lighting(projection: str):
+    def measure(session):
+        sc, cam = room(ROOM_LIGHTS).build(), _room_camera(projection)
+        return forward_error(session, sc, cam), [(sc, cam, SIZE)], f"{projection} camera inside a point and a spot volume"
+    return measure
+
+
+def _projection_gbuffer(projection: str):
+    def measure(session):
+        sc, cam = room(ROOM_LIGHTS).build(), _room_camera(projection)
+        e = oracle_errors(session, sc, cam)
+        return e["position_p99"], [], f"normal p99 {e['angle_p99']:.2g} deg, wrong surface {e['wrong_surface']:.2%}"
+    return measure
+
+
+def _projection_ssao(projection: str):
+    def measure(session):
+        from viewer.reference.ao import reference_ao
+        from viewer.render.ao_params import ssao_radius
+        from viewer.render.settings import Settings
+
+        sc, cam = room(ROOM_LIGHTS).build(), _room_camera(projection)
+        s = Settings()
+        frame = session.render(sc, cam, s)
+        ao = frame.target(frame.plan.produced("ao")).astype(np.float64)
+        ref = reference_ao(sc, cam, SIZE, radius=ssao_radius(sc, s), samples=128, progress=False).ao.astype(np.float64)
+        hit = np.isfinite(ref) & (frame.target("vdepth") > 0)
+        return float(np.abs(ao - ref)[hit].mean()), [], f"SSAO through an {projection} projection against ray-traced AO"
+    return measure
+
+
 def _near_far(depth: str):
     def measure(session):
         sc, quads = depth_stack()
@@ -249,6 +292,15 @@ CASES: list[Case] = [
     Case("grazing_lighting", "grazing view and light", "max |deferred - forward| /255", 1, _grazing_lighting),
     Case("grazing_gbuffer", "grazing view: normals and positions", "p99 normal angle vs ray cast (deg)", 0.05, _grazing_gbuffer),
     Case("grazing_ssao", "grazing view: SSAO", "MAE vs ray-traced AO", 0.08, _grazing_ssao),
+    Case("orthographic_lighting", "an orthographic camera inside light volumes", "max |deferred - forward| /255", 1,
+         _projection_lighting("orthographic")),
+    Case("orthographic_gbuffer", "an orthographic camera: positions rebuilt from depth", "p99 position error / depth vs ray cast",
+         1e-3, _projection_gbuffer("orthographic")),
+    Case("orthographic_ssao", "an orthographic camera: SSAO", "MAE vs ray-traced AO", 0.08, _projection_ssao("orthographic")),
+    Case("infinite_far", "a perspective camera without a far plane (glTF without zfar)", "max |deferred - forward| /255", 1,
+         _projection_lighting("infinite")),
+    Case("infinite_far_gbuffer", "no far plane: positions rebuilt from depth", "p99 position error / depth vs ray cast", 1e-3,
+         _projection_gbuffer("infinite")),
     Case("near_far_1e9", "near 1e-4, far 1e5 (reversed-Z float depth)", "pixels showing the wrong surface", 0.005,
          _near_far("reversed")),
     Case("near_far_1e9_d24", "near 1e-4, far 1e5 with 24-bit standard depth, for comparison", "pixels showing the wrong surface",

@@ -88,10 +88,12 @@ class Renderer:
         self.refine_index = 0  # jittered frames in the accumulated image, minus one
 
     # ---- planning ---------------------------------------------------------------------
-    def plan(self, scene: Scene, settings: Settings, inputs=(), camera_moving: bool = False, refining: bool = False) -> Plan:
-        """Re-planned only when what the frame calls for, the settings or the sizes change."""
+    def plan(self, scene: Scene, settings: Settings, inputs=(), camera_moving: bool = False, refining: bool = False,
+             animated: bool | None = None) -> Plan:
+        """Re-planned only when what the frame calls for, the settings or the sizes change.
+        `animated`: whether meshes move this frame (default: whether the scene animates any)."""
         traits = SceneTraits.of(scene, inputs, camera_moving, upscaled=self.render_size != self.size, software=self.software,
-                                refining=refining)
+                                refining=refining, animated=animated)
         planned = {k: v for k, v in settings.to_dict().items() if k not in PLAN_NEUTRAL_GROUPS}
         key = (traits, json.dumps(planned, sort_keys=True), self.size, self.render_size)
         if key != self._plan_key:
@@ -145,7 +147,10 @@ class Renderer:
         fcam = FrameCamera.build(camera, self.render_size, aspect or w / h, reversed_z, jitter)
         pose = scene.pose(time)
         motion = self._motion(scene, fcam, pose, time, shutter, previous_camera, aspect or w / h)
-        plan = self.plan(scene, settings, tuple(inputs), motion.camera_moved, refining)
+        # Meshes move on screen only where this pose differs from the one motion is measured
+        # against: a paused animation needs no velocity target.
+        pose_moved = scene.geometry_animated and not pose.same_as(motion.previous_pose)
+        plan = self.plan(scene, settings, tuple(inputs), motion.camera_moved, refining, animated=pose_moved)
         self.pool.realize(plan.targets)
         t0 = perf_counter()
         # The light path, all vectorised: animate, pack, frustum-cull. Its Python cost is reported.

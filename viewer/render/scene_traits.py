@@ -27,7 +27,7 @@ class SceneTraits:
     ambient_radiance: float = 0.0
     albedo_max: float = 0.0
     roughness_min: float = 1.0
-    animated: bool = False  # meshes move (animated nodes); moving lights alone do not count
+    animated: bool = False  # meshes move (animated nodes, skins, morph weights); moving lights alone do not count
     camera_moving: bool = False  # the camera moved since the previous frame (or a shutter was given)
     inputs: frozenset = frozenset()  # names of arrays handed to render(..., inputs=...)
     upscaled: bool = False  # the render size differs from the output size
@@ -45,7 +45,7 @@ class SceneTraits:
 
     @classmethod
     def of(cls, scene, inputs=(), camera_moving: bool = False, upscaled: bool = False, software: bool = True,
-           refining: bool = False) -> "SceneTraits":
+           refining: bool = False, animated: bool | None = None) -> "SceneTraits":
         rig = scene.light_rig
         rig_spots = int(rig.is_spot.sum()) if rig is not None else 0
         rig_points = len(rig) - rig_spots if rig is not None else 0
@@ -57,7 +57,7 @@ class SceneTraits:
             directional_irradiance=sum(max(l.color) * l.intensity for l in lit if l.type == "directional"),
             ambient_radiance=float(max(scene.ambient_color)) * float(scene.ambient_intensity),
             triangles=scene.triangle_count,
-            animated=scene.geometry_animated,
+            animated=scene.geometry_animated if animated is None else bool(animated),
             camera_moving=bool(camera_moving),
             inputs=frozenset(inputs),
             upscaled=bool(upscaled),

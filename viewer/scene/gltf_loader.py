@@ -264,12 +264,13 @@ class PrimitiveReader:
         if not (np.all(np.isfinite(j)) and np.all(np.isfinite(w))):
             self.doc.fail(f"{self.where}: JOINTS or WEIGHTS hold non-finite values")
         outside = (j < 0) | (j >= joints) | (j != np.round(j))
-        repairs["skinned vertices with joint indices beyond the skin (weights dropped)"] += int((outside & (w != 0)).any(axis=1).sum())
+        dropped = (outside & (w != 0)).any(axis=1)
+        repairs["skinned vertices with joint indices beyond the skin (weights dropped)"] += int(dropped.sum())
+        off = np.abs(np.maximum(w, 0.0).sum(axis=1) - 1.0) > WEIGHT_SUM_TOLERANCE  # as the file has them
         w = np.where(outside, 0.0, np.maximum(w, 0.0))
         j = np.where(outside, 0, j).astype(np.int64)
         total = w.sum(axis=1)
-        repairs["skinned vertices whose weights did not sum to 1 (renormalised)"] += int(
-            ((np.abs(total - 1.0) > WEIGHT_SUM_TOLERANCE) & (total > 0)).sum())
+        repairs["skinned vertices whose weights did not sum to 1 (renormalised)"] += int((off & ~dropped & (total > 0)).sum())
         empty = total <= 0.0
         repairs["skinned vertices without weight (bound to their first joint)"] += int(empty.sum())
         w[empty] = 0.0
@@ -389,10 +390,10 @@ def load_gltf(doc: GltfDocument, warnings: list[str]) -> Scene:
                 inst = Instance(mesh_index, rest[node] @ offset, str(n.get("name", node)), gltf_node=node, offset=offset)
             inst.morph_weights = node_weights
             scene.instances.append(inst)
-    scene.repairs.update({k: v for k, v in repairs.items() if v})
-    for what, count in scene.repairs.items():
-        if what.startswith("skinned vertices"):
+    for what, count in repairs.items():  # skin repairs change the pose: said at every load, not only by `info`
+        if count and what.startswith("skinned vertices"):
             warnings.append(f"{count} {what}")
+    scene.repairs.update({k: v for k, v in repairs.items() if v and not k.startswith("skinned vertices")})
     if not scene.instances:
         warnings.append("the scene has no triangles to draw: only the background is rendered")
     if not scene.materials:

@@ -1,8 +1,9 @@
 #version 430 core
 // Geometry for the G-buffer, forward and transparent passes, in camera-relative world space.
-// A mesh's program compiles in only the vertex data it has (viewer/render/gpu_scene.py):
-// a second UV set, vertex colours, morph targets, a skin. Attribute locations are left to the
-// linker so that any combination fits in the 16 that every GPU has.
+// A mesh's program compiles in only the vertex data it has (viewer/render/gpu_scene.py): a
+// second UV set, vertex colours. A skinned or morphed mesh (DEFORMED) arrives already moved
+// into camera-relative world space by shaders/deform.comp, with last frame's position beside.
+// Attribute locations are left to the linker, so any combination fits in the 16 every GPU has.
 
 in vec3 in_position;
 in vec3 in_normal;
@@ -14,16 +15,12 @@ in vec2 in_uv1;
 #ifdef HAS_COLOR
 in vec4 in_color;
 #endif
-
-#ifdef SKINNED
-#include "common/skinning.glsl"
+#ifdef DEFORMED
+in vec3 in_prev_position;
 #else
 // Per instance (instanced draws): mesh -> camera-relative world, now and one frame ago.
 in mat4 in_model;
 in mat4 in_prev_model;
-#endif
-#ifdef MORPHED
-#include "common/morph.glsl"
 #endif
 
 uniform mat4 u_view_proj;       // camera-relative world -> clip
@@ -46,23 +43,16 @@ mat3 normal_matrix(mat3 m) {
 }
 
 void main() {
-    vec3 p = in_position, n = in_normal, t = in_tangent.xyz;
-    vec3 p_prev = in_position;
-#ifdef MORPHED
-    morph(gl_VertexID, 0, p, n, t);
-    p_prev = morph_position(gl_VertexID, u_morph_targets, in_position);
-#endif
-#ifdef SKINNED
-    mat4 model = skin_matrix(0);
-    mat4 prev_model = skin_matrix(u_joint_count);
+#ifdef DEFORMED
+    vec4 world = vec4(in_position, 1.0);
+    v_normal = in_normal;
+    v_tangent = in_tangent;
 #else
-    mat4 model = in_model;
-    mat4 prev_model = in_prev_model;
+    vec4 world = in_model * vec4(in_position, 1.0);
+    v_normal = normal_matrix(mat3(in_model)) * in_normal;
+    v_tangent = vec4(mat3(in_model) * in_tangent.xyz, in_tangent.w);
 #endif
-    vec4 world = model * vec4(p, 1.0);
     v_position = world.xyz;
-    v_normal = normal_matrix(mat3(model)) * n;
-    v_tangent = vec4(mat3(model) * t, in_tangent.w);
     v_uv = in_uv;
 #ifdef HAS_UV1
     v_uv1 = in_uv1;
@@ -76,5 +66,11 @@ void main() {
 #endif
     gl_Position = u_view_proj * world;
     v_clip = gl_Position;
-    v_prev_clip = u_prev_view_proj * (prev_model * vec4(p_prev, 1.0));
+#if defined(MOTION_VECTORS) && defined(DEFORMED)  // the G-buffer's velocity target: where it was one frame ago
+    v_prev_clip = u_prev_view_proj * vec4(in_prev_position, 1.0);
+#elif defined(MOTION_VECTORS)
+    v_prev_clip = u_prev_view_proj * (in_prev_model * vec4(in_position, 1.0));
+#else
+    v_prev_clip = gl_Position;
+#endif
 }

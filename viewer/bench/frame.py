@@ -7,7 +7,8 @@ cost in calibration units is comparable across runs and machines of one kind.
 
 Rows: every pass of the default frame (fenced medians); the whole frame; the window's frame
 interval while orbiting (p50, p95, from `viewer view --orbit-seconds --log`, where a display is
-available); and the G-buffer pass against the number of instances of one mesh (demo:instances).
+available); the G-buffer pass against the number of instances of one mesh (demo:instances);
+and the G-buffer pass of skinned meshes against the same meshes with the skin taken off.
 """
 
 from __future__ import annotations
@@ -130,6 +131,73 @@ def instance_rows(size=(320, 180), counts=INSTANCE_COUNTS, frames: int = 3, log=
     return rows
 
 
+def unskinned(scene):
+    """The scene with its skins taken off: the same vertices and draws, drawn where they are bound."""
+    import copy
+    from dataclasses import replace
+
+    out = copy.copy(scene)
+    out.meshes = [replace(m, joints=None, skin_weights=None) if m.skinned else m for m in scene.meshes]
+    out.instances = [replace(i, skin=None) for i in scene.instances]
+    out.skins = []
+    return out
+
+
+def skinning_scenes() -> list[tuple[str, object]]:
+    """A 19-joint tube of about 10,000 vertices (made here), and CesiumMan where ../shared is."""
+    import json
+
+    from viewer.scene import gltf_builder, load_scene
+
+    out = []
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "tube.gltf"
+        path.write_text(json.dumps(gltf_builder.skinned_tube(joints=19, segments=64, rings=160)))
+        out.append(("19-joint tube, 10,240 vertices", load_scene(str(path))))
+    cesium = Path(__file__).resolve().parents[2].parent / "shared" / "assets" / "CesiumMan" / "glTF-Binary" / "CesiumMan.glb"
+    if cesium.exists():
+        out.append(("CesiumMan (19 joints)", load_scene(str(cesium))))
+    return out
+
+
+def skinning_rows(sizes=((1280, 720), (320, 180)), frames: int = 7, log=progress) -> list[dict]:
+    """G-buffer ms of skinned meshes against the same meshes unskinned, frames interleaved."""
+    from viewer.render.renderer import Renderer
+    from viewer.render.settings import Settings
+    from viewer.scene.model import Camera
+
+    rows = []
+    for size in sizes:
+        from viewer.render.context import create_headless_context, release_context
+
+        ctx = create_headless_context()
+        try:
+            for label, scene in skinning_scenes():
+                bare = unskinned(scene)
+                camera = Camera.framing(scene.clip_bounds(), aspect=size[0] / size[1])
+                a, b = Renderer(ctx, size, timing="fence"), Renderer(ctx, size, timing="fence")
+                s = Settings()
+                t = 0.4 * scene.node_graph.duration
+                on, off = [], []
+                for k in range(frames + 1):
+                    fa, fb = a.render(scene, camera, s, time=t), b.render(bare, camera, s, time=t)
+                    if k:
+                        on.append(fa.timings["gbuffer"])
+                        off.append(fb.timings["gbuffer"])
+                a.release()
+                b.release()
+                m_on, m_off = float(np.median(on)), float(np.median(off))
+                vertices = sum(len(m.positions) for m in scene.meshes)
+                log(f"{label} at {size[0]}x{size[1]}: G-buffer {m_on:.2f} ms skinned, {m_off:.2f} ms not")
+                note = f"{size[0]}x{size[1]}, {vertices} vertices; skinning adds {100 * (m_on / m_off - 1):+.0f} %"
+                rows.append({"row": f"gbuffer skinned: {label}, {size[0]}x{size[1]}", "ms": m_on, "note": note})
+                rows.append({"row": f"gbuffer unskinned: {label}, {size[0]}x{size[1]}", "ms": m_off,
+                             "note": "the same vertices and draws without the skin"})
+        finally:
+            release_context(ctx)
+    return rows
+
+
 def run(scene_spec="demo:atrium", size=(1280, 720), frames: int = 5, window_seconds: float = 6.0,
         instances=INSTANCE_COUNTS, log=progress) -> list[dict]:
     rows, unit = frame_rows(scene_spec, size, frames, log)
@@ -137,8 +205,8 @@ def run(scene_spec="demo:atrium", size=(1280, 720), frames: int = 5, window_seco
         for row in window_rows(scene_spec, size, unit, window_seconds, log):
             row["units"] = row["ms"] / unit
             rows.append(row)
-    for row in instance_rows(counts=instances, log=log):
-        row["units"] = float("nan")  # another size: not comparable with the frame's unit
+    for row in instance_rows(counts=instances, log=log) + skinning_rows(log=log):
+        row["units"] = float("nan")  # other sizes and scenes: not in the frame's unit
         rows.append(row)
     return rows
 

@@ -7,8 +7,8 @@ Instances are culled against the view frustum on the CPU and drawn nearest first
 the fragment work of surfaces that would be hidden. A material's program has the texture reads
 it needs compiled in and no others (common/material.glsl): a 1x1 stand-in texture costs its
 fetch on software GL. Likewise its vertex program has only the vertex data the mesh has (a
-second UV set, colours, a skin, morph targets). A skinned or morphed instance is drawn on its
-own, after its joint palette and weights are bound (viewer/render/deform_buffers.py).
+second UV set, colours). A skinned or morphed instance is moved once per frame by a compute
+pass (viewer/render/deform_buffers.py) and drawn on its own from the vertices it wrote.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ import numpy as np
 from viewer.render import blend_order
 from viewer.render import gl_raw
 from viewer.render.camera import FrameCamera
-from viewer.render.deform_buffers import DeformBuffers, morph_delta_bytes
+from viewer.render.deform_buffers import DEFORMED_ATTRIBUTES, DEFORMED_FORMAT, Deformer, influence_bytes, morph_delta_bytes
 from viewer.render.lights import frustum_planes
 from viewer.scene import transforms
 from viewer.scene.model import Material, Scene, Texture
@@ -51,11 +51,8 @@ def mesh_defines(mesh) -> dict:
         d["HAS_UV1"] = 1
     if mesh.colors is not None:
         d["HAS_COLOR"] = 1
-    if mesh.skinned:
-        d["SKINNED"] = 1
-        d["SKIN_SETS"] = mesh.joints.shape[1] // 4
-    if mesh.morph_targets:
-        d["MORPHED"] = 1
+    if mesh.deforms:
+        d["DEFORMED"] = 1
     if mesh.flat_normals:
         d["FLAT_NORMALS"] = 1
     return d
@@ -69,14 +66,21 @@ def _extra_vertex_data(mesh) -> tuple[np.ndarray | None, str, tuple[str, ...]]:
             parts.append(values.astype(np.float32))
             fmt.append(f"{values.shape[1]}f")
             names.append(name)
-    if mesh.skinned:
-        for s in range(mesh.joints.shape[1] // 4):
-            parts += [mesh.joints[:, 4 * s: 4 * s + 4].astype(np.float32), mesh.skin_weights[:, 4 * s: 4 * s + 4].astype(np.float32)]
-            fmt += ["4f", "4f"]
-            names += [f"in_joints{s}", f"in_weights{s}"]
     if not parts:
         return None, "", ()
     return np.ascontiguousarray(np.concatenate(parts, axis=1)), " ".join(fmt), tuple(names)
+
+
+def _deformed_layout(program) -> tuple:
+    """The deform pass's output (DEFORMED_FORMAT: four vec4 per vertex) for what `program` reads."""
+    parts, names = [], []
+    for fmt, name in zip(DEFORMED_FORMAT.split(" / "), DEFORMED_ATTRIBUTES):
+        if declares(program, name):
+            parts.append(fmt)
+            names.append(name)
+        else:
+            parts.append("16x")
+    return (" ".join(parts), *names)
 
 
 class GpuMesh:
@@ -87,6 +91,7 @@ class GpuMesh:
         extra, self.extra_format, self.extra_names = _extra_vertex_data(mesh)
         self.extra_vbo = ctx.buffer(extra.tobytes()) if extra is not None and len(extra) else None
         self.deltas = ctx.buffer(morph_delta_bytes(mesh)) if mesh.morph_targets and len(mesh.positions) else None
+        self.influences = ctx.buffer(influence_bytes(mesh)) if mesh.skinned and len(mesh.positions) else None
         self.defines = mesh_defines(mesh)
         self.deforms = mesh.deforms
         self.material = mesh.material
@@ -103,12 +108,19 @@ class GpuMesh:
         return self.vbo is not None and self.ibo is not None
 
     def _content(self, program, instances) -> list:
-        content = [(self.vbo, *buffer_layout(program, VERTEX_FORMAT, VERTEX_ATTRIBUTES))]
+        """Vertex arrays for `program`: the mesh's vertices with per-instance matrices from
+        `instances`, or for a deformed mesh, the positions, normals and tangents that the
+        deform pass wrote into `instances` (UVs and the optional data still from the mesh)."""
+        if self.deforms:
+            rest = (" ".join(f if n == "in_uv" else f"{int(f[:-1]) * 4}x" for f, n in zip(VERTEX_FORMAT.split(), VERTEX_ATTRIBUTES)),
+                    *(("in_uv",) if declares(program, "in_uv") else ()))
+            content = [(self.vbo, *rest), (instances, *_deformed_layout(program))]
+        else:
+            content = [(self.vbo, *buffer_layout(program, VERTEX_FORMAT, VERTEX_ATTRIBUTES)),
+                       (instances, *buffer_layout(program, INSTANCE_FORMAT, INSTANCE_ATTRIBUTES))]
         if self.extra_vbo is not None and any(declares(program, n) for n in self.extra_names):
             content.append((self.extra_vbo, *buffer_layout(program, self.extra_format, self.extra_names)))
-        if any(declares(program, n) for n in INSTANCE_ATTRIBUTES):  # a skinned program has none
-            content.append((instances, *buffer_layout(program, INSTANCE_FORMAT, INSTANCE_ATTRIBUTES)))
-        return content
+        return [c for c in content if len(c) > 2]  # (buffer, format, at least one attribute)
 
     def vao(self, program: moderngl.Program, instances: moderngl.Buffer) -> moderngl.VertexArray:
         key = (program.glo, instances.glo)
@@ -145,7 +157,7 @@ class GpuMesh:
     def release(self) -> None:
         for vao in list(self._vaos.values()) + [v for e in self._sorted.values() for v in e[2].values()]:
             vao.release()
-        for b in [self.vbo, self.ibo, self.extra_vbo, self.deltas] + [e[1] for e in self._sorted.values()]:
+        for b in [self.vbo, self.ibo, self.extra_vbo, self.deltas, self.influences] + [e[1] for e in self._sorted.values()]:
             if b is not None:
                 b.release()
 
@@ -195,9 +207,10 @@ class InstanceTable:
 class GpuScene:
     """Uploads meshes and textures once; `draw` issues one instanced draw per mesh and handedness."""
 
-    def __init__(self, ctx: moderngl.Context, scene: Scene):
+    def __init__(self, ctx: moderngl.Context, scene: Scene, shaders=None):
         self.ctx = ctx
         self.scene = scene
+        self.shaders = shaders  # viewer.render.shaders.ShaderLibrary: the deform pass's compute shader
         self.meshes = [GpuMesh(ctx, m) for m in scene.meshes]
         self._textures: dict[tuple[int, bool], moderngl.Texture] = {}
         white = np.full((1, 1, 4), 255, np.uint8)
@@ -215,7 +228,7 @@ class GpuScene:
         self.mesh_drawable = np.array([m.drawable for m in self.meshes], dtype=bool)
         self.mesh_alpha = np.array([scene.materials[m.material].alpha_mode for m in scene.meshes], dtype=object)
         self.instance_deforms = np.array([scene.meshes[i.mesh].deforms for i in scene.instances], dtype=bool)
-        self.deform = DeformBuffers(ctx) if self.instance_deforms.any() else None
+        self.deform = Deformer(ctx, scene, self.meshes) if self.instance_deforms.any() else None
 
     # ---- textures -----------------------------------------------------------------------
     def _upload(self, tex: Texture, srgb: bool) -> moderngl.Texture:
@@ -314,6 +327,8 @@ class GpuScene:
         texture defines; `prepare(program)` sets what a pass sets once per program; `previous` is
         the pose one frame ago, for the velocity target."""
         table = InstanceTable(self, camera, pose, previous)
+        if self.deform is not None:
+            self.deform.run(self.shaders, pose, previous, camera.position)
         prepared = set()
         draws = 0
         for (mesh, mirrored), ks in self._groups(table, alpha_modes):
@@ -327,10 +342,8 @@ class GpuScene:
                 gmesh.vao(program, buf).render(moderngl.TRIANGLES, vertices=gmesh.count, instances=len(ks))
                 draws += 1
                 continue
-            for k in ks:  # each with its own joints and weights
-                vao = gmesh.vao(program, self._single_row(table.rows[k]))
-                set_uniforms(program, self.deform.bind(self.scene, int(k), pose, previous, camera.position, gmesh.deltas))
-                vao.render(moderngl.TRIANGLES, vertices=gmesh.count, instances=1)
+            for k in ks:  # each from the vertices the deform pass made for it
+                gmesh.vao(program, self.deform.outputs[int(k)]).render(moderngl.TRIANGLES, vertices=gmesh.count, instances=1)
                 draws += 1
         self.ctx.front_face = "ccw"
         return draws
@@ -363,6 +376,8 @@ class GpuScene:
         """Draw the alpha-BLEND instances of `pose` back to front, one by one, each small mesh's
         triangles too. Returns counts for the frame's stats."""
         table = InstanceTable(self, camera, pose, None)
+        if self.deform is not None:
+            self.deform.run(self.shaders, pose, None, camera.position)
         picked = [k for k, inst in enumerate(self.scene.instances)
                   if self.meshes[inst.mesh].drawable and table.visible[k]
                   and self.scene.materials[self.meshes[inst.mesh].material].alpha_mode == "BLEND"]
@@ -375,15 +390,13 @@ class GpuScene:
             gmesh = self.meshes[self.scene.instances[k].mesh]
             mat = self.scene.materials[gmesh.material]
             program = self._program(programs, mat, gmesh, settings, camera, prepare, prepared)
-            self._single_row(table.rows[k])
-            if gmesh.deforms:
-                set_uniforms(program, self.deform.bind(self.scene, k, pose, None, camera.position, gmesh.deltas))
-            vao = gmesh.sorted_vao(program, self._single, blend_order.local_eye(table.model_rel[k]), k,
+            source = self.deform.outputs[k] if gmesh.deforms else self._single_row(table.rows[k])
+            vao = gmesh.sorted_vao(program, source, blend_order.local_eye(table.model_rel[k]), k,
                                    pose.local_positions(self.scene, k))
             stats["blended_sorted"] += vao is not None
             self._state(mat, bool(table.mirrored[k]))
             self.bind_material(program, mat, settings)
-            (vao or gmesh.vao(program, self._single)).render(moderngl.TRIANGLES, vertices=gmesh.count, instances=1)
+            (vao or gmesh.vao(program, source)).render(moderngl.TRIANGLES, vertices=gmesh.count, instances=1)
         self.ctx.front_face = "ccw"
         return stats
 

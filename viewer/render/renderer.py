@@ -237,7 +237,7 @@ class Renderer:
         if self._gpu is None or self._gpu.scene is not scene:
             if self._gpu is not None:
                 self._gpu.release()
-            self._gpu = GpuScene(self.ctx, scene)
+            self._gpu = GpuScene(self.ctx, scene, self.shaders)
             self._plan_key = None
         return self._gpu
 

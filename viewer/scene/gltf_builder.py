@@ -148,42 +148,50 @@ def _tube(segments: int = 12, rings: int = 16, radius: float = 0.15, length: flo
     return pos, nrm, np.array(faces), np.repeat(ys / length, segments)
 
 
-def skinned_tube(two_sets: bool = False, inverse_binds: bool = True) -> dict:
-    """A tube skinned to three joints (root, elbow, tip) that bends over 2 s; with `two_sets`
+def skinned_tube(two_sets: bool = False, inverse_binds: bool = True, joints: int = 3, segments: int = 12,
+                 rings: int = 16) -> dict:
+    """A tube 2 long skinned to a chain of `joints` joints up its axis that bends over 2 s; each
+    vertex is weighted between the two joints nearest its height. With `two_sets` (3 joints)
     the weights are spread over JOINTS_0/WEIGHTS_0 and JOINTS_1/WEIGHTS_1."""
     b = GltfBuilder()
-    pos, nrm, faces, h = _tube()
-    # Smooth weights over the three joints by height.
-    w = np.stack([np.clip(1 - 2 * h, 0, 1), 1 - np.abs(2 * h - 1), np.clip(2 * h - 1, 0, 1)], axis=1)
-    w /= w.sum(axis=1, keepdims=True)
-    joints = np.tile([0, 1, 2, 0], (len(pos), 1))
-    weights = np.concatenate([w, np.zeros((len(pos), 1))], axis=1)
+    pos, nrm, faces, h = _tube(segments, rings)
+    heights = np.linspace(0.0, 1.0, joints)  # joint k sits at height heights[k] (fraction of the length)
+    f = h * (joints - 1)
+    lo = np.minimum(np.floor(f).astype(int), joints - 2)
+    frac = f - lo
+    w = np.zeros((len(pos), joints))
+    w[np.arange(len(pos)), lo] = 1.0 - frac
+    w[np.arange(len(pos)), lo + 1] += frac
     attrs = {"POSITION": b.accessor(pos), "NORMAL": b.accessor(nrm)}
-    if two_sets:  # the same influences, split: joint 0 in set 0, joints 1 and 2 in set 1
-        j0, w0 = np.tile([0, 0, 0, 0], (len(pos), 1)), np.stack([w[:, 0], 0 * h, 0 * h, 0 * h], axis=1)
-        j1, w1 = np.tile([1, 2, 0, 0], (len(pos), 1)), np.stack([w[:, 1], w[:, 2], 0 * h, 0 * h], axis=1)
+    if two_sets and joints == 3:  # the same influences, split: joint 0 in set 0, joints 1 and 2 in set 1
+        zero = 0 * h
+        j0, w0 = np.tile([0, 0, 0, 0], (len(pos), 1)), np.stack([w[:, 0], zero, zero, zero], axis=1)
+        j1, w1 = np.tile([1, 2, 0, 0], (len(pos), 1)), np.stack([w[:, 1], w[:, 2], zero, zero], axis=1)
         attrs.update(JOINTS_0=b.accessor(j0, 5121), WEIGHTS_0=b.accessor(w0), JOINTS_1=b.accessor(j1, 5123),
                      WEIGHTS_1=b.accessor(w1))
     else:
-        attrs.update(JOINTS_0=b.accessor(joints, 5121), WEIGHTS_0=b.accessor(weights))
+        j = np.stack([lo, lo + 1, np.zeros_like(lo), np.zeros_like(lo)], axis=1)
+        wt = np.stack([1.0 - frac, frac, 0 * h, 0 * h], axis=1)
+        attrs.update(JOINTS_0=b.accessor(j, 5121 if joints < 256 else 5123), WEIGHTS_0=b.accessor(wt))
     mat = b.material(pbrMetallicRoughness={"baseColorFactor": [0.8, 0.5, 0.3, 1.0], "metallicFactor": 0.0,
                                            "roughnessFactor": 0.6})
     mesh = b.mesh([{"attributes": attrs, "indices": b.indices(faces), "material": mat}], name="tube")
-    tip = b.node(name="tip", translation=[0.0, 0.5, 0.0])
-    elbow = b.node(name="elbow", translation=[0.0, 1.0, 0.0], children=[tip])
-    root = b.node(name="root", translation=[0.0, 0.0, 0.0], children=[elbow])
-    rest = [np.eye(4), np.eye(4), np.eye(4)]
-    for k, y in enumerate((0.0, 1.0, 1.5)):
-        rest[k][1, 3] = -y  # inverse of the joint's bind-pose world translation
-    skin = b.skin([root, elbow, tip], np.array(rest) if inverse_binds else None)
+    length = 2.0
+    chain = []
+    for k in reversed(range(joints)):  # children first, so that each node can name its child
+        step = 0.0 if k == 0 else (heights[k] - heights[k - 1]) * length
+        chain.insert(0, b.node(name=f"joint {k}", translation=[0.0, step, 0.0], children=chain[:1]))
+    rest = np.tile(np.eye(4), (joints, 1, 1))
+    rest[:, 1, 3] = -heights * length  # the inverse of each joint's bind-pose world translation
+    skin = b.skin(chain, rest if inverse_binds else None)
     # The mesh node sits somewhere else: the spec says its transform is ignored for skinning.
     b.node(root=True, mesh=mesh, skin=skin, name="skinned", translation=[5.0, 0.0, 0.0])
-    holder = b.node(root=True, name="armature", translation=[0.0, -1.0, 0.0], children=[root])
-    del holder
-    angle = np.radians([0.0, 50.0, -30.0])
-    quats = [[0.0, 0.0, np.sin(t / 2), np.cos(t / 2)] for t in angle]
-    b.animate(elbow, "rotation", [0.0, 1.0, 2.0], quats)
-    b.animate(root, "rotation", [0.0, 2.0], [[0, 0, 0, 1], [np.sin(0.2), 0, 0, np.cos(0.2)]])
+    b.node(root=True, name="armature", translation=[0.0, -1.0, 0.0], children=[chain[0]])
+    bend = np.radians(100.0) / max(joints - 2, 1)  # spread over the inner joints
+    for k in range(1, joints - 1):
+        quats = [[0.0, 0.0, np.sin(a / 2), np.cos(a / 2)] for a in (0.0, bend, -0.6 * bend)]
+        b.animate(chain[k], "rotation", [0.0, 1.0, 2.0], quats)
+    b.animate(chain[0], "rotation", [0.0, 2.0], [[0, 0, 0, 1], [np.sin(0.2), 0, 0, np.cos(0.2)]])
     return b.tree()
 
 

@@ -52,6 +52,8 @@ class GBufferPass(Pass):
         ctx.enable(moderngl.DEPTH_TEST)
         ctx.depth_func = frame.camera.depth_nearer
         velocity = "velocity" in names
+        if velocity:
+            defines["MOTION_VECTORS"] = 1  # mesh.vert works out last frame's positions only then
         uniforms = {"u_cam_forward": tuple(frame.camera.forward), "u_viewport": tuple(float(v) for v in frame.size)}
         if velocity:
             uniforms["u_prev_view_proj"] = transforms.gl_bytes(frame.motion.previous_view_proj_rel)

@@ -286,3 +286,41 @@ def test_orbit_log_and_refinement(tmp_path):
     still = [f for f in frames if not f["moving"]]
     assert still and all(f["scale"] == 1.0 and f["full_quality"] for f in still)
     assert [f["moving"] for f in frames] == [True] * len(moving) + [False] * len(still)  # turned, then stopped
+
+
+def test_file_cameras_in_the_window(isolated):
+    isolated()
+
+
+def _test_file_cameras_in_the_window(make_app, tmp_path):
+    """A file with cameras opens in its first; the panel's camera list switches to the second
+    (orthographic); a drag leaves for the free camera where the view was."""
+    import json
+
+    from viewer.scene import gltf_builder
+
+    tree = gltf_builder.camera_scene({"type": "perspective", "perspective": {"yfov": 0.8, "znear": 0.1}})
+    tree["cameras"].append({"type": "orthographic", "orthographic": {"xmag": 2.0, "ymag": 1.5, "znear": 0.05, "zfar": 30.0}})
+    tree["nodes"].append({"camera": 1, "translation": [0.0, 1.0, 6.0]})
+    tree["scenes"][0]["nodes"].append(len(tree["nodes"]) - 1)
+    path = tmp_path / "cameras.gltf"
+    path.write_text(json.dumps(tree))
+    app = make_app(str(path), size=(800, 600))
+    app.step()
+    assert app.file_camera == 0
+    assert np.allclose(app.current_camera().position, [2.5, 2.4, 4.3])
+    assert not app.frame.camera.orthographic
+    from viewer.app.panel import PanelActions
+
+    app.apply(PanelActions(file_camera=1))  # what picking camera 1 in the panel's list does
+    app.step()
+    assert app.file_camera == 1 and app.frame.camera.orthographic
+    app.wnd.mouse_states.left = True
+    app.input.mouse_position(700, 300)
+    app.step()
+    app.on_mouse_drag(720, 300, 20, 0)
+    app.wnd.mouse_states.left = False
+    assert app.file_camera is None, "a drag leaves the file camera for the free one"
+    assert np.allclose(app.controller.target, app.scene.file_camera(1).target, atol=1e-6)
+    app.step()
+    assert not app.frame.camera.orthographic

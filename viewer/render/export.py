@@ -1,8 +1,9 @@
 """The `--gbuffer-out DIR` contract: the G-buffer decoded into world-space numpy arrays.
 
 Files (row 0 = top row of the image, pixel (x, y) centred at (x + 0.5, y + 0.5)):
-- camera.json: {"width", "height", "view", "projection", "near", "far"}; 4x4 nested lists in
-  math order (numpy.array(glm_matrix)), world->view and view->clip, OpenGL conventions.
+- camera.json: {"width", "height", "view", "projection", "type", "near", "far"}; 4x4 nested lists
+  in math order (numpy.array(glm_matrix)), world->view and view->clip, OpenGL conventions; "type"
+  is "perspective" or "orthographic"; "far" is null for an infinite far plane.
 - position.npy: float32 (H, W, 3) world position, NaN where there is no geometry.
 - normal.npy: float32 (H, W, 3) world-space unit shading normal, NaN in the background.
 - depth.npy: float32 (H, W) positive linear view depth, +inf in the background.
@@ -82,7 +83,7 @@ def camera_json(frame) -> dict:
     cam = frame.camera
     w, h = frame.size
     return {"width": w, "height": h, "view": cam.view.tolist(), "projection": cam.projection.tolist(),
-            "near": cam.near, "far": cam.far}
+            "type": cam.camera.projection, "near": cam.near, "far": cam.far if np.isfinite(cam.far) else None}
 
 
 def write_gbuffer(frame, out_dir, extra: dict[str, np.ndarray] | None = None) -> list[Path]:

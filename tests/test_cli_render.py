@@ -38,7 +38,7 @@ def test_gbuffer_out_contract(tmp_path, capsys):
     assert main(["render", "demo:cornell", "-o", str(tmp_path / "a.png"), "--size", "64x48", "--gbuffer-out", str(d),
                  "--look-from", "0.3,1.2,3.5", "--look-at", "0,1,0", "--fov", "40"]) == 0
     cam = json.loads((d / "camera.json").read_text())
-    assert set(cam) == {"width", "height", "view", "projection", "near", "far"}
+    assert set(cam) == {"width", "height", "view", "projection", "type", "near", "far"} and cam["type"] == "perspective"
     assert (cam["width"], cam["height"]) == (64, 48)
     view, proj = np.array(cam["view"]), np.array(cam["projection"])
     assert view.shape == proj.shape == (4, 4)

@@ -8,7 +8,7 @@ cost in calibration units is comparable across runs and machines of one kind.
 Rows: every pass of the default frame (fenced medians); the whole frame; the window's frame
 interval while orbiting (p50, p95, from `viewer view --orbit-seconds --log`, where a display is
 available); the G-buffer pass against the number of instances of one mesh (demo:instances);
-and the G-buffer pass of skinned meshes against the same meshes with the skin taken off.
+and the G-buffer pass of skinned meshes against the same triangles baked into the pose.
 """
 
 from __future__ import annotations
@@ -131,15 +131,28 @@ def instance_rows(size=(320, 180), counts=INSTANCE_COUNTS, frames: int = 3, log=
     return rows
 
 
-def unskinned(scene):
-    """The scene with its skins taken off: the same vertices and draws, drawn where they are bound."""
+def baked(scene, t: float):
+    """The scene with its skinned and morphed meshes baked, on the CPU, into the pose at t: the
+    same triangles, the same picture, no deformation left for the GPU to do."""
     import copy
     from dataclasses import replace
 
+    pose = scene.pose(t)
     out = copy.copy(scene)
-    out.meshes = [replace(m, joints=None, skin_weights=None) if m.skinned else m for m in scene.meshes]
-    out.instances = [replace(i, skin=None) for i in scene.instances]
+    out.meshes = list(scene.meshes)
+    out.instances = list(scene.instances)
+    for k, inst in enumerate(scene.instances):
+        mesh = scene.meshes[inst.mesh]
+        if not mesh.deforms:
+            continue
+        still = replace(mesh, positions=pose.local_positions(scene, k).astype(np.float32),
+                        normals=pose.local_normals(scene, k).astype(np.float32), joints=None, skin_weights=None,
+                        morph_deltas=None, morph_weights=())
+        out.meshes.append(still)
+        out.instances[k] = replace(inst, mesh=len(out.meshes) - 1, skin=None, morph_weights=None,
+                                   matrix=np.asarray(pose.matrices[k]), gltf_node=None, offset=None)
     out.skins = []
+    out.node_graph = None
     return out
 
 
@@ -161,7 +174,8 @@ def skinning_scenes() -> list[tuple[str, object]]:
 
 
 def skinning_rows(sizes=((1280, 720), (320, 180)), frames: int = 7, log=progress) -> list[dict]:
-    """G-buffer ms of skinned meshes against the same meshes unskinned, frames interleaved."""
+    """G-buffer ms of skinned meshes against the same triangles baked into the pose (the cost of
+    skinning alone: same picture, same draws), frames interleaved."""
     from viewer.render.renderer import Renderer
     from viewer.render.settings import Settings
     from viewer.scene.model import Camera
@@ -173,11 +187,11 @@ def skinning_rows(sizes=((1280, 720), (320, 180)), frames: int = 7, log=progress
         ctx = create_headless_context()
         try:
             for label, scene in skinning_scenes():
-                bare = unskinned(scene)
+                t = 0.4 * scene.node_graph.duration
+                bare = baked(scene, t)
                 camera = Camera.framing(scene.clip_bounds(), aspect=size[0] / size[1])
                 a, b = Renderer(ctx, size, timing="fence"), Renderer(ctx, size, timing="fence")
                 s = Settings()
-                t = 0.4 * scene.node_graph.duration
                 on, off = [], []
                 for k in range(frames + 1):
                     fa, fb = a.render(scene, camera, s, time=t), b.render(bare, camera, s, time=t)
@@ -192,7 +206,7 @@ def skinning_rows(sizes=((1280, 720), (320, 180)), frames: int = 7, log=progress
                 note = f"{size[0]}x{size[1]}, {vertices} vertices; skinning adds {100 * (m_on / m_off - 1):+.0f} %"
                 rows.append({"row": f"gbuffer skinned: {label}, {size[0]}x{size[1]}", "ms": m_on, "note": note})
                 rows.append({"row": f"gbuffer unskinned: {label}, {size[0]}x{size[1]}", "ms": m_off,
-                             "note": "the same vertices and draws without the skin"})
+                             "note": "the same triangles baked into the pose on the CPU: the same picture"})
         finally:
             release_context(ctx)
     return rows

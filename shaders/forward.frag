@@ -7,6 +7,7 @@
 #include "common/brdf.glsl"
 #include "common/camera.glsl"
 #include "common/lights.glsl"
+#include "common/environment.glsl"
 #include "common/material.glsl"
 
 layout(std430, binding = 0) readonly buffer LightList { PunctualLight lights[]; };
@@ -23,8 +24,8 @@ void main() {
     vec3 V = view_direction(P);
     vec3 N = s.normal;
     vec3 color = finite_clamp(s.emissive, 65504.0);
-    if (u_use_ambient) color += ambient_light(s, N, V, u_ambient, 1.0);
-    if (u_use_directional) color += shade_directional(s, N, V);
+    if (u_use_ambient) color += environment_light(s, N, V, 1.0);
+    if (u_use_directional) color += shade_directional(s, N, V, P, -(u_view_rot * P).z);
     for (int i = 0; i < u_light_count; ++i) {
         color += shade_punctual(lights[i], s, P, N, V);
     }

@@ -9,6 +9,7 @@
 #include "common/gbuffer.glsl"
 #include "common/camera.glsl"
 #include "common/lights.glsl"
+#include "common/environment.glsl"
 #include "common/gbuffer_read.glsl"
 
 uniform vec3 u_background;
@@ -32,13 +33,13 @@ void main() {
     color += s.emissive;
 #endif
 #ifdef AMBIENT
-    color += ambient_light(s, N, V, u_ambient, ao);
+    color += environment_light(s, N, V, ao);
 #endif
 #ifdef DIRECTIONAL
 #ifdef AO_DIRECT  // look-dev (ssao.direct): AO scales direct light too
-    color += shade_directional(s, N, V) * ao;
+    color += shade_directional(s, N, V, P, vdepth) * ao;
 #else
-    color += shade_directional(s, N, V);
+    color += shade_directional(s, N, V, P, vdepth);
 #endif
 #endif
     out_color = vec4(finite_clamp(color, u_hdr_clamp), 1.0);

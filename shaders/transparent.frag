@@ -10,6 +10,7 @@
 #include "common/brdf.glsl"
 #include "common/camera.glsl"
 #include "common/lights.glsl"
+#include "common/environment.glsl"
 #include "common/material.glsl"
 
 #if defined(TILE_LISTS) || defined(ALL_LIGHTS)
@@ -34,8 +35,8 @@ void main() {
     vec3 V = view_direction(P);
     vec3 N = s.normal;
     vec3 color = finite_clamp(s.emissive, 65504.0);
-    if (u_use_ambient) color += ambient_light(s, N, V, u_ambient, 1.0);
-    if (u_use_directional) color += shade_directional(s, N, V);
+    if (u_use_ambient) color += environment_light(s, N, V, 1.0);
+    if (u_use_directional) color += shade_directional(s, N, V, P, -(u_view_rot * P).z);
 #ifdef TILE_LISTS
     ivec2 px = ivec2(gl_FragCoord.xy);
     uint tile = uint(px.y / 16) * uint(u_tiles_x) + uint(px.x / 16);

@@ -179,7 +179,9 @@ def test_mask_mode_keeps_textures_sharp_away_from_edges(make_renderer):
 
 
 def moving_box_scene(speed: float) -> Scene:
-    """A box moving along +X at `speed` m/s in front of a wall, on an animated node."""
+    """A box moving along +X at `speed` m/s in front of a wall, on an animated node. Its tests
+    turn shadows off: a velocity buffer gives no motion to a moving shadow on a still wall,
+    which the shutter average blurs (a limit of the technique, not of the filter)."""
     box = shapes.box((0.5, 0.5, 0.5))
     wall = shapes.quad((-4, -3, -1), (8, 0, 0), (0, 6, 0))
     sc = lit([(box, Material(base_color=(1, 0.9, 0.2, 1))), (wall, Material(base_color=(0.2, 0.3, 0.6, 1)))])
@@ -212,11 +214,11 @@ def test_object_moving_right_smears_horizontally(make_renderer):
     sc = moving_box_scene(speed=2.0)
     cam = Camera((0, 0, 4), (0, 0, 0), fov_y=40, near=0.1, far=20)
     r = make_renderer((192, 128))
-    s = without_filters(keep=AA, aa__mode="none")
+    s = without_filters(keep=AA, aa__mode="none", shadows__enabled=False)
     s.motion_blur.enabled = True
     s.motion_blur.samples = 16
     s.motion_blur.max_length = 64
-    sharp = r.render(sc, cam, without_filters(keep=AA, aa__mode="none"), time=1.0).image().astype(int)
+    sharp = r.render(sc, cam, without_filters(keep=AA, aa__mode="none", shadows__enabled=False), time=1.0).image().astype(int)
     frame = r.render(sc, cam, s, time=1.0, shutter=0.1)
     blurred = frame.image().astype(int)
     v = frame.target("velocity").astype(np.float32)
@@ -240,11 +242,11 @@ def test_motion_blur_approaches_the_shutter_average(make_renderer):
     sc = moving_box_scene(speed=2.0)
     cam = Camera((0, 0, 4), (0, 0, 0), fov_y=40, near=0.1, far=20)
     r = make_renderer((128, 96))
-    ref = shutter_average(r, sc, cam, without_filters(keep=AA), 1.0, 0.1, None, 32)
+    ref = shutter_average(r, sc, cam, without_filters(keep=AA, shadows__enabled=False), 1.0, 0.1, None, 32)
     edges = np.ones(ref.shape[:2], bool)
     maes = []
     for n in (0, 4, 16):
-        s = without_filters(keep=AA, aa__mode="none")
+        s = without_filters(keep=AA, aa__mode="none", shadows__enabled=False)
         s.motion_blur.enabled = n > 0
         s.motion_blur.samples = max(n, 1)
         f = r.render(sc, cam, s, time=1.0, shutter=0.1)

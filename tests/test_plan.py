@@ -29,7 +29,8 @@ def runs(p) -> set[str]:
 
 
 def terms_off(p, name="screen_lighting") -> set[str]:
-    return {t for t, why in p.step(name).terms.items() if why is not None}
+    """Terms left out, but the background: it is off by default (lighting.environment_background)."""
+    return {t for t, why in p.step(name).terms.items() if why is not None and t != "background"}
 
 
 def with_settings(**changes) -> Settings:
@@ -43,32 +44,39 @@ def with_settings(**changes) -> Settings:
 # ---- expected plans, from each scene's content -------------------------------------------------
 # Each entry: scene, settings changes, passes that run, screen terms left out, and why.
 EXPECTED = [
-    # Lamps are emissive spheres with point lights, two spots, a sun; nothing blends or moves.
-    ("demo:atrium", {}, BASE | {"light_volumes", "bloom"}, set()),
+    # Lamps are emissive spheres with point lights, two spots, a sun (which casts shadows);
+    # nothing blends or moves.
+    ("demo:atrium", {}, BASE | {"shadow_map", "light_volumes", "bloom"}, set()),
     # The ceiling quad is emissive, one point light below it, no directional light at all.
     ("demo:cornell", {}, BASE | {"light_volumes", "bloom"}, {"directional"}),
     # No emission, but point and spot lights (and near-mirror spheres under a key light).
-    ("demo:spheres", {}, BASE | {"light_volumes", "bloom"}, {"emission"}),
+    ("demo:spheres", {}, BASE | {"shadow_map", "light_volumes", "bloom"}, {"emission"}),
     # With the procedural rig at 0 lights, only the directional key is left: no volumes. The
     # roughness-0.05 spheres still make highlights far above the bloom threshold.
-    ("demo:spheres?lights=0", {}, BASE | {"bloom"}, {"emission"}),
+    ("demo:spheres?lights=0", {}, BASE | {"shadow_map", "bloom"}, {"emission"}),
     # Tiled technique: the lights are binned and shaded from the lists instead of volumes.
-    ("demo:atrium", {"lighting__technique": "tiled"}, BASE | {"light_tiles", "tiled_lighting", "bloom"}, set()),
+    ("demo:atrium", {"lighting__technique": "tiled"}, BASE | {"shadow_map", "light_tiles", "tiled_lighting", "bloom"}, set()),
     # The forward reference shades everything in one pass: no G-buffer, AO or screen pass.
     ("demo:cornell", {"lighting__technique": "forward", "aa__mode": "fxaa"}, {"forward", "bloom", "tonemap", "antialias"}, None),
     # AO intensity 0: AO would multiply by one, so neither AO pass runs.
-    ("demo:atrium", {"ssao__intensity": 0.0}, BASE - AO | {"light_volumes", "bloom"}, set()),
+    ("demo:atrium", {"ssao__intensity": 0.0}, BASE - AO | {"shadow_map", "light_volumes", "bloom"}, set()),
+    # Shadows switched off: no shadow map.
+    ("demo:atrium", {"shadows__enabled": False}, BASE | {"light_volumes", "bloom"}, set()),
 ]
+# Files are lit by the studio environment: its prefilter pass runs (once; later frames keep it);
+# the viewer's key light (files without lights get a key and a fill) casts shadows.
+FILE = BASE | {"environment", "shadow_map"}
 SHARED = [
     # Emissive maps; no lights in the file, so the default rig of two directional lights.
-    ("DamagedHelmet/glTF-Binary/DamagedHelmet.glb", {}, BASE | {"bloom"}, set()),
+    ("DamagedHelmet/glTF-Binary/DamagedHelmet.glb", {}, FILE | {"bloom"}, set()),
     # An animation moves the boxes: velocity and motion blur. Rough white-ish boxes under
     # 3.1 W/m^2 of directional light can pass the knee (0.8), so bloom stays.
-    ("BoxAnimated/glTF-Binary/BoxAnimated.glb", {}, BASE | {"motion_blur", "bloom"}, {"emission"}),
+    ("BoxAnimated/glTF-Binary/BoxAnimated.glb", {}, FILE | {"motion_blur", "bloom"}, {"emission"}),
     # BLEND materials: the transparent pass. No point or spot light, so no light lists for it.
-    ("AlphaBlendModeTest/glTF-Binary/AlphaBlendModeTest.glb", {}, BASE | {"transparent", "bloom"}, {"emission"}),
-    # A rough (roughness 1) box of albedo 0.8, dimmed: no pixel can reach the knee, so no bloom.
-    ("Box/glTF/Box.gltf", {"render__exposure": 0.4}, BASE, {"emission"}),
+    ("AlphaBlendModeTest/glTF-Binary/AlphaBlendModeTest.glb", {}, FILE | {"transparent", "bloom"}, {"emission"}),
+    # A rough (roughness 1) box of albedo 0.8, dimmed, in a uniform environment: no pixel can
+    # reach the knee, so no bloom (the studio's softboxes, 12 times brighter, would reach it).
+    ("Box/glTF/Box.gltf", {"render__exposure": 0.4, "lighting__environment": "uniform"}, BASE | {"shadow_map"}, {"emission"}),
 ]
 
 
@@ -110,18 +118,23 @@ def test_transparent_pass_reads_the_tile_lists_when_there_are_lights():
 # ---- the bloom bound ---------------------------------------------------------------------------
 
 
-def env_brdf_approx(f0, roughness, n_dot_v):
-    """shaders/common/brdf.glsl's env_brdf_approx, in numpy."""
-    c0 = np.array([-1.0, -0.0275, -0.572, 0.022])
-    c1 = np.array([1.0, 0.0425, 1.04, -0.04])
-    r = roughness[..., None] * c0 + c1
-    a004 = np.minimum(r[..., 0] ** 2, np.exp2(-9.28 * n_dot_v)) * r[..., 0] + r[..., 1]
-    return f0 * (-1.04 * a004 + r[..., 2]) + (1.04 * a004 + r[..., 3])
+def environment_weights(f0, c_diff, a, b):
+    """shaders/common/environment.glsl's weights of the prefiltered radiance and of the
+    irradiance, in numpy, from the BRDF table's (A, B)."""
+    e_ss = a + b
+    fss_ess = f0 * a + b
+    f_avg = f0 + (1 - f0) / 21
+    fms_ems = fss_ess * f_avg / (1 - (1 - e_ss) * f_avg) * (1 - e_ss)
+    return fss_ess, fms_ems + c_diff * np.maximum(1 - fss_ess - fms_ems, 0)
 
 
 def test_environment_brdf_stays_under_its_bound():
-    rough, ndv = np.meshgrid(np.linspace(0.03, 1.0, 200), np.linspace(1e-4, 1.0, 200))
-    assert env_brdf_approx(1.0, rough, ndv).max() <= ENV_BRDF_MAX
+    from viewer.render.ibl import dfg_table
+
+    t = dfg_table().astype(np.float64)
+    for f0, c_diff in ((0.04, 1.0), (0.04, 0.0), (1.0, 0.0), (0.5, 0.5)):
+        spec, diffuse = environment_weights(f0, c_diff, t[..., 0], t[..., 1])
+        assert (spec + diffuse).max() <= ENV_BRDF_MAX + c_diff
 
 
 @pytest.mark.parametrize("spec", ["Box/glTF/Box.gltf", "StanfordBunny/stanford-bunny.obj", "demo:spheres?lights=0"])
@@ -150,7 +163,9 @@ PRUNE_CASES = [
     ("demo:atrium", {"ssao__intensity": 0.0}, AO),
     ("demo:spheres?lights=0", {"lighting__technique": "tiled"}, {"light_tiles", "tiled_lighting"}),
     ("shared:DamagedHelmet/glTF-Binary/DamagedHelmet.glb", {}, {"light_volumes"}),
-    ("shared:Box/glTF/Box.gltf", {"render__exposure": 0.4}, {"bloom", "light_volumes", "transparent"}),
+    ("shared:Box/glTF/Box.gltf", {"render__exposure": 0.4, "lighting__environment": "uniform"},
+     {"bloom", "light_volumes", "transparent"}),
+    ("shared:Box/glTF/Box.gltf", {"lighting__environment": "studio"}, {"light_volumes", "transparent"}),
     ("demo:cornell", {"lighting__technique": "forward"}, {"transparent"}),
 ]
 

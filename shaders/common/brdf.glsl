@@ -54,22 +54,3 @@ vec3 brdf_cos(Surface s, vec3 N, vec3 V, vec3 L) {
     vec3 specular = F * d_ggx(n_dot_h, a) * v_smith_ggx_correlated(n_dot_v, n_dot_l, a);
     return (diffuse + specular) * n_dot_l;
 }
-
-// Analytic fit of the split-sum environment BRDF (Karis 2014, "Physically Based Shading on Mobile").
-vec3 env_brdf_approx(vec3 f0, float roughness, float n_dot_v) {
-    const vec4 c0 = vec4(-1.0, -0.0275, -0.572, 0.022);
-    const vec4 c1 = vec4(1.0, 0.0425, 1.04, -0.04);
-    vec4 r = roughness * c0 + c1;
-    float a004 = min(r.x * r.x, exp2(-9.28 * n_dot_v)) * r.x + r.y;
-    vec2 ab = vec2(-1.04, 1.04) * a004 + r.zw;
-    return f0 * ab.x + ab.y;
-}
-
-// Light from a uniform environment of radiance `ambient`, scaled by occlusion `ao`.
-vec3 ambient_light(Surface s, vec3 N, vec3 V, vec3 ambient, float ao) {
-    float n_dot_v = clamp(dot(N, V), 1e-4, 1.0);
-    vec3 f0 = mix(vec3(0.04), s.base_color, s.metallic);
-    vec3 c_diff = mix(s.base_color, vec3(0.0), s.metallic);
-    vec3 spec = env_brdf_approx(f0, max(s.roughness, MIN_ROUGHNESS), n_dot_v);
-    return (c_diff + spec) * ambient * s.occlusion * ao;
-}

@@ -68,10 +68,23 @@ uniform vec3 u_dir_direction[MAX_DIRECTIONAL];  // the way the light travels
 uniform vec3 u_dir_radiance[MAX_DIRECTIONAL];   // colour * intensity
 uniform vec3 u_ambient;                          // colour * intensity
 
-vec3 shade_directional(Surface s, vec3 N, vec3 V) {
+uniform int u_shadow_light;                      // the one directional light with a shadow map
+
+#include "common/shadows.glsl"
+
+// P: camera-relative position, view_depth its depth along the view (for the shadow cascades).
+vec3 shade_directional(Surface s, vec3 N, vec3 V, vec3 P, float view_depth) {
+#ifdef SHADOWS
+    // Computed once, outside the loop: on software GL a branch per light would not skip it.
+    float visibility = shadow_visibility(P, N, -u_dir_direction[u_shadow_light], view_depth);
+#endif
     vec3 sum = vec3(0.0);
     for (int i = 0; i < u_dir_count; ++i) {
-        sum += brdf_cos(s, N, V, -u_dir_direction[i]) * u_dir_radiance[i];
+        vec3 c = brdf_cos(s, N, V, -u_dir_direction[i]) * u_dir_radiance[i];
+#ifdef SHADOWS
+        c *= i == u_shadow_light ? visibility : 1.0;
+#endif
+        sum += c;
     }
     return sum;
 }

@@ -22,6 +22,7 @@ from typing import Callable
 
 import numpy as np
 
+from viewer.bench import stability_lighting
 from viewer.bench.common import figure, progress
 from viewer.reference.raycast import interior
 from viewer.bench.stability_checks import (SIZE, Session, cpu_relative_error, forward_error, nonfinite_targets,
@@ -316,6 +317,7 @@ CASES: list[Case] = [
     Case("size_4096x1", "a 4096 x 1 image", "max |deferred - forward| /255", 1, _size((4096, 1))),
     Case("size_odd", "a 37 x 23 image", "max |deferred - forward| /255", 1, _size((37, 23))),
 ]
+CASES += stability_lighting.cases(Case)  # shadows and environments
 BY_NAME = {c.name: c for c in CASES}
 
 
@@ -323,8 +325,8 @@ def run_case(session: Session, case: Case) -> Result:
     t0 = time.perf_counter()
     error, frames, note = case.measure(session)
     bad = []
-    for sc, cam, size in frames:
-        bad += [t for t in nonfinite_targets(session, sc, cam, size) if t not in bad]
+    for sc, cam, size, *changes in frames:  # a frame may carry settings changes (a dict) too
+        bad += [t for t in nonfinite_targets(session, sc, cam, size, **(changes[0] if changes else {})) if t not in bad]
     return Result(case.name, case.what, case.metric, float(error), case.bound, bad, (time.perf_counter() - t0) * 1e3, note)
 
 

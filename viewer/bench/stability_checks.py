@@ -29,9 +29,14 @@ def everything():
     return s
 
 
-def nonfinite_targets(session: Session, scene, camera, size=SIZE) -> list[str]:
-    """Targets holding NaN or Inf after a frame with every pass forced on."""
-    return nonfinite_in(session.render(scene, camera, everything(), size, shutter=0.02))
+def nonfinite_targets(session: Session, scene, camera, size=SIZE, **changes) -> list[str]:
+    """Targets holding NaN or Inf after a frame with every pass forced on (and `changes`,
+    group__key=value, e.g. an environment)."""
+    s = everything()
+    for key, value in changes.items():
+        group, leaf = key.split("__")
+        setattr(getattr(s, group), leaf, value)
+    return nonfinite_in(session.render(scene, camera, s, size, shutter=0.02))
 
 
 def nonfinite_in(frame) -> list[str]:
@@ -77,7 +82,7 @@ def cpu_relative_error(session: Session, scene, camera, size=SIZE, **changes) ->
     """p99 relative error of the HDR target against the float64 CPU shading, away from edges."""
     from viewer.reference.shading import shade
 
-    s = without_filters(**changes)
+    s = without_filters(**{"shadows__enabled": False, "lighting__environment": "uniform", **changes})
     hdr = session.render(scene, camera, s, size).target("hdr")[..., :3].astype(np.float64)
     ref = shade(scene, camera, size, s)
     m = interior(ref["hit"], ref["triangle"], ref["depth"], depth_step=0.02)

@@ -4,7 +4,8 @@ shaders. It is the oracle for the HDR extremes (1e-6 to 1e6), where a GPU-side r
 share the HDR target's format and so its rounding.
 
 Scope: material factors only (textures are not sampled), the scene's own lights (not a procedural
-rig), no AO. The model choices the renderer documents are mirrored: roughness at least
+rig), no AO, no shadows (compare with shadows.enabled = false), the ambient colour as a uniform
+environment (lighting.environment = uniform). The model choices the renderer documents are mirrored: roughness at least
 MIN_ROUGHNESS, n.v at least 1e-4, inverse square evaluated no closer than range / 1000, each
 light's contribution and the screen pass's sum clamped to lighting.hdr_clamp.
 """
@@ -13,6 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from viewer.reference.ibl import environment_weights
 from viewer.reference.raycast import WorldMesh, raycast_gbuffer
 from viewer.scene.pose import Pose
 from viewer.scene.model import Camera, Scene
@@ -52,15 +54,6 @@ def brdf_cos(base, metallic, roughness, N, V, L):
     diffuse = (1 - F) * c_diff / np.pi
     specular = F * (D * vis)[:, None]
     return np.where(lit[:, None], (diffuse + specular) * n_dot_l[:, None], 0.0)
-
-
-def env_brdf_approx(f0, roughness, n_dot_v):
-    """Karis's analytic split-sum fit, the renderer's ambient model."""
-    c0 = np.array([-1.0, -0.0275, -0.572, 0.022])
-    c1 = np.array([1.0, 0.0425, 1.04, -0.04])
-    r = roughness[:, None] * c0 + c1
-    a004 = np.minimum(r[:, 0] ** 2, np.exp2(-9.28 * n_dot_v)) * r[:, 0] + r[:, 1]
-    return f0 * (-1.04 * a004 + r[:, 2])[:, None] + (1.04 * a004 + r[:, 3])[:, None]
 
 
 def punctual_radiance(light, P, N, scale):
@@ -107,11 +100,11 @@ def shade(scene: Scene, camera: Camera, size: tuple[int, int], settings, world: 
     emissive = np.array([np.asarray(m.emissive) * m.emissive_strength for m in mats], np.float64).reshape(-1, 3)
     light, scale, clamp = settings.lighting, settings.lighting.intensity_scale, settings.lighting.hdr_clamp
     screen = np.clip(emissive, 0, 65504.0)
-    if light.ambient:
+    if light.ambient:  # a uniform environment of the ambient colour (lighting.environment = uniform)
         f0 = 0.04 * (1 - metallic[:, None]) + base * metallic[:, None]
-        ambient = np.asarray(scene.ambient_color, np.float64) * scene.ambient_intensity * scale
-        spec = env_brdf_approx(f0, np.maximum(rough, MIN_ROUGHNESS), np.clip(_dot(N, V), 1e-4, 1.0))
-        screen = screen + (base * (1 - metallic[:, None]) + spec) * ambient
+        ambient = np.asarray(scene.ambient_color, np.float64) * scene.ambient_intensity * scale * light.environment_intensity
+        weights = environment_weights(_dot(N, V), rough, f0, base * (1 - metallic[:, None]))
+        screen = screen + weights * ambient
     lights = scene.lights_at(pose.time)
     for l in lights:
         if l.intensity <= 0:

@@ -8,7 +8,10 @@ that. The bound follows the shading code term by term (shaders/common/brdf.glsl)
 * directional light of irradiance E, GGX alpha a = roughness^2:
   brdf * cos <= c_diff / pi + F * D * V * cos <= albedo / pi + 1 * 1 / (pi a^2) * 0.5 / a,
   since D <= 1 / (pi a^2) and V * cos(theta_l) <= 0.5 / a (the height-correlated Smith term);
-* ambient radiance A: (c_diff + env_brdf) * A * occlusion * ao <= (albedo + ENV_BRDF_MAX) * A;
+* an environment of radiance at most A (shaders/common/environment.glsl): the weights of its
+  prefiltered radiance and irradiance sum to at most 1 (energy is conserved), and both are
+  averages of texels at most A (the SH9 irradiance may ring above that: the bound takes
+  (albedo + ENV_BRDF_MAX) * A, twice the largest texel);
 * the background colour as it is;
 * point and spot lights: no useful bound, since a surface may come as close as range / 1000 to
   one (the inverse-square clamp), so any punctual light keeps bloom.
@@ -27,7 +30,7 @@ MIN_ROUGHNESS = 0.03  # as in shaders/common/brdf.glsl
 # The shading arithmetic is float32 (the HDR target is RGBA32F) and may round a value up by a few
 # ulps (2^-24 each); this relative margin is far above that, and keeps the bound a bound.
 ROUNDING_MARGIN = 1.0 + 2.0 ** -10
-ENV_BRDF_MAX = 1.0  # max of env_brdf_approx(f0 <= 1, ...) over roughness and n.v; tests check it
+ENV_BRDF_MAX = 1.0  # max of the environment's weights over F0, roughness and n.v; tests check it
 
 
 def material_bounds(scene) -> tuple[float, float]:

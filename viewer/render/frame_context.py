@@ -50,6 +50,7 @@ class FrameContext:
     current_step: object = None  # the framegraph.PlanStep being executed
     refine_index: int = 0  # refinement: how many jittered frames came before this one (0: a new image)
     present_into: moderngl.Framebuffer | None = None  # where the present pass draws, if not its target
+    environment: object = None  # viewer.scene.environment.Environment: the distant light
 
     def terms_on(self, pass_name: str) -> tuple[str, ...]:
         """The optional terms the plan keeps for a pass (Pass.terms)."""

@@ -321,11 +321,13 @@ class GpuScene:
 
     # ---- drawing ------------------------------------------------------------------------
     def draw(self, programs: Programs, camera: FrameCamera, settings, pose: Pose, alpha_modes=("OPAQUE", "MASK", "BLEND"),
-             previous: Pose | None = None, prepare: Callable[[moderngl.Program], None] | None = None) -> int:
+             previous: Pose | None = None, prepare: Callable[[moderngl.Program], None] | None = None,
+             cull: bool = True) -> int:
         """Draw every instance in `pose` whose material's alpha mode is listed and that is in view;
         returns the draw calls. `programs(defines)` gives the pass's program for a material's
         texture defines; `prepare(program)` sets what a pass sets once per program; `previous` is
-        the pose one frame ago, for the velocity target."""
+        the pose one frame ago, for the velocity target. `cull=False` draws back faces of
+        single-sided materials too (a shadow caster blocks light from either side)."""
         table = InstanceTable(self, camera, pose, previous)
         if self.deform is not None:
             self.deform.run(self.shaders, pose, previous, camera.position)
@@ -336,6 +338,8 @@ class GpuScene:
             mat = self.scene.materials[gmesh.material]
             program = self._program(programs, mat, gmesh, settings, camera, prepare, prepared)
             self._state(mat, mirrored)
+            if not cull:
+                self.ctx.disable(moderngl.CULL_FACE)
             self.bind_material(program, mat, settings)
             if not gmesh.deforms:
                 buf = self._instance_buffer((mesh, mirrored), table.rows[ks].tobytes())
@@ -452,5 +456,8 @@ def set_uniforms(program: moderngl.Program, values: dict) -> None:
         member = program[name]
         if isinstance(value, (bytes, bytearray)):
             member.write(value)
+        elif isinstance(value, list) and getattr(member, "array_length", 1) < len(value):
+            # The compiler shortened an array to the elements the shader reads.
+            member.value = value[0] if member.array_length == 1 else value[:member.array_length]
         else:
             member.value = value

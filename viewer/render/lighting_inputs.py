@@ -4,8 +4,8 @@ Every pass that shades (the screen pass, light volumes, tiled shading, forward, 
 its lighting inputs from here, not from each other: ambient and directional light and the HDR
 clamp (uniforms of common/lights.glsl), the AO that lighting uses (the name "ao" on the frame's
 blackboard, white where nothing made it), and the frame's point and spot light records, one
-storage buffer uploaded once per frame whichever passes read it. Shadows and the environment
-will join here.
+storage buffer uploaded once per frame whichever passes read it; the environment (its SH9
+irradiance, prefiltered map and the BRDF table) and the shadow map of the key light.
 """
 
 from __future__ import annotations
@@ -17,6 +17,9 @@ import numpy as np
 
 from viewer.render.bindings import SamplerBinder, linear
 from viewer.render.gpu_scene import set_uniforms
+from viewer.render.ibl import SPECULAR_SIZE, dfg_table, irradiance_sh9, prefilter_levels
+from viewer.scene import transforms
+from viewer.scene.environment import rotation_y
 
 RECORDS_BINDING = 0  # the storage-buffer binding of `PunctualLight lights[]` in every shader
 
@@ -30,11 +33,23 @@ def grow_buffer(ctx: moderngl.Context, buffer: moderngl.Buffer | None, size: int
     return buffer
 
 
+def lit_directional(frame) -> list:
+    """The directional lights the shaders get (at most 8 with intensity > 0), in order."""
+    return [l for l in frame.directional if l.intensity > 0][:8]
+
+
+def shadowed_light(frame) -> int:
+    """Index (in lit_directional) of the light with the shadow map: the brightest."""
+    dirs = lit_directional(frame)
+    return int(np.argmax([max(l.color) * l.intensity for l in dirs])) if dirs else 0
+
+
 def light_uniforms(frame) -> dict:
-    """Ambient, directional lights and the HDR clamp, for common/lights.glsl."""
+    """Ambient, directional lights and the HDR clamp, for common/lights.glsl (the environment's
+    uniforms are `LightingInputs.environment_uniforms`)."""
     s = frame.settings.lighting
     scene = frame.scene
-    dirs = [l for l in frame.directional if l.intensity > 0][:8]
+    dirs = lit_directional(frame)
     scale = s.intensity_scale
     direction = [tuple(np.asarray(l.direction, float) / max(np.linalg.norm(l.direction), 1e-30)) for l in dirs]
     radiance = [tuple(np.asarray(l.color, float) * l.intensity * scale) for l in dirs]
@@ -43,11 +58,31 @@ def light_uniforms(frame) -> dict:
         "u_dir_count": len(dirs),
         "u_dir_direction": direction + [(0.0, -1.0, 0.0)] * pad,
         "u_dir_radiance": radiance + [(0.0, 0.0, 0.0)] * pad,
-        "u_ambient": tuple(np.asarray(scene.ambient_color, float) * scene.ambient_intensity * scale),
+        "u_ambient": tuple(_uniform_radiance(frame) * scale),
         "u_hdr_clamp": float(s.hdr_clamp),
         "u_use_ambient": bool(s.ambient),
         "u_use_directional": bool(s.directional),
+        "u_shadow_light": shadowed_light(frame),
     }
+
+
+def _uniform_radiance(frame) -> np.ndarray:
+    """A uniform environment's radiance times its intensity (zero for a map: the map lights)."""
+    env = frame.environment
+    if env is None:  # a frame made without one: the scene's ambient colour
+        return np.asarray(frame.scene.ambient_color, float) * frame.scene.ambient_intensity
+    if not env.uniform:
+        return np.zeros(3)
+    return env.pixels[0, 0].astype(np.float64) * frame.settings.lighting.environment_intensity
+
+
+def environment_map(frame) -> bool:
+    """Whether this frame shades with the prefiltered map: the environment is not uniform and
+    its pass is in the plan. (A plan that forces every pass prefilters a uniform one too; its
+    colour still shades, so that forcing changes no pixel.)"""
+    env = frame.environment
+    return (env is not None and not env.uniform and frame.plan is not None
+            and frame.plan.produced("environment") is not None and frame.pool.has("env_specular"))
 
 
 class LightingInputs:
@@ -57,18 +92,63 @@ class LightingInputs:
         self.ctx = ctx
         self.records: moderngl.Buffer | None = None
         self._filled_for = None  # the FrameContext whose records the buffer holds
+        self._dfg: moderngl.Texture | None = None
+        self._sh, self._sh_for = None, None  # SH9 of the environment with key _sh_for
 
     @staticmethod
     def defines(frame) -> dict:
-        """Shader defines of the lighting inputs: AO_DIRECT where AO scales direct light too."""
-        return {"AO_DIRECT": 1} if frame.settings.ssao.direct else {}
+        """Shader defines of the lighting inputs: AO_DIRECT where AO scales direct light too,
+        ENV_MAP where the environment is a prefiltered map (not a uniform colour)."""
+        out = {"AO_DIRECT": 1} if frame.settings.ssao.direct else {}
+        if environment_map(frame):
+            out["ENV_MAP"] = 1
+            if frame.settings.lighting.environment_rotation % 360.0 != 0.0:
+                out["ENV_ROTATED"] = 1
+        shadow = frame.resources.get("shadow")
+        if shadow is not None:
+            out["SHADOWS"] = 1
+            out["SHADOW_TAPS"] = shadow.taps
+        return out
+
+    def environment_uniforms(self, frame) -> dict:
+        """SH9 irradiance (scaled), the rotation and the prefiltered map's levels."""
+        env = frame.environment
+        s = frame.settings.lighting
+        out = {"u_env_rotation": transforms.gl_bytes(rotation_y(s.environment_rotation))}
+        if environment_map(frame):
+            key = (env.key, float(s.environment_rotation))
+            if self._sh_for != key:
+                self._sh = irradiance_sh9(env.pixels, rotation_y(s.environment_rotation))
+                self._sh_for = key
+            scale = float(s.environment_intensity) * float(s.intensity_scale)
+            out["u_env_sh"] = [tuple(float(c) for c in row) for row in self._sh * scale]
+            out["u_env_scale"] = scale
+            out["u_env_max_lod"] = float(prefilter_levels(*SPECULAR_SIZE) - 1)
+        return out
+
+    def dfg(self) -> moderngl.Texture:
+        """The split-sum BRDF table, made once per renderer (bilinear, clamped)."""
+        if self._dfg is None:
+            table = dfg_table()
+            self._dfg = self.ctx.texture((table.shape[1], table.shape[0]), 2, np.ascontiguousarray(table).tobytes(), dtype="f4")
+            self._dfg.filter = (moderngl.LINEAR, moderngl.LINEAR)
+            self._dfg.repeat_x = self._dfg.repeat_y = False
+        return self._dfg
 
     def bind(self, frame, binder: SamplerBinder, ao: bool = True) -> None:
         """Light uniforms, and the AO lighting uses on `u_ao` (white unless `ao` and AO ran)."""
         program = binder.program
         name = frame.alias("ao") if ao else None
         binder.bind("u_ao", linear(name, "white"))  # bilinear: a half-resolution AO reads smoothly
+        binder.bind("u_dfg", self.dfg())
+        if environment_map(frame):
+            binder.bind("u_env_specular", frame.pool.texture("env_specular"))  # trilinear, set by its pass
         set_uniforms(program, light_uniforms(frame))
+        set_uniforms(program, self.environment_uniforms(frame))
+        shadow = frame.resources.get("shadow")
+        if shadow is not None:
+            binder.bind("u_shadow_map", shadow.texture)
+            set_uniforms(program, shadow.uniforms)
         set_uniforms(program, {"u_ao_strength": float(frame.settings.ssao.intensity)})
 
     def bind_records(self, frame, count: int | None = None) -> int:
@@ -86,6 +166,9 @@ class LightingInputs:
         return n if count is None else min(n, count)
 
     def release(self) -> None:
+        if self._dfg is not None:
+            self._dfg.release()
+            self._dfg = None
         if self.records is not None:
             self.records.release()
             self.records = None

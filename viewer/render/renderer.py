@@ -36,6 +36,7 @@ from viewer.render.targets import TargetPool, read_target
 from viewer.render.timing import PassTimer
 from viewer.render.views import find_view
 from viewer.scene import transforms
+from viewer.scene.environment import frame_environment
 from viewer.scene.model import Camera, Scene
 
 MAX_SIZE = 16384
@@ -93,7 +94,8 @@ class Renderer:
         """Re-planned only when what the frame calls for, the settings or the sizes change.
         `animated`: whether meshes move this frame (default: whether the scene animates any)."""
         traits = SceneTraits.of(scene, inputs, camera_moving, upscaled=self.render_size != self.size, software=self.software,
-                                refining=refining, animated=animated)
+                                refining=refining, animated=animated, environment=frame_environment(scene, settings),
+                                environment_intensity=settings.lighting.environment_intensity)
         planned = {k: v for k, v in settings.to_dict().items() if k not in PLAN_NEUTRAL_GROUPS}
         key = (traits, json.dumps(planned, sort_keys=True), self.size, self.render_size)
         if key != self._plan_key:
@@ -160,7 +162,8 @@ class Renderer:
         frame = FrameContext(self.ctx, self.shaders, self.pool, gpu, fcam, settings, records, pose, float(time),
                              self.render_size, self.screen, self.lighting, inputs, directional=scene.directional_at(time),
                              motion=motion, live=plan.live, plan=plan, output_size=self.size,
-                             refine_index=self.refine_index, present_into=present_into)
+                             refine_index=self.refine_index, present_into=present_into,
+                             environment=frame_environment(scene, settings))
         frame.stats["light_cpu_ms"] = light_ms
         self.timer.begin_frame(settings.profile.fence)
         if reversed_z:

@@ -1,7 +1,7 @@
 """What a frame calls for, as the frame plan asks it: the scene's lights, materials and motion,
 the camera's motion, the arrays handed in, and whether the render size differs from the output.
 
-The material part scans textures, so it is computed once per scene and kept in a weak map keyed
+The material part scans textures (and the shadow cascades frame the default view), so it is computed once per scene and kept in a weak map keyed
 by the scene object (a copy of a scene is another key, and a scene that goes away takes its entry
 with it); it is recomputed if the scene's lists of materials, meshes or instances change length.
 """
@@ -12,6 +12,7 @@ import weakref
 from dataclasses import dataclass
 
 from viewer.render.brightness import material_bounds
+from viewer.render.shadow_fit import auto_cascades
 
 
 @dataclass(frozen=True)
@@ -33,6 +34,9 @@ class SceneTraits:
     upscaled: bool = False  # the render size differs from the output size
     software: bool = True  # the GL is a software rasteriser (llvmpipe): its costs are not a GPU's
     refining: bool = False  # a still frame: jittered frames are being averaged (render(refine=True))
+    shadow_cascades: int = 1  # what shadows.cascades = 0 (automatic) gives, from the default view's depth range
+    environment_map: bool = False  # the distant light varies with direction (needs a prefiltered map)
+    environment_size: tuple = (1, 1)  # its texels, as the source texture holds them
 
     @property
     def moving(self) -> bool:
@@ -45,7 +49,10 @@ class SceneTraits:
 
     @classmethod
     def of(cls, scene, inputs=(), camera_moving: bool = False, upscaled: bool = False, software: bool = True,
-           refining: bool = False, animated: bool | None = None) -> "SceneTraits":
+           refining: bool = False, animated: bool | None = None, environment=None,
+           environment_intensity: float = 1.0) -> "SceneTraits":
+        """`environment`: the viewer.scene.environment.Environment that lights the frame (None:
+        the scene's ambient colour, uniform), scaled by `environment_intensity`."""
         rig = scene.light_rig
         rig_spots = int(rig.is_spot.sum()) if rig is not None else 0
         rig_points = len(rig) - rig_spots if rig is not None else 0
@@ -55,7 +62,10 @@ class SceneTraits:
             spot_lights=rig_spots + sum(1 for l in lit if l.type == "spot"),
             directional_lights=sum(1 for l in lit if l.type == "directional"),
             directional_irradiance=sum(max(l.color) * l.intensity for l in lit if l.type == "directional"),
-            ambient_radiance=float(max(scene.ambient_color)) * float(scene.ambient_intensity),
+            ambient_radiance=(float(max(scene.ambient_color)) * float(scene.ambient_intensity) if environment is None
+                              else environment.max_radiance) * float(environment_intensity),
+            environment_map=environment is not None and not environment.uniform,
+            environment_size=environment.texture_size if environment is not None else (1, 1),
             triangles=scene.triangle_count,
             animated=scene.geometry_animated if animated is None else bool(animated),
             camera_moving=bool(camera_moving),
@@ -78,6 +88,6 @@ def material_traits(scene) -> dict:
         used = [scene.materials[m] for m in {scene.meshes[i.mesh].material for i in scene.instances}]
         albedo, rough = material_bounds(scene)
         cached = (key, {"emissive": any(m.is_emissive for m in used), "blended": any(m.alpha_mode == "BLEND" for m in used),
-                        "albedo_max": albedo, "roughness_min": rough})
+                        "albedo_max": albedo, "roughness_min": rough, "shadow_cascades": auto_cascades(scene)})
         _MATERIAL_TRAITS[scene] = cached
     return cached[1]

@@ -75,6 +75,25 @@ class LightingSettings:
     hdr_clamp: float = option(
         60000.0, "largest HDR value one light (or the screen pass) adds to a pixel", lo=1.0, hi=65504.0, log=True
     )
+    environment: str = option("auto", "distant light (image-based): auto = studio for files and the ambient colour "
+                              "for demos; studio (built in), uniform (the scene's ambient colour), or a .hdr/.exr path")
+    environment_intensity: float = option(1.0, "multiplier on the environment's radiance", lo=0.0, hi=1e4)
+    environment_rotation: float = option(0.0, "the environment's turn about +Y, degrees", lo=-360.0, hi=360.0)
+    environment_background: bool = option(False, "draw the environment where no geometry is (else render.background)")
+    environment_blur: float = option(0.0, "blur of the drawn background, as a GGX roughness", lo=0.0, hi=1.0)
+
+
+@settings_group("shadows")
+@dataclass
+class ShadowSettings:
+    enabled: bool = option(True, "shadow map for the strongest directional light")
+    map_size: int = option(2048, "texels per side of each cascade", lo=64, hi=8192)
+    cascades: int = option(0, "splits of the view depth, each with its own map; 0 = automatic (1 to 4, by the "
+                           "scene's depth range)", lo=0, hi=4)
+    filter: str = option("pcf3", "none: one nearest comparison; bilinear: one hardware 2x2 comparison; pcf3 / pcf4: "
+                         "4 / 9 bilinear comparisons over 3x3 / 4x4 texels", choices=("none", "bilinear", "pcf3", "pcf4"))
+    slope_bias: float = option(2.0, "depth bias in texels per unit of the receiver's slope to the light", lo=0.0, hi=64.0)
+    normal_offset: float = option(1.0, "receivers are looked up this many texels out along their normal", lo=0.0, hi=16.0)
 
 
 @settings_group("animation")
@@ -179,6 +198,7 @@ class Settings:
 
     render: RenderSettings
     lighting: LightingSettings
+    shadows: ShadowSettings
     animation: AnimationSettings
     ssao: SSAOSettings
     bloom: BloomSettings

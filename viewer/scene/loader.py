@@ -146,8 +146,10 @@ def _load_file(path: Path) -> Scene:
 
 
 def _finish(scene: Scene) -> Scene:
-    """What every file scene gets: ambient light, and a light rig where the file has no lights."""
+    """What every file scene gets: the studio environment (a file says nothing of its
+    surroundings; the ambient colour is its uniform stand-in), and a light rig where it has no lights."""
     scene.ambient_intensity = 0.3
+    scene.environment = "studio"
     if not scene.lights:
         scene.lights = _default_rig(scene)
     return scene

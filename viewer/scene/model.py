@@ -298,6 +298,7 @@ class Scene:
     lights: list[Light] = field(default_factory=list)
     ambient_color: tuple = (1.0, 1.0, 1.0)
     ambient_intensity: float = 0.1
+    environment: str = "uniform"  # what lighting.environment = auto lights it with (files: "studio")
     camera: Camera | None = None
     source: Path | None = None
     warnings: list[str] = field(default_factory=list)

@@ -32,7 +32,7 @@ class ForwardPass(Pass):
         return {"hdr": HDR, "depth": gbuffer.depth_desc(settings)}
 
     def io(self, settings):
-        return (), ("hdr", "depth")
+        return ("@environment", "@shadow_map"), ("hdr", "depth")
 
     def disabled(self, settings):
         t = settings.lighting.technique
@@ -40,6 +40,7 @@ class ForwardPass(Pass):
 
     def execute(self, frame) -> None:
         count = punctual_count(frame)
+        defines = frame.lighting.defines(frame)
         fbo = frame.pool.framebuffer(("hdr",), "depth")
         fbo.depth_mask = True
         fbo.use()
@@ -57,7 +58,7 @@ class ForwardPass(Pass):
             set_uniforms(program, frame.camera.uniforms())  # view_direction() of common/camera.glsl
 
         # Blended materials are composited afterwards by the transparent pass, as in the deferred path.
-        frame.stats["forward_draws"] = frame.gpu.draw(lambda textures: frame.shaders.program("mesh.vert", "forward.frag", textures),
+        frame.stats["forward_draws"] = frame.gpu.draw(lambda textures: frame.shaders.program("mesh.vert", "forward.frag", {**defines, **textures}),
                                                       frame.camera, frame.settings, frame.pose, OPAQUE_MODES, prepare=prepare)
         for binder in binders:
             binder.restore()

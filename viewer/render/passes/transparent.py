@@ -38,7 +38,7 @@ class TransparentPass(Pass):
 
     def io(self, settings):
         lists = ("transparent_lists",) if uses_tile_lists(settings) else ()
-        return ("hdr", "depth") + lists, ("hdr",)
+        return ("hdr", "depth", "@environment", "@shadow_map") + lists, ("hdr",)
 
     def not_needed(self, traits, settings):
         return None if traits.blended else "no material is alpha BLEND"
@@ -54,6 +54,7 @@ class TransparentPass(Pass):
             defines, extra = {**DEFINES, "TILE_LISTS": 1}, {"u_tiles_x": bins.tiles[0]}
         else:  # no point or spot lights to list
             defines, extra = {}, {}
+        defines = {**defines, **frame.lighting.defines(frame)}
         fbo = frame.pool.framebuffer(("hdr",), "depth")
         fbo.depth_mask = False
         fbo.use()

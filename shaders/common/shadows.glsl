@@ -1,0 +1,54 @@
+// Shadows of the key directional light from its cascaded shadow map (viewer/render/shadow_fit.py,
+// viewer/render/passes/shadows.py). Needs common/camera.glsl. Without SHADOWS everything is lit.
+//
+// Each cascade is one column of a depth atlas. A receiver picks its cascade by view depth (no
+// branch), moves out along its normal by `u_normal_offset` texels (normal offset), compares with
+// a depth bias that grows with its slope to the light (slope-scaled bias), and filters with
+// hardware-compared bilinear taps (PCF): SHADOW_TAPS 1 (one tap, nearest or bilinear), 4 (a 3x3
+// texel footprint) or 9 (4x4).
+
+#ifdef SHADOWS
+uniform sampler2DShadow u_shadow_map;
+uniform mat4 u_shadow_lookup[4];      // camera-relative world -> (atlas u, v, stored depth)
+uniform vec4 u_cascade_far;           // view depth where each cascade ends
+uniform vec4 u_cascade_texel;         // world units per texel
+uniform vec4 u_cascade_depth_range;   // world units from stored depth 0 to 1
+uniform int u_cascades;
+uniform vec2 u_shadow_texel_uv;       // one texel of the atlas in uv
+uniform float u_slope_bias;           // texels of depth per unit of tan(theta)
+uniform float u_normal_offset;        // texels
+uniform float u_depth_sign;           // +1: stored depth grows away from the light; -1: reversed Z
+
+float shadow_visibility(vec3 P, vec3 N, vec3 L, float view_depth) {
+    int i = min(int(dot(step(u_cascade_far, vec4(view_depth)), vec4(1.0))), u_cascades - 1);
+    float texel = u_cascade_texel[i];
+    float n_dot_l = clamp(dot(N, L), 0.0, 1.0);
+    float tan_theta = sqrt(max(1.0 - n_dot_l * n_dot_l, 0.0)) / max(n_dot_l, 0.125);  // at most ~8
+    vec4 s = u_shadow_lookup[i] * vec4(P + N * (u_normal_offset * texel), 1.0);
+    float bias = texel * (0.5 + u_slope_bias * tan_theta) / u_cascade_depth_range[i];
+    float ref = s.z - u_depth_sign * bias;  // moved towards the light
+#if SHADOW_TAPS == 1
+    float lit = texture(u_shadow_map, vec3(s.xy, ref));
+#elif SHADOW_TAPS == 4
+    vec2 d = 0.5 * u_shadow_texel_uv;
+    float lit = 0.25 * (texture(u_shadow_map, vec3(s.xy + vec2(-d.x, -d.y), ref))
+                      + texture(u_shadow_map, vec3(s.xy + vec2(d.x, -d.y), ref))
+                      + texture(u_shadow_map, vec3(s.xy + vec2(-d.x, d.y), ref))
+                      + texture(u_shadow_map, vec3(s.xy + vec2(d.x, d.y), ref)));
+#else
+    float lit = 0.0;
+    for (int y = -1; y <= 1; ++y) {
+        for (int x = -1; x <= 1; ++x) {
+            lit += texture(u_shadow_map, vec3(s.xy + vec2(x, y) * u_shadow_texel_uv, ref));
+        }
+    }
+    lit *= 1.0 / 9.0;
+#endif
+    // Outside its cascade's column (beyond the casters' bounds): lit, as nothing there casts.
+    float column = 1.0 / float(u_cascades);
+    float lo = float(i) * column + 2.0 * u_shadow_texel_uv.x;
+    float hi = float(i + 1) * column - 2.0 * u_shadow_texel_uv.x;
+    float inside = step(lo, s.x) * step(s.x, hi) * step(0.0, s.y) * step(s.y, 1.0);
+    return mix(1.0, lit, inside);
+}
+#endif

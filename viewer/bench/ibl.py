@@ -1,0 +1,214 @@
+"""`viewer bench ibl`: image-based lighting against its references, and what it costs.
+
+- White furnace: a sphere in an environment of radiance 1 everywhere, as a uniform colour and as
+  a map that goes through the whole prefilter; a white rough dielectric must return 1, a white
+  metal 1 at every roughness (F0 = 1: all energy, no gain).
+- Monte Carlo: pixels of a scene (DamagedHelmet where ../shared is, else demo:spheres) lit by the
+  environment alone, against viewer/reference/ibl.py in float64 on the CPU; p99 relative error.
+- Cost: the prefilter once per environment, and screen_lighting with the map against the same
+  frame with a uniform environment (fenced medians of one run).
+"""
+
+from __future__ import annotations
+
+import copy
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from viewer.bench.common import markdown_table, median_ms, progress, renderer_session, write_json
+from viewer.render.export import decode_octahedral, srgb_to_linear
+from viewer.render.settings import Settings, without_filters
+
+SHARED_HELMET = Path(__file__).resolve().parents[2].parent / "shared/assets/DamagedHelmet/glTF-Binary/DamagedHelmet.glb"
+
+
+def environment_only(environment: str, **changes) -> Settings:
+    """Settings with every filter off and only the environment lighting."""
+    s = without_filters(**changes)
+    s.lighting.environment = environment
+    s.lighting.directional = False
+    s.lighting.punctual = False
+    return s
+
+
+def sphere_scene(base_color, metallic: float, roughness: float):
+    from viewer.scene import shapes
+    from viewer.scene.demos import SceneBuilder
+    from viewer.scene.model import Camera
+
+    b = SceneBuilder("furnace")
+    m = b.material("ball", base_color=(*base_color, 1.0), metallic=metallic, roughness=roughness)
+    b.add(m, shapes.sphere(1.0, 96, 48))
+    scene = b.build()
+    scene.lights = []
+    scene.ambient_color, scene.ambient_intensity = (1.0, 1.0, 1.0), 1.0
+    scene.camera = Camera(position=(0.0, 0.0, 3.2), target=(0.0, 0.0, 0.0), fov_y=45.0, near=0.1, far=10.0)
+    return scene
+
+
+def constant_environment_file(folder: Path, value: float = 1.0, size=(64, 32)) -> Path:
+    """A .hdr of one radiance everywhere (1.0 is exact in RGBE)."""
+    import cv2
+
+    path = folder / "furnace.hdr"
+    cv2.imwrite(str(path), np.full((size[1], size[0], 3), value, np.float32))
+    return path
+
+
+def furnace_rows(renderer, map_path: Path) -> list[dict]:
+    rows = []
+    for kind, env in (("uniform", "uniform"), ("map", str(map_path))):
+        for label, base, metallic, rough in (("white dielectric", (1, 1, 1), 0.0, 1.0),
+                                            ("white dielectric", (1, 1, 1), 0.0, 0.5),
+                                            ("white metal", (1, 1, 1), 1.0, 0.0),
+                                            ("white metal", (1, 1, 1), 1.0, 0.5),
+                                            ("white metal", (1, 1, 1), 1.0, 1.0)):
+            frame = renderer.render(sphere_scene(base, metallic, rough), None, environment_only(env))
+            hdr = frame.target("hdr")[..., :3].astype(np.float64)
+            covered = frame.target("vdepth") > 0
+            values = hdr[covered]
+            rows.append({"environment": kind, "material": label, "roughness": rough, "metallic": metallic,
+                         "min": float(values.min()), "mean": float(values.mean()), "max": float(values.max()),
+                         "worst": float(np.abs(values - 1.0).max())})
+    return rows
+
+
+def surface_samples(frame, count: int, seed: int = 0) -> dict:
+    """`count` covered pixels of a frame and the surfaces the G-buffer holds there."""
+    depth = frame.target("vdepth")
+    ys, xs = np.nonzero(depth > 0)
+    rng = np.random.default_rng(seed)
+    pick = rng.choice(len(ys), size=min(count, len(ys)), replace=False)
+    ys, xs = ys[pick], xs[pick]
+    albedo = frame.target("albedo")[ys, xs]
+    material = frame.target("material")[ys, xs].astype(np.float64) / 65535.0
+    rel = frame.camera.relative_positions(depth)[ys, xs]
+    view = -rel / np.linalg.norm(rel, axis=1, keepdims=True)
+    if frame.camera.orthographic:
+        view = np.broadcast_to(-frame.camera.forward, rel.shape)
+    return {"y": ys, "x": xs, "base": srgb_to_linear(albedo[:, :3]), "occlusion": albedo[:, 3] / 255.0,
+            "metallic": material[:, 0], "roughness": material[:, 1], "normal": decode_octahedral(frame.target("normal")[ys, xs]),
+            "view": view, "emissive": frame.target("emissive")[ys, xs, :3].astype(np.float64)}
+
+
+def monte_carlo_error(renderer, scene, environment: str, pixels: int = 48, samples: int = 4096, seed: int = 0) -> dict:
+    """Relative error of the environment light at `pixels` covered pixels against the CPU
+    Monte Carlo reference (max over channels per pixel; p50, p99 and max over pixels)."""
+    from viewer.reference.ibl import reflected_radiance
+    from viewer.scene.environment import frame_environment
+
+    settings = environment_only(environment, ssao__enabled=False)
+    frame = renderer.render(scene, None, settings)
+    s = surface_samples(frame, pixels, seed)
+    gpu = frame.target("hdr")[s["y"], s["x"], :3].astype(np.float64) - s["emissive"]
+    env = frame_environment(scene, settings)
+    radiance = env.pixels.astype(np.float64) * settings.lighting.environment_intensity
+    ref = reflected_radiance(radiance, s["normal"], s["view"], s["base"], s["metallic"], s["roughness"], s["occlusion"],
+                             settings.lighting.environment_rotation, samples=samples, seed=seed)
+    rel = np.abs(gpu - ref) / np.maximum(np.abs(ref), 1e-3)
+    per_pixel = rel.max(axis=1)
+    return {"pixels": int(len(per_pixel)), "p50": float(np.percentile(per_pixel, 50)), "p99": float(np.percentile(per_pixel, 99)),
+            "max": float(per_pixel.max()), "mean_radiance": float(ref.mean())}
+
+
+def cost_rows(renderer, scene, frames: int) -> list[dict]:
+    rows = []
+    for env in ("uniform", "studio"):
+        s = Settings()
+        s.lighting.environment = env
+        renderer.render(scene, None, s)  # the first frame prefilters; later ones keep the map
+        ms, frame = median_ms(renderer, scene, None, s, ["screen_lighting"], frames)
+        rows.append({"environment": env, "screen_lighting_ms": ms, "frame_ms": frame.total_ms,
+                     "prefilter_ms": None})
+    base = rows[0]["screen_lighting_ms"]
+    for r in rows:
+        r["vs_uniform"] = r["screen_lighting_ms"] / base if base > 0 else float("nan")
+    return rows
+
+
+def prefilter_ms(size, path: str, repeats: int = 3) -> float:
+    """Median ms of uploading and prefiltering one environment (a fresh renderer each time)."""
+    from viewer.scene import load_scene
+
+    scene = load_scene("demo:cornell")
+    times = []
+    for _ in range(repeats):
+        with renderer_session(size) as r:
+            s = Settings()
+            s.lighting.environment = path
+            f = r.render(scene, None, s)
+            times.append(f.stats.get("ibl_prefilter_ms", float("nan")))
+    return float(np.median(times))
+
+
+def main(args) -> int:
+    from viewer.cli import parse_size
+    from viewer.scene import load_scene
+
+    size = parse_size(args.size)
+    report = {}
+    with tempfile.TemporaryDirectory() as tmp, renderer_session((256, 256)) as small:
+        progress("white furnace ...")
+        report["furnace"] = furnace_rows(small, constant_environment_file(Path(tmp)))
+    print("## White furnace (radiance 1 everywhere; every sphere pixel should be 1)\n")
+    print(markdown_table(report["furnace"], [("environment", "environment", "s"), ("material", "material", "s"),
+                                             ("roughness", "roughness", ".2f"), ("min", "min", ".4f"),
+                                             ("mean", "mean", ".4f"), ("max", "max", ".4f"), ("worst", "|x-1| max", ".4f")]))
+    scenes = [str(SHARED_HELMET)] if SHARED_HELMET.exists() else ["demo:spheres"]
+    mc_rows = []
+    with renderer_session((320, 320)) as r:
+        for spec in scenes:
+            scene = load_scene(spec)
+            for env in ("studio",):
+                progress(f"Monte Carlo reference: {Path(spec).name} in {env} ...")
+                mc_rows.append({"scene": Path(spec).name, "environment": env, **monte_carlo_error(r, scene, env)})
+    report["monte_carlo"] = mc_rows
+    print("\n## Against a float64 Monte Carlo reference (environment light only, 320x320)\n")
+    print(markdown_table(mc_rows, [("scene", "scene", "s"), ("environment", "environment", "s"), ("pixels", "pixels", "d"),
+                                   ("p50", "p50 rel. error", ".4f"), ("p99", "p99 rel. error", ".4f"), ("max", "max", ".4f")]))
+    with renderer_session(size) as r:
+        scene = load_scene(scenes[0])
+        progress(f"cost at {size[0]}x{size[1]} ...")
+        rows = cost_rows(r, scene, args.frames)
+    report["cost"] = rows
+    prefilter = prefilter_ms((64, 64), "studio")
+    report["prefilter_ms"] = prefilter
+    print(f"\n## Cost at {size[0]}x{size[1]} ({Path(scenes[0]).name}; fenced medians of {args.frames} frames)\n")
+    print(markdown_table(rows, [("environment", "environment", "s"), ("screen_lighting_ms", "screen lighting ms", ".2f"),
+                                ("vs_uniform", "x uniform", ".3f"), ("frame_ms", "frame ms", ".1f")]))
+    print(f"\nprefilter (upload, mips, GGX levels), once per environment: {prefilter:.1f} ms")
+    if args.json:
+        write_json(args.json, report)
+    if args.plot:
+        _plot(args.plot, report)
+    return 0
+
+
+def _plot(path, report) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(1, 2, figsize=(10, 3.6))
+    rows = report["furnace"]
+    labels = [f"{r['environment']}\n{r['material'].split()[1]} r{r['roughness']:.1f}" for r in rows]
+    ax[0].bar(range(len(rows)), [r["worst"] for r in rows])
+    ax[0].axhline(0.02, color="r", ls="--", label="2 % target")
+    ax[0].set_xticks(range(len(rows)), labels, fontsize=6)
+    ax[0].set_ylabel("max |radiance - 1|")
+    ax[0].set_title("white furnace")
+    ax[0].legend()
+    cost = report["cost"]
+    mc = report["monte_carlo"]
+    ax[1].scatter([c["screen_lighting_ms"] for c in cost], [0.0 if c["environment"] == "uniform" else mc[0]["p99"] for c in cost])
+    for c in cost:
+        ax[1].annotate(c["environment"], (c["screen_lighting_ms"], 0.0 if c["environment"] == "uniform" else mc[0]["p99"]))
+    ax[1].set_xlabel("screen lighting ms")
+    ax[1].set_ylabel("p99 relative error vs Monte Carlo")
+    ax[1].set_title("cost and error")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)

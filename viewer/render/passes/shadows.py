@@ -1,0 +1,162 @@
+"""Directional shadows: a cascaded shadow map for the brightest directional light.
+
+Each frame the cascades are fitted to the view and the scene (viewer/render/shadow_fit.py) and
+the opaque meshes are drawn depth-only into one column of a DEPTH32F atlas per cascade, with the
+frame's depth convention (reversed Z where the G-buffer has it). The lighting passes then look
+the map up (shaders/common/shadows.glsl) through the lighting inputs. Alpha-blended meshes cast
+no shadow; alpha-masked ones cast as opaque (their texture is not read here).
+
+The `shadow` view shows the key light's visibility per pixel, made by a small pass that runs
+only for that view (and for `viewer bench shadows`, which compares it with ray-traced shadows).
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass
+
+import moderngl
+import numpy as np
+
+from viewer.render.framegraph import Pass, Stage
+from viewer.render.fullscreen import draw_fullscreen
+from viewer.render.gl_raw import GL_DEPTH_COMPONENT32F
+from viewer.render.lighting_inputs import lit_directional, shadowed_light
+from viewer.render.registry import register_pass
+from viewer.render.shadow_fit import MAX_CASCADES, fit_cascades
+from viewer.render.targets import TargetDesc
+from viewer.render.views import View
+from viewer.scene import transforms
+
+TAPS = {"none": 1, "bilinear": 1, "pcf3": 4, "pcf4": 9}
+
+
+def cascade_count(settings, traits) -> int:
+    return int(settings.shadows.cascades) or int(traits.shadow_cascades)
+
+
+def atlas_desc(settings, traits) -> TargetDesc:
+    size = int(settings.shadows.map_size)
+    return TargetDesc(1, "f4", depth=True, fixed=(size * cascade_count(settings, traits), size),
+                      internal_format=GL_DEPTH_COMPONENT32F)
+
+
+@dataclass
+class ShadowInputs:
+    """What the lighting passes bind this frame (frame.resources["shadow"])."""
+
+    texture: moderngl.Texture
+    uniforms: dict
+    taps: int
+
+
+@register_pass
+class ShadowMapPass(Pass):
+    name = "shadow_map"
+    summary = "depth of the scene seen from the key directional light, one atlas column per cascade"
+    order = Stage.GEOMETRY + 50
+
+    def targets(self, settings, traits):
+        return {"shadow_map": atlas_desc(settings, traits)}
+
+    def io(self, settings):
+        return (), ("shadow_map",)
+
+    def publish(self, settings):
+        return {"shadow_map": "shadow_map"}
+
+    def disabled(self, settings):
+        if not settings.shadows.enabled:
+            return "shadows.enabled = false"
+        if not settings.lighting.directional:
+            return "lighting.directional = false"
+        return None
+
+    def not_needed(self, traits, settings):
+        if traits.directional_lights == 0:
+            return "the scene has no directional light"
+        if traits.triangles == 0:
+            return "the scene has no triangles to cast or receive"
+        return None
+
+    def execute(self, frame) -> None:
+        settings = frame.settings.shadows
+        dirs = lit_directional(frame)
+        if not dirs:  # the plan's traits said there is one; at this time it is off
+            return
+        key = shadowed_light(frame)
+        atlas = frame.pool.texture("shadow_map")
+        size = int(settings.map_size)
+        count = atlas.size[0] // size
+        cam = frame.camera
+        bounds = frame.scene.pose_bounds(frame.pose) if frame.scene.geometry_animated else frame.scene.bounds()
+        cascades = fit_cascades(cam, dirs[key].direction, bounds, count, size, cam.reversed_z)
+        fbo = frame.pool.framebuffer((), "shadow_map")
+        fbo.use()
+        fbo.clear(depth=cam.depth_clear)
+        ctx = frame.ctx
+        ctx.enable(moderngl.DEPTH_TEST)
+        ctx.depth_func = cam.depth_nearer
+        draws = 0
+        for i, c in enumerate(cascades):
+            ctx.viewport = (i * size, 0, size, size)
+            light_cam = copy.copy(cam)
+            light_cam.view_proj_rel = c.cull
+            light_cam.gl_view_proj_rel = c.clip
+            # Only the vertex data decides the program: a depth-only draw reads no material.
+            draws += frame.gpu.draw(lambda defines: frame.shaders.program("mesh.vert", "shadow_depth.frag", {
+                k: v for k, v in defines.items() if k == "DEFORMED"}), light_cam, frame.settings, frame.pose,
+                ("OPAQUE", "MASK"), cull=False)
+        ctx.viewport = (0, 0, *frame.size)
+        frame.stats["shadow_draws"] = draws
+        taps = TAPS[settings.filter]
+        atlas.compare_func = "<=" if not cam.reversed_z else ">="
+        linear = settings.filter != "none"
+        atlas.filter = (moderngl.LINEAR, moderngl.LINEAR) if linear else (moderngl.NEAREST, moderngl.NEAREST)
+        pad = [np.eye(4)] * (MAX_CASCADES - len(cascades))
+        far = [c.far for c in cascades] + [np.inf] * (MAX_CASCADES - len(cascades))
+        frame.resources["shadow"] = ShadowInputs(atlas, {
+            "u_shadow_lookup": b"".join(transforms.gl_bytes(m) for m in [c.lookup for c in cascades] + pad),
+            "u_cascade_far": tuple(float(min(f, 3e38)) for f in far),
+            "u_cascade_texel": tuple(float(c.texel) for c in cascades) + (1.0,) * len(pad),
+            "u_cascade_depth_range": tuple(float(c.depth_range) for c in cascades) + (1.0,) * len(pad),
+            "u_cascades": len(cascades),
+            "u_shadow_texel_uv": (1.0 / atlas.size[0], 1.0 / atlas.size[1]),
+            "u_slope_bias": float(settings.slope_bias),
+            "u_normal_offset": float(settings.normal_offset),
+            "u_depth_sign": -1.0 if cam.reversed_z else 1.0,
+        }, taps)
+        frame.stats["shadow_cascades"] = len(cascades)
+
+
+@register_pass
+class ShadowViewPass(Pass):
+    """The key light's visibility per pixel, for the `shadow` view and the shadow bench."""
+
+    name = "shadow_visibility"
+    summary = "the key light's visibility per pixel from the shadow map (for the shadow view)"
+    order = Stage.LIGHTING + 60
+    views = (View("shadow", "visibility of the key directional light (its shadow map): white lit, black shadowed",
+                  "shadow_visibility", "MODE_GREY"),)
+
+    def targets(self, settings, traits):
+        return {"shadow_visibility": TargetDesc(1, "f4")}
+
+    def io(self, settings):
+        return ("normal", "vdepth", "@shadow_map"), ("shadow_visibility",)
+
+    def not_needed(self, traits, settings):
+        return "the scene has no directional light" if traits.directional_lights == 0 else None
+
+    def disabled(self, settings):
+        return "shadows.enabled = false" if not settings.shadows.enabled else None
+
+    def execute(self, frame) -> None:
+        shadow = frame.resources.get("shadow")
+        out = frame.pool.framebuffer(("shadow_visibility",))
+        out.clear(1.0, 1.0, 1.0, 1.0)
+        if shadow is None:
+            return
+        draw_fullscreen(frame, "shadow_visibility.frag", outputs=("shadow_visibility",),
+                        defines={"SHADOWS": 1, "SHADOW_TAPS": shadow.taps},
+                        binder_hook=lambda binder: frame.lighting.bind(frame, binder, ao=False))

@@ -1,0 +1,145 @@
+"""Where the shadow map looks: cascades fitted to the view and the scene, in float64 on the CPU.
+
+Everything is camera-relative (the frame's origin is the camera), so that a scene 1e5 from the
+origin keeps its precision. For each cascade, a slice [near_i, far_i] of the view's depth range:
+- the depth range is the part of the view that the scene's bounds occupy (no texels for the sky);
+- splits follow the "practical" scheme (Zhang et al. 2006): a blend of logarithmic and uniform;
+- each slice's bounding sphere sets a square, rotation-invariant extent, snapped to whole texels
+  in light space, so that the shadow does not shimmer as the camera turns or moves; where the
+  scene's bounds are smaller than the slice (a small model in a wide view), they set it instead;
+- the light-space depth spans the whole scene's bounds along the light, so that casters outside
+  the view still cast.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+SPLIT_BLEND = 0.75  # 1: logarithmic splits, 0: uniform
+MAX_CASCADES = 4
+
+
+@dataclass
+class Cascade:
+    far: float  # the view depth where it ends
+    clip: np.ndarray  # camera-relative world -> clip, for the rasteriser (the frame's depth convention)
+    cull: np.ndarray  # the same in GL's convention (z in [-1, 1]), for frustum culling
+    lookup: np.ndarray  # camera-relative world -> (atlas u, atlas v, stored depth, 1)
+    texel: float  # world units per texel
+    depth_range: float  # world units from depth 0 to 1
+
+
+def light_basis(direction) -> np.ndarray:
+    """(3, 3) rows x, y, z of light space: z against the light's travel (towards the light)."""
+    d = np.asarray(direction, np.float64)
+    z = -d / max(np.linalg.norm(d), 1e-300)
+    up = np.array([0.0, 1.0, 0.0]) if abs(z[1]) < 0.99 else np.array([1.0, 0.0, 0.0])
+    x = np.cross(up, z)
+    x /= np.linalg.norm(x)
+    return np.stack([x, np.cross(z, x), z])
+
+
+def auto_cascades(scene) -> int:
+    """How many cascades a scene's default view calls for, by its far / near depth ratio: one up
+    to 50 (a model seen from outside), then one more per factor of 10, at most MAX_CASCADES."""
+    lo, hi = scene.bounds()
+    if not np.all(np.isfinite(lo)) or not np.all(np.isfinite(hi)):
+        return 1
+    cam = scene.default_camera(16 / 9)
+    eye = np.asarray(cam.position, np.float64)
+    forward = np.asarray(cam.target, np.float64) - eye
+    forward /= max(np.linalg.norm(forward), 1e-300)
+    corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]) - eye
+    depth = corners @ forward
+    near = max(float(depth.min()), float(cam.near))
+    far = min(float(depth.max()), float(cam.far))
+    ratio = far / max(near, 1e-30) if far > near else 1.0
+    return int(np.clip(1 + np.ceil(np.log10(max(ratio / 50.0, 1.0))), 1, MAX_CASCADES))
+
+
+def depth_extent(camera, lo, hi) -> tuple[float, float]:
+    """The view depths that the box [lo, hi] (camera-relative) covers, within near and far."""
+    corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+    depth = corners @ camera.forward
+    near = max(float(depth.min()), camera.near)
+    far = min(float(depth.max()), camera.far)
+    if not far > near:
+        near, far = camera.near, max(camera.near * 2.0, min(camera.far, camera.near * 1e4))
+    return near, far
+
+
+def split_depths(near: float, far: float, count: int, blend: float = SPLIT_BLEND) -> np.ndarray:
+    i = np.arange(1, count + 1) / count
+    log = near * (far / near) ** i
+    uniform = near + (far - near) * i
+    return blend * log + (1.0 - blend) * uniform
+
+
+def slice_corners(camera, near: float, far: float) -> np.ndarray:
+    """(8, 3) camera-relative world corners of the view between two view depths."""
+    p00, p11, cx, cy = camera.proj_params
+    out = []
+    for d in (near, far):
+        s = 1.0 if camera.orthographic else d
+        for nx in (-1.0, 1.0):
+            for ny in (-1.0, 1.0):
+                out.append([(nx + cx) / p00 * s, (ny + cy) / p11 * s, -d])
+    return np.asarray(out) @ camera.view_rot  # view -> world
+
+
+def fit_cascades(camera, direction, bounds, count: int, map_size: int, reversed_z: bool) -> list[Cascade]:
+    """Cascades for a frame camera (viewer.render.camera.FrameCamera), the light's travel
+    direction and the world bounds of the casters (lo, hi); cascade i occupies atlas column i."""
+    lo = np.asarray(bounds[0], np.float64) - camera.position
+    hi = np.asarray(bounds[1], np.float64) - camera.position
+    basis = light_basis(direction)
+    corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+    box_light = corners @ basis.T  # the casters in light space
+    near, far = depth_extent(camera, lo, hi)
+    splits = split_depths(near, far, count)
+    out = []
+    start = near
+    for i, end in enumerate(splits):
+        pts = slice_corners(camera, start, end) @ basis.T
+        centre = 0.5 * (pts.min(axis=0) + pts.max(axis=0))
+        radius = float(np.max(np.linalg.norm(pts - centre, axis=1)))
+        box_lo, box_hi = box_light.min(axis=0), box_light.max(axis=0)
+        box_radius = 0.5 * float(np.max(box_hi[:2] - box_lo[:2])) * 1.02
+        if box_radius < radius:  # the scene is smaller than the slice: frame the scene
+            radius, centre = box_radius, 0.5 * (box_lo + box_hi)
+        radius = max(radius, 1e-30)
+        texel = 2.0 * radius / map_size
+        cx, cy = (np.floor(centre[:2] / texel) + 0.5) * texel  # whole texels: no shimmer
+        # Depth: every caster, with a margin of a texel each side.
+        z_near = float(box_hi[2]) + texel  # towards the light
+        z_far = float(box_lo[2]) - texel
+        depth_range = max(z_near - z_far, 1e-30)
+        out.append(_cascade(basis, (cx, cy), radius, z_near, depth_range, texel, float(end), i, count, reversed_z))
+        start = end
+    return out
+
+
+def _cascade(basis, centre, radius, z_near, depth_range, texel, far, index, count, reversed_z) -> Cascade:
+    view = np.eye(4)
+    view[:3, :3] = basis
+    view[:3, 3] = [-centre[0], -centre[1], 0.0]
+    # Light space -> NDC x, y in [-1, 1]; t = (z_near - z) / range in [0, 1], 0 at the light.
+    ortho = np.eye(4)
+    ortho[0, 0] = ortho[1, 1] = 1.0 / radius
+    t_row = np.array([0.0, 0.0, -1.0 / depth_range, z_near / depth_range])
+    gl = ortho.copy()
+    gl[2] = 2.0 * t_row - np.array([0, 0, 0, 1.0])  # z_ndc = 2t - 1, GL's convention
+    clip = ortho.copy()
+    if reversed_z:  # clip control [0, 1], near (the light's side) at 1
+        clip[2] = np.array([0, 0, 0, 1.0]) - t_row
+    else:
+        clip[2] = gl[2]
+    lookup = np.eye(4)
+    # NDC x -> atlas u: column `index` of `count`; y -> v in [0, 1].
+    lookup[0] = (ortho[0] * 0.5 + np.array([0, 0, 0, 0.5])) / count + np.array([0, 0, 0, index / count])
+    lookup[1] = ortho[1] * 0.5 + np.array([0, 0, 0, 0.5])
+    # The depth the rasteriser stores: 1 - t with reversed Z, else t (window depth of z_ndc).
+    lookup[2] = (np.array([0, 0, 0, 1.0]) - t_row) if reversed_z else t_row
+    return Cascade(far, clip @ view, gl @ view, lookup @ view, texel, depth_range)

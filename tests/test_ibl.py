@@ -87,11 +87,7 @@ def test_damaged_helmet_against_the_monte_carlo_reference(make_renderer):
 def test_smooth_environment_meets_the_five_percent_target(make_renderer, tmp_path):
     """A smooth sky (a gradient with a broad warm glow): the split sum and SH9 are within 5 % p99
     of the Monte Carlo reference, on demo:spheres' 25 materials and on DamagedHelmet."""
-    h, w = 64, 128
-    d = environment.texel_directions(w, h)
-    sky = 0.4 + 0.6 * np.clip(d[..., 1], 0, 1)[..., None] * np.array([0.6, 0.8, 1.0])
-    glow = 2.0 * np.exp(-8 * (1 - d @ np.array([0.5, 0.6, -0.62]) / np.linalg.norm([0.5, 0.6, -0.62])))[..., None]
-    path = write_hdr(tmp_path / "sky.hdr", sky + glow * np.array([1.0, 0.8, 0.6]))
+    path = str(ibl.smooth_sky_file(tmp_path))
     renderer = make_renderer((192, 108))
     for spec in ("demo:spheres?lights=0", str(shared_asset("DamagedHelmet/glTF-Binary/DamagedHelmet.glb"))):
         r = ibl.monte_carlo_error(renderer, scene(spec), path, pixels=64, samples=16384)

@@ -222,6 +222,8 @@ class Panel:
             flags = imgui.SliderFlags_.logarithmic if (leaf.log and lo > 0) else 0
             changed, value = imgui.slider_float(label, float(leaf.value), lo, hi, "%.4g", flags)
             return changed, float(np.clip(value, leaf.min, leaf.max))
+        if leaf.type is str:  # free text (an environment file): applied on Enter
+            return imgui.input_text(label, leaf.value, imgui.InputTextFlags_.enter_returns_true)
         imgui.text(f"{label.split('##')[0]}: {leaf.value}")
         return False, leaf.value
 
@@ -265,9 +267,11 @@ class Panel:
                 imgui.table_next_column()
                 imgui.text("yes" if step.runs else "no")
                 imgui.table_next_column()
-                imgui.text_colored(DIM_COLOR, step.reason or ("no " + ", ".join(off) if off else ""))
-                if (step.reason or off) and imgui.is_item_hovered():
-                    imgui.set_tooltip(step.detail if step.reason else "\n".join(f"{t}: {w[0]}: {w[1]}" for t, w in off.items()))
+                imgui.text_colored(DIM_COLOR, step.reason or ("no " + ", ".join(off) if off else "")
+                                   or ("why?" if step.explained else ""))
+                if (step.reason or off or step.explained) and imgui.is_item_hovered():
+                    imgui.set_tooltip(step.detail if step.reason or step.explained and not off
+                                      else "\n".join(f"{t}: {w[0]}: {w[1]}" for t, w in off.items()))
                 imgui.table_next_column()
                 imgui.text(f"{step.bytes / 2**20:.2f}" if step.runs else "")
             imgui.end_table()

@@ -20,6 +20,8 @@ BENCHES = [
     ("ao", "Ambient occlusion against ray-traced AO", [], ["--size", "320x180", "--frames", "2", "--samples", "8,16", "--ref-samples", "64"]),
     ("lights", "Many lights: volumes, tiled and forward", [], ["--size", "320x180", "--frames", "2", "--counts", "1,64,256"]),
     ("filters", "Filters against their references", [], ["--size", "320x180", "--frames", "2"]),
+    ("shadows", "Shadow maps against ray-traced shadows", [], ["demo:atrium", "--size", "320x180", "--frames", "1"]),
+    ("ibl", "Image-based lighting against its references", [], ["--size", "320x180", "--frames", "2"]),
     ("plan", "What the scene-driven plan saves", [], ["--size", "320x180", "--frames", "2"]),
     ("frame", "What a frame costs, in calibration units", [],
      ["--size", "320x180", "--frames", "2", "--window-seconds", "0", "--instances", "100,1000"]),

@@ -57,6 +57,22 @@ def constant_environment_file(folder: Path, value: float = 1.0, size=(64, 32)) -
     return path
 
 
+def smooth_sky_file(folder: Path) -> Path:
+    """A smooth sky: a blue gradient over a grey ground and a broad warm glow (no sharp edges),
+    where the split sum's assumptions hold best."""
+    import cv2
+
+    from viewer.scene.environment import texel_directions
+
+    d = texel_directions(128, 64)
+    sky = 0.4 + 0.6 * np.clip(d[..., 1], 0, 1)[..., None] * np.array([0.6, 0.8, 1.0])
+    sun = np.array([0.5, 0.6, -0.62]) / np.linalg.norm([0.5, 0.6, -0.62])
+    glow = 2.0 * np.exp(-8 * (1 - d @ sun))[..., None] * np.array([1.0, 0.8, 0.6])
+    path = folder / "smooth_sky.hdr"
+    cv2.imwrite(str(path), np.ascontiguousarray((sky + glow).astype(np.float32)[..., ::-1]))
+    return path
+
+
 def furnace_rows(renderer, map_path: Path) -> list[dict]:
     rows = []
     for kind, env in (("uniform", "uniform"), ("map", str(map_path))):
@@ -156,14 +172,16 @@ def main(args) -> int:
     print(markdown_table(report["furnace"], [("environment", "environment", "s"), ("material", "material", "s"),
                                              ("roughness", "roughness", ".2f"), ("min", "min", ".4f"),
                                              ("mean", "mean", ".4f"), ("max", "max", ".4f"), ("worst", "|x-1| max", ".4f")]))
-    scenes = [str(SHARED_HELMET)] if SHARED_HELMET.exists() else ["demo:spheres"]
+    scenes = ([str(SHARED_HELMET)] if SHARED_HELMET.exists() else []) + ["demo:spheres?lights=0"]
     mc_rows = []
-    with renderer_session((320, 320)) as r:
+    with tempfile.TemporaryDirectory() as tmp, renderer_session((320, 320)) as r:
+        sky = str(smooth_sky_file(Path(tmp)))
         for spec in scenes:
             scene = load_scene(spec)
-            for env in ("studio",):
-                progress(f"Monte Carlo reference: {Path(spec).name} in {env} ...")
-                mc_rows.append({"scene": Path(spec).name, "environment": env, **monte_carlo_error(r, scene, env)})
+            for label, env in (("studio", "studio"), ("smooth sky", sky)):
+                progress(f"Monte Carlo reference: {Path(spec).name} in {label} ...")
+                mc_rows.append({"scene": Path(spec).name, "environment": label,
+                                **monte_carlo_error(r, scene, env, pixels=96, samples=16384)})
     report["monte_carlo"] = mc_rows
     print("\n## Against a float64 Monte Carlo reference (environment light only, 320x320)\n")
     print(markdown_table(mc_rows, [("scene", "scene", "s"), ("environment", "environment", "s"), ("pixels", "pixels", "d"),

@@ -80,6 +80,11 @@ class Pass:
     def not_needed(self, traits: SceneTraits, settings) -> str | None:
         return None
 
+    def why_runs(self, traits: SceneTraits, settings) -> str | None:
+        """Where a running pass's reason is worth saying (what it is for in this frame, how
+        often it really works), one sentence; None: its summary says enough."""
+        return None
+
     def terms(self, traits: SceneTraits, settings) -> dict[str, tuple[str, str] | None]:
         """The optional parts of a running pass (shader terms, e.g. the screen pass's directional
         light): each maps to None when it is computed, else to (DISABLED or NOT_NEEDED, why)."""
@@ -120,6 +125,7 @@ class PlanStep:
     buffer_bytes: int = 0  # the buffers' part (light lists): targets are shared between steps, buffers not
     terms: dict = field(default_factory=dict)  # see Pass.terms
     aliases: dict = field(default_factory=dict)  # the "@name" reads: name -> target (None: unpublished)
+    explained: bool = False  # a running pass whose detail says why it runs (Pass.why_runs)
 
     @property
     def terms_on(self) -> tuple[str, ...]:
@@ -237,7 +243,8 @@ def plan_frame(passes: list[Pass], traits: SceneTraits, settings, view: View, si
         else:
             terms = {t: (None if (why and why[0] == NOT_NEEDED and not prune) else why)
                      for t, why in p.terms(traits, settings).items()}
-            step = PlanStep(p.name, True, None, p.summary, reads, writes, terms=terms)
+            why = p.why_runs(traits, settings)
+            step = PlanStep(p.name, True, None, why or p.summary, reads, writes, terms=terms, explained=why is not None)
             needed |= set(reads)
         step.aliases = aliases
         decided[p.name] = step
@@ -273,6 +280,8 @@ def format_plan(plan: Plan) -> str:
     lines = ["  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip() for r in rows]
     lines.insert(1, "  ".join("-" * w for w in widths))
     for s in plan.running:
+        if s.explained:
+            lines.append(f"  {s.name}: runs: {s.detail}")
         if s.terms:
             parts = [t if why is None else f"no {t} ({why[0]}: {why[1]})" for t, why in s.terms.items()]
             lines.append(f"  {s.name} terms: {'; '.join(parts)}")

@@ -20,12 +20,13 @@ from viewer.errors import SettingsError
 from viewer.render import views
 
 
-def option(default, help: str, *, choices=None, lo=None, hi=None, log=False):
+def option(default, help: str, *, choices=None, lo=None, hi=None, log=False, check=None):
     """A settings leaf: default, help text, allowed choices (a tuple, or a function that returns
-    one) or [lo, hi] range (log: the panel's slider is logarithmic)."""
+    one) or [lo, hi] range (log: the panel's slider is logarithmic); `check(value)` may refuse a
+    value with a SettingsError of its own (e.g. a file that cannot be read)."""
     if choices is not None and not callable(choices):
         choices = tuple(choices)
-    meta = {"help": help, "choices": choices, "min": lo, "max": hi, "log": log}
+    meta = {"help": help, "choices": choices, "min": lo, "max": hi, "log": log, "check": check}
     return field(default=default, metadata=meta)
 
 
@@ -63,6 +64,17 @@ class RenderSettings:
                                 "jitter are averaged towards a supersampled image (0: off)", lo=0, hi=4096)
 
 
+BUILT_IN_ENVIRONMENTS = ("auto", "studio", "uniform")
+
+
+def _check_environment(value: str) -> None:
+    """A built-in name, or an environment file that can be read (one line naming it if not)."""
+    if value not in BUILT_IN_ENVIRONMENTS:
+        from viewer.scene.environment import load_file
+
+        load_file(value)
+
+
 @settings_group("lighting")
 @dataclass
 class LightingSettings:
@@ -76,7 +88,8 @@ class LightingSettings:
         60000.0, "largest HDR value one light (or the screen pass) adds to a pixel", lo=1.0, hi=65504.0, log=True
     )
     environment: str = option("auto", "distant light (image-based): auto = studio for files and the ambient colour "
-                              "for demos; studio (built in), uniform (the scene's ambient colour), or a .hdr/.exr path")
+                              "for demos; studio (built in), uniform (the scene's ambient colour), or a .hdr/.exr path",
+                              check=_check_environment)
     environment_intensity: float = option(1.0, "multiplier on the environment's radiance", lo=0.0, hi=1e4)
     environment_rotation: float = option(0.0, "the environment's turn about +Y, degrees", lo=-360.0, hi=360.0)
     environment_background: bool = option(False, "draw the environment where no geometry is (else render.background)")
@@ -409,6 +422,8 @@ def _validate(key: str, f: dataclasses.Field, value: Any, source: str):
         raise bad
     if m["choices"] and value not in _choices(f):
         raise bad
+    if m.get("check") is not None:
+        m["check"](value)
     return value
 
 

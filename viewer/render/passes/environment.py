@@ -23,7 +23,7 @@ from viewer.render.targets import TargetDesc
 from viewer.scene.environment import solid_angle_mips
 
 PREFILTER_SAMPLES = 128  # at level 1; each level after has a quarter of the texels and 4x the samples
-MAX_PREFILTER_SAMPLES = 4096
+MAX_PREFILTER_SAMPLES = 2048
 
 
 def full_mips(size) -> int:
@@ -74,6 +74,11 @@ class EnvironmentPass(Pass):
         if traits.ambient_radiance <= 0.0:
             return "the environment is black"
         return None
+
+    def why_runs(self, traits, settings):
+        w, h = traits.environment_size
+        return (f"lighting.environment = {settings.lighting.environment} is a {w}x{h} map: uploaded and prefiltered "
+                "once, then kept by every frame while the environment stays the same")
 
     def content_key(self, frame):
         return frame.environment.key

@@ -79,6 +79,13 @@ class ShadowMapPass(Pass):
             return "the scene has no triangles to cast or receive"
         return None
 
+    def why_runs(self, traits, settings):
+        n = cascade_count(settings, traits)
+        size = settings.shadows.map_size
+        auto = " (automatic: the default view's depth range)" if not settings.shadows.cascades else ""
+        return (f"the brightest directional light casts: {n} cascade{'s' if n > 1 else ''}{auto} of {size}x{size}, "
+                f"{settings.shadows.filter} filtering, fitted to the view every frame")
+
     def execute(self, frame) -> None:
         settings = frame.settings.shadows
         dirs = lit_directional(frame)

@@ -17,7 +17,7 @@ import numpy as np
 from viewer.bench.common import markdown_table, median_of, progress, renderer_session, timed_frames, write_json
 from viewer.render.settings import Settings
 
-MAP_SIZES = (512, 1024, 2048, 4096)
+MAP_SIZES = (512, 1024, 1536, 2048, 4096)
 FILTERS = ("none", "bilinear", "pcf3", "pcf4")
 SHARED = Path(__file__).resolve().parents[2].parent / "shared" / "assets"
 DEFAULT_SCENES = ("demo:atrium", "demo:spheres", "shared:CornellBox/CornellBox-Original.obj")

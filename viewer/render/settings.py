@@ -100,7 +100,7 @@ class LightingSettings:
 @dataclass
 class ShadowSettings:
     enabled: bool = option(True, "shadow map for the strongest directional light")
-    map_size: int = option(2048, "texels per side of each cascade", lo=64, hi=8192)
+    map_size: int = option(1536, "texels per side of each cascade", lo=64, hi=8192)
     cascades: int = option(0, "splits of the view depth, each with its own map; 0 = automatic (1 to 4, by the "
                            "scene's depth range)", lo=0, hi=4)
     filter: str = option("pcf3", "none: one nearest comparison; bilinear: one hardware 2x2 comparison; pcf3 / pcf4: "

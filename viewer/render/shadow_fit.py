@@ -26,9 +26,18 @@ class Cascade:
     far: float  # the view depth where it ends
     clip: np.ndarray  # camera-relative world -> clip, for the rasteriser (the frame's depth convention)
     cull: np.ndarray  # the same in GL's convention (z in [-1, 1]), for frustum culling
-    lookup: np.ndarray  # camera-relative world -> (atlas u, atlas v, stored depth, 1)
+    uv: tuple  # (scale x, scale y, offset x, offset y): light-space x, y -> atlas u, v
     texel: float  # world units per texel
-    depth_range: float  # world units from depth 0 to 1
+
+
+@dataclass
+class ShadowFit:
+    """The cascades and what they share: one light-space matrix (camera-relative world ->
+    light x, y in world units and the stored depth), and the depth range in world units."""
+
+    cascades: list
+    light_view: np.ndarray  # (4, 4)
+    depth_range: float
 
 
 def light_basis(direction) -> np.ndarray:
@@ -89,57 +98,51 @@ def slice_corners(camera, near: float, far: float) -> np.ndarray:
     return np.asarray(out) @ camera.view_rot  # view -> world
 
 
-def fit_cascades(camera, direction, bounds, count: int, map_size: int, reversed_z: bool) -> list[Cascade]:
+def fit_cascades(camera, direction, bounds, count: int, map_size: int, reversed_z: bool) -> ShadowFit:
     """Cascades for a frame camera (viewer.render.camera.FrameCamera), the light's travel
-    direction and the world bounds of the casters (lo, hi); cascade i occupies atlas column i."""
+    direction and the world bounds of the casters (lo, hi); cascade i occupies atlas column i.
+    Every cascade shares the light's rotation and depth range: only its square differs."""
     lo = np.asarray(bounds[0], np.float64) - camera.position
     hi = np.asarray(bounds[1], np.float64) - camera.position
     basis = light_basis(direction)
     corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
     box_light = corners @ basis.T  # the casters in light space
+    box_lo, box_hi = box_light.min(axis=0), box_light.max(axis=0)
+    box_radius = 0.5 * float(np.max(box_hi[:2] - box_lo[:2])) * 1.02
     near, far = depth_extent(camera, lo, hi)
-    splits = split_depths(near, far, count)
-    out = []
+    squares = []
     start = near
-    for i, end in enumerate(splits):
+    for end in split_depths(near, far, count):
         pts = slice_corners(camera, start, end) @ basis.T
         centre = 0.5 * (pts.min(axis=0) + pts.max(axis=0))
         radius = float(np.max(np.linalg.norm(pts - centre, axis=1)))
-        box_lo, box_hi = box_light.min(axis=0), box_light.max(axis=0)
-        box_radius = 0.5 * float(np.max(box_hi[:2] - box_lo[:2])) * 1.02
         if box_radius < radius:  # the scene is smaller than the slice: frame the scene
             radius, centre = box_radius, 0.5 * (box_lo + box_hi)
         radius = max(radius, 1e-30)
         texel = 2.0 * radius / map_size
-        cx, cy = (np.floor(centre[:2] / texel) + 0.5) * texel  # whole texels: no shimmer
-        # Depth: every caster, with a margin of a texel each side.
-        z_near = float(box_hi[2]) + texel  # towards the light
-        z_far = float(box_lo[2]) - texel
-        depth_range = max(z_near - z_far, 1e-30)
-        out.append(_cascade(basis, (cx, cy), radius, z_near, depth_range, texel, float(end), i, count, reversed_z))
+        squares.append((float(end), (np.floor(centre[:2] / texel) + 0.5) * texel, radius, texel))  # whole texels
         start = end
-    return out
-
-
-def _cascade(basis, centre, radius, z_near, depth_range, texel, far, index, count, reversed_z) -> Cascade:
+    margin = max(sq[3] for sq in squares)  # a texel of the coarsest cascade each side
+    z_near = float(box_hi[2]) + margin  # towards the light
+    depth_range = max(z_near - (float(box_lo[2]) - margin), 1e-30)
+    # Light space: x, y in world units; t = (z_near - z) / range in [0, 1], 0 at the light.
     view = np.eye(4)
     view[:3, :3] = basis
-    view[:3, 3] = [-centre[0], -centre[1], 0.0]
-    # Light space -> NDC x, y in [-1, 1]; t = (z_near - z) / range in [0, 1], 0 at the light.
-    ortho = np.eye(4)
-    ortho[0, 0] = ortho[1, 1] = 1.0 / radius
     t_row = np.array([0.0, 0.0, -1.0 / depth_range, z_near / depth_range])
-    gl = ortho.copy()
-    gl[2] = 2.0 * t_row - np.array([0, 0, 0, 1.0])  # z_ndc = 2t - 1, GL's convention
-    clip = ortho.copy()
-    if reversed_z:  # clip control [0, 1], near (the light's side) at 1
-        clip[2] = np.array([0, 0, 0, 1.0]) - t_row
-    else:
-        clip[2] = gl[2]
-    lookup = np.eye(4)
-    # NDC x -> atlas u: column `index` of `count`; y -> v in [0, 1].
-    lookup[0] = (ortho[0] * 0.5 + np.array([0, 0, 0, 0.5])) / count + np.array([0, 0, 0, index / count])
-    lookup[1] = ortho[1] * 0.5 + np.array([0, 0, 0, 0.5])
-    # The depth the rasteriser stores: 1 - t with reversed Z, else t (window depth of z_ndc).
-    lookup[2] = (np.array([0, 0, 0, 1.0]) - t_row) if reversed_z else t_row
-    return Cascade(far, clip @ view, gl @ view, lookup @ view, texel, depth_range)
+    stored = (np.array([0, 0, 0, 1.0]) - t_row) if reversed_z else t_row  # the depth the rasteriser stores
+    light_view = np.eye(4)
+    light_view[2] = stored
+    light_view = light_view @ view
+    cascades = []
+    for i, (end, (cx, cy), radius, texel) in enumerate(squares):
+        ortho = np.eye(4)
+        ortho[0] = [1.0 / radius, 0, 0, -cx / radius]
+        ortho[1] = [0, 1.0 / radius, 0, -cy / radius]
+        gl = ortho.copy()
+        gl[2] = 2.0 * t_row - np.array([0, 0, 0, 1.0])  # z_ndc = 2t - 1, GL's convention
+        clip = ortho.copy()
+        clip[2] = (np.array([0, 0, 0, 1.0]) - t_row) if reversed_z else gl[2]  # clip control [0, 1]: near at 1
+        # NDC x = (x - cx) / r -> u = (ndc * 0.5 + 0.5 + i) / count; v = ndc y * 0.5 + 0.5.
+        uv = (0.5 / radius / count, 0.5 / radius, (0.5 - 0.5 * cx / radius + i) / count, 0.5 - 0.5 * cy / radius)
+        cascades.append(Cascade(end, clip @ view, gl @ view, uv, texel))
+    return ShadowFit(cascades, light_view, depth_range)

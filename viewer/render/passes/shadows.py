@@ -97,7 +97,8 @@ class ShadowMapPass(Pass):
         count = atlas.size[0] // size
         cam = frame.camera
         bounds = frame.scene.pose_bounds(frame.pose) if frame.scene.geometry_animated else frame.scene.bounds()
-        cascades = fit_cascades(cam, dirs[key].direction, bounds, count, size, cam.reversed_z)
+        fit = fit_cascades(cam, dirs[key].direction, bounds, count, size, cam.reversed_z)
+        cascades = fit.cascades
         fbo = frame.pool.framebuffer((), "shadow_map")
         fbo.use()
         fbo.clear(depth=cam.depth_clear)
@@ -120,13 +121,14 @@ class ShadowMapPass(Pass):
         atlas.compare_func = "<=" if not cam.reversed_z else ">="
         linear = settings.filter != "none"
         atlas.filter = (moderngl.LINEAR, moderngl.LINEAR) if linear else (moderngl.NEAREST, moderngl.NEAREST)
-        pad = [np.eye(4)] * (MAX_CASCADES - len(cascades))
-        far = [c.far for c in cascades] + [np.inf] * (MAX_CASCADES - len(cascades))
+        pad = MAX_CASCADES - len(cascades)
+        far = [c.far for c in cascades] + [np.inf] * pad
         frame.resources["shadow"] = ShadowInputs(atlas, {
-            "u_shadow_lookup": b"".join(transforms.gl_bytes(m) for m in [c.lookup for c in cascades] + pad),
+            "u_shadow_view": transforms.gl_bytes(fit.light_view),
+            "u_cascade_uv": [tuple(float(v) for v in c.uv) for c in cascades] + [(0.0, 0.0, 0.0, 0.0)] * pad,
             "u_cascade_far": tuple(float(min(f, 3e38)) for f in far),
-            "u_cascade_texel": tuple(float(c.texel) for c in cascades) + (1.0,) * len(pad),
-            "u_cascade_depth_range": tuple(float(c.depth_range) for c in cascades) + (1.0,) * len(pad),
+            "u_cascade_texel": tuple(float(c.texel) for c in cascades) + (1.0,) * pad,
+            "u_shadow_depth_range": float(fit.depth_range),
             "u_cascades": len(cascades),
             "u_shadow_texel_uv": (1.0 / atlas.size[0], 1.0 / atlas.size[1]),
             "u_slope_bias": float(settings.slope_bias),

@@ -21,6 +21,7 @@ from viewer.bench.common import markdown_table, median_ms, progress, renderer_se
 from viewer.render.export import decode_octahedral, srgb_to_linear
 from viewer.render.settings import Settings, without_filters
 
+GRAZING_N_DOT_V = 0.1
 SHARED_HELMET = Path(__file__).resolve().parents[2].parent / "shared/assets/DamagedHelmet/glTF-Binary/DamagedHelmet.glb"
 
 
@@ -125,8 +126,13 @@ def monte_carlo_error(renderer, scene, environment: str, pixels: int = 48, sampl
                              settings.lighting.environment_rotation, samples=samples, seed=seed)
     rel = np.abs(gpu - ref) / np.maximum(np.abs(ref), 1e-3)
     per_pixel = rel.max(axis=1)
+    # Silhouettes (n.v < 0.1: the normal-mapped normal almost or wholly turned from the eye) are
+    # where the split sum is weakest and the view-dependent lobe degenerates; counted apart.
+    facing = np.sum(s["normal"] * s["view"], axis=1) >= GRAZING_N_DOT_V
     return {"pixels": int(len(per_pixel)), "p50": float(np.percentile(per_pixel, 50)), "p99": float(np.percentile(per_pixel, 99)),
-            "max": float(per_pixel.max()), "mean_radiance": float(ref.mean())}
+            "max": float(per_pixel.max()), "facing_pixels": int(facing.sum()),
+            "p99_facing": float(np.percentile(per_pixel[facing], 99)) if facing.any() else 0.0,
+            "mean_radiance": float(ref.mean())}
 
 
 def cost_rows(renderer, scene, frames: int) -> list[dict]:
@@ -185,7 +191,8 @@ def main(args) -> int:
     report["monte_carlo"] = mc_rows
     print("\n## Against a float64 Monte Carlo reference (environment light only, 320x320)\n")
     print(markdown_table(mc_rows, [("scene", "scene", "s"), ("environment", "environment", "s"), ("pixels", "pixels", "d"),
-                                   ("p50", "p50 rel. error", ".4f"), ("p99", "p99 rel. error", ".4f"), ("max", "max", ".4f")]))
+                                   ("p50", "p50 rel. error", ".4f"), ("p99", "p99 rel. error", ".4f"), ("max", "max", ".4f"),
+                                   ("facing_pixels", "pixels n.v >= 0.1", "d"), ("p99_facing", "p99 there", ".4f")]))
     with renderer_session(size) as r:
         scene = load_scene(scenes[0])
         progress(f"cost at {size[0]}x{size[1]} ...")

@@ -5,7 +5,8 @@ For each scene x map size x filter: the share of light-facing pixels whose shado
 (visibility > 0.5) differs from Embree shadow rays cast from the ray-cast G-buffer, at least
 2 px from a reference shadow edge (`wrong_interior`) and near one (`wrong_edges`); and the
 milliseconds shadows add: the shadow_map pass plus what the lookup adds to screen_lighting,
-against the same frame with shadows off (fenced medians of one run), with the frame's ratio.
+against the same frame with shadows off, frames interleaved (fenced medians of one run), with
+the frame's ratio.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from viewer.bench.common import markdown_table, median_of, progress, renderer_session, timed_frames, write_json
+from viewer.bench.common import markdown_table, median_of, progress, renderer_session, write_json
 from viewer.render.settings import Settings
 
 MAP_SIZES = (512, 1024, 1536, 2048, 4096)
@@ -61,22 +62,27 @@ def measure_scene(renderer, spec: str, size, frames: int) -> list[dict]:
         return []
     camera = scene.default_camera(size[0] / size[1])
     ref = reference_shadows(scene, camera, size, light.direction)
-    off = timed_frames(renderer, scene, camera, settings_for(2048, "pcf3", enabled=False), frames)
-    base_lighting, base_frame = median_of(off, ["screen_lighting"]), median_of(off)
+    off_settings = settings_for(2048, "pcf3", enabled=False)
+    renderer.render(scene, camera, off_settings)
     default = Settings().shadows
     rows = []
     for map_size in MAP_SIZES:
         for filt in FILTERS:
             frame = renderer.render(scene, camera, settings_for(map_size, filt, view="shadow"))
             c = compare(frame.target("shadow_visibility"), ref, frame.target("vdepth"))
-            timed = timed_frames(renderer, scene, camera, settings_for(map_size, filt), frames)
-            ms = median_of(timed, ["shadow_map"]) + median_of(timed, ["screen_lighting"]) - base_lighting
+            on_settings = settings_for(map_size, filt)
+            renderer.render(scene, camera, on_settings)  # warm: the atlas of this size
+            on, off = [], []
+            for _ in range(frames):  # interleaved with shadows off: the machine's drift cancels
+                off.append(renderer.render(scene, camera, off_settings))
+                on.append(renderer.render(scene, camera, on_settings))
+            ms = median_of(on, ["shadow_map"]) + median_of(on, ["screen_lighting"]) - median_of(off, ["screen_lighting"])
             rows.append({"scene": Path(spec).name if "/" in spec else spec, "map_size": map_size, "filter": filt,
-                         "ms": ms, "shadow_map_ms": median_of(timed, ["shadow_map"]), "frame_ms": median_of(timed),
-                         "frame_ratio": median_of(timed) / base_frame if base_frame > 0 else float("nan"),
+                         "ms": ms, "shadow_map_ms": median_of(on, ["shadow_map"]), "frame_ms": median_of(on),
+                         "frame_ratio": median_of(on) / max(median_of(off), 1e-9),
                          "wrong_interior": c["wrong_interior"], "wrong_edges": c["wrong_edges"],
                          "interior_pixels": c["interior_pixels"], "edge_pixels": c["edge_pixels"],
-                         "cascades": timed[-1].stats.get("shadow_cascades", 0),
+                         "cascades": on[-1].stats.get("shadow_cascades", 0),
                          "default": map_size == default.map_size and filt == default.filter})
             progress(f"{rows[-1]['scene']}: {map_size} {filt}: {ms:.1f} ms, wrong interior {c['wrong_interior']:.3%}, "
                      f"edges {c['wrong_edges']:.2%}")

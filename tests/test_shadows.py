@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from PIL import Image
 
 from conftest import save_failure, scene, shared_asset
 from viewer.bench import stability_lighting

@@ -370,7 +370,7 @@ def build_parser() -> argparse.ArgumentParser:
     sh = _bench_parser(bsub, "shadows", "shadow maps x sizes x PCF filters against ray-traced shadows: error and ms")
     sh.add_argument("scenes", nargs="*", help="scenes; shared:REL names ../shared/assets/REL (default: demo:atrium, "
                     "demo:spheres, shared:CornellBox/CornellBox-Original.obj)")
-    ib = _bench_parser(bsub, "ibl", "image-based lighting: white furnace, Monte Carlo reference, ms")
+    _bench_parser(bsub, "ibl", "image-based lighting: white furnace, Monte Carlo reference, ms")
     st = _bench_parser(bsub, "stability", "the numerically hard cases: finiteness and error against each bound")
     st.add_argument("cases", nargs="*", help="case names (default: all)")
     return parser

@@ -2,7 +2,7 @@
 // transparent passes. Needs common/lights.glsl (u_ambient) and common/brdf.glsl before it.
 //
 // Split sum (Karis 2013): specular = prefiltered radiance along R x (F0 A + B), with A, B from
-// the BRDF table u_dfg; diffuse = irradiance from 9 SH coefficients. Multiple scattering is
+// the BRDF table u_dfg; diffuse = an irradiance map (the cosine-weighted sum of the environment). Multiple scattering is
 // compensated as Fdez-Aguera (2019) and Filament do: a white furnace returns exactly 1 for a
 // white dielectric and for a white metal, at every roughness. Without ENV_MAP the environment
 // is uniform, of radiance u_ambient, and needs no texture.
@@ -10,10 +10,10 @@
 #include "common/octahedral.glsl"
 
 uniform sampler2D u_dfg;        // (A, B) by (n.v, roughness), texel centres at (i + 0.5) / size
-uniform vec3 u_env_sh[9];       // irradiance / pi, in world axes (viewer/render/ibl.py)
 uniform mat3 u_env_rotation;    // world -> environment axes, compiled in only when turned (ENV_ROTATED)
 #ifdef ENV_MAP
 uniform sampler2D u_env_specular;  // octahedral, GGX-prefiltered by roughness (viewer/render/ibl.py: level_roughness)
+uniform sampler2D u_env_irradiance;  // octahedral, irradiance / pi (shaders/ibl_irradiance.comp)
 uniform float u_env_max_lod;
 uniform float u_env_scale;      // the environment's intensity (the map is kept without it)
 #endif
@@ -21,13 +21,10 @@ uniform float u_env_scale;      // the environment's intensity (the map is kept 
 // Radiance reflected by a white Lambertian surface facing n: irradiance / pi.
 vec3 env_irradiance(vec3 n) {
 #ifdef ENV_MAP
-    vec3 d = n;  // the coefficients are turned with the environment on the CPU
-    vec3 e = u_env_sh[0] * 0.282095
-           + u_env_sh[1] * (0.488603 * d.y) + u_env_sh[2] * (0.488603 * d.z) + u_env_sh[3] * (0.488603 * d.x)
-           + u_env_sh[4] * (1.092548 * d.x * d.y) + u_env_sh[5] * (1.092548 * d.y * d.z)
-           + u_env_sh[6] * (0.315392 * (3.0 * d.z * d.z - 1.0)) + u_env_sh[7] * (1.092548 * d.x * d.z)
-           + u_env_sh[8] * (0.546274 * (d.x * d.x - d.y * d.y));
-    return max(e, vec3(0.0));  // nine coefficients ring below zero behind a bright source
+#ifdef ENV_ROTATED
+    n = u_env_rotation * n;
+#endif
+    return textureLod(u_env_irradiance, env_oct_uv(n), 0.0).rgb * u_env_scale;
 #else
     return u_ambient;
 #endif

@@ -11,13 +11,12 @@
 
 from __future__ import annotations
 
-import copy
 import tempfile
 from pathlib import Path
 
 import numpy as np
 
-from viewer.bench.common import markdown_table, median_ms, progress, renderer_session, write_json
+from viewer.bench.common import markdown_table, median_of, progress, renderer_session, write_json
 from viewer.render.export import decode_octahedral, srgb_to_linear
 from viewer.render.settings import Settings, without_filters
 
@@ -136,18 +135,21 @@ def monte_carlo_error(renderer, scene, environment: str, pixels: int = 48, sampl
 
 
 def cost_rows(renderer, scene, frames: int) -> list[dict]:
-    rows = []
+    """screen_lighting ms with the studio against a uniform environment, frames interleaved so
+    that the shared machine's drift cancels (the first frame prefilters; later ones keep it)."""
+    settings = {}
     for env in ("uniform", "studio"):
-        s = Settings()
-        s.lighting.environment = env
-        renderer.render(scene, None, s)  # the first frame prefilters; later ones keep the map
-        ms, frame = median_ms(renderer, scene, None, s, ["screen_lighting"], frames)
-        rows.append({"environment": env, "screen_lighting_ms": ms, "frame_ms": frame.total_ms,
-                     "prefilter_ms": None})
-    base = rows[0]["screen_lighting_ms"]
-    for r in rows:
-        r["vs_uniform"] = r["screen_lighting_ms"] / base if base > 0 else float("nan")
-    return rows
+        settings[env] = Settings()
+        settings[env].lighting.environment = env
+        renderer.render(scene, None, settings[env])
+    timed = {env: [] for env in settings}
+    for _ in range(frames):
+        for env, s in settings.items():
+            timed[env].append(renderer.render(scene, None, s))
+    base = median_of(timed["uniform"], ["screen_lighting"])
+    return [{"environment": env, "screen_lighting_ms": median_of(f, ["screen_lighting"]), "frame_ms": median_of(f),
+             "vs_uniform": median_of(f, ["screen_lighting"]) / base if base > 0 else float("nan")}
+            for env, f in timed.items()]
 
 
 def prefilter_ms(size, path: str, repeats: int = 3) -> float:
@@ -193,15 +195,17 @@ def main(args) -> int:
     print(markdown_table(mc_rows, [("scene", "scene", "s"), ("environment", "environment", "s"), ("pixels", "pixels", "d"),
                                    ("p50", "p50 rel. error", ".4f"), ("p99", "p99 rel. error", ".4f"), ("max", "max", ".4f"),
                                    ("facing_pixels", "pixels n.v >= 0.1", "d"), ("p99_facing", "p99 there", ".4f")]))
+    rows = []
     with renderer_session(size) as r:
-        scene = load_scene(scenes[0])
-        progress(f"cost at {size[0]}x{size[1]} ...")
-        rows = cost_rows(r, scene, args.frames)
+        for spec in (scenes[0], "demo:atrium"):
+            progress(f"cost at {size[0]}x{size[1]}: {Path(spec).name} ...")
+            rows += [{"scene": Path(spec).name, **row} for row in cost_rows(r, load_scene(spec), args.frames)]
     report["cost"] = rows
     prefilter = prefilter_ms((64, 64), "studio")
     report["prefilter_ms"] = prefilter
-    print(f"\n## Cost at {size[0]}x{size[1]} ({Path(scenes[0]).name}; fenced medians of {args.frames} frames)\n")
-    print(markdown_table(rows, [("environment", "environment", "s"), ("screen_lighting_ms", "screen lighting ms", ".2f"),
+    print(f"\n## Cost at {size[0]}x{size[1]} (fenced medians of {args.frames} interleaved frames)\n")
+    print(markdown_table(rows, [("scene", "scene", "s"), ("environment", "environment", "s"),
+                                ("screen_lighting_ms", "screen lighting ms", ".2f"),
                                 ("vs_uniform", "x uniform", ".3f"), ("frame_ms", "frame ms", ".1f")]))
     print(f"\nprefilter (upload, mips, GGX levels), once per environment: {prefilter:.1f} ms")
     if args.json:
@@ -226,13 +230,14 @@ def _plot(path, report) -> None:
     ax[0].set_ylabel("max |radiance - 1|")
     ax[0].set_title("white furnace")
     ax[0].legend()
-    cost = report["cost"]
-    mc = report["monte_carlo"]
-    ax[1].scatter([c["screen_lighting_ms"] for c in cost], [0.0 if c["environment"] == "uniform" else mc[0]["p99"] for c in cost])
+    cost = [c for c in report["cost"] if c["environment"] == "studio"]
+    mc = {r["scene"]: r for r in report["monte_carlo"] if r["environment"] == "studio"}
     for c in cost:
-        ax[1].annotate(c["environment"], (c["screen_lighting_ms"], 0.0 if c["environment"] == "uniform" else mc[0]["p99"]))
-    ax[1].set_xlabel("screen lighting ms")
-    ax[1].set_ylabel("p99 relative error vs Monte Carlo")
+        err = mc.get(c["scene"], {}).get("p99_facing", float("nan"))
+        ax[1].scatter([c["vs_uniform"]], [err])
+        ax[1].annotate(c["scene"], (c["vs_uniform"], err), fontsize=7)
+    ax[1].set_xlabel("screen lighting, studio / uniform")
+    ax[1].set_ylabel("p99 rel. error (n.v >= 0.1) vs Monte Carlo")
     ax[1].set_title("cost and error")
     fig.tight_layout()
     fig.savefig(path, dpi=120)

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
 
 from viewer.bench.common import markdown_table, median_of, progress, renderer_session, write_json
 from viewer.render.settings import Settings

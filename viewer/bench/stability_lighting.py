@@ -16,7 +16,7 @@ import numpy as np
 from viewer.bench.stability_checks import SIZE
 from viewer.bench.stability_scenes import floor_and_box, framed, transformed
 from viewer.render.settings import Settings
-from viewer.scene import shapes, transforms
+from viewer.scene import shapes
 from viewer.scene.demos import SceneBuilder, load_demo
 from viewer.scene.model import Camera
 

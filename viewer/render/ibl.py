@@ -1,14 +1,14 @@
 """Image-based lighting, the CPU half: what is computed once per environment or once per process.
 
-- `irradiance_sh9`: the environment's diffuse irradiance as 9 spherical-harmonic coefficients
-  (Ramamoorthi and Hanrahan 2001), projected in float64 with each texel's solid angle and
-  convolved with the clamped cosine. The shader evaluates them per pixel: no texture fetch.
 - `dfg_table`: the split-sum BRDF table (Karis 2013) of the BRDF in shaders/common/brdf.glsl
   (GGX, height-correlated Smith, Schlick): for (n.v, roughness), the scale A and bias B with
   which F0 * A + B is the directional albedo of the specular lobe. A + B is the lobe's energy
   for F0 = 1, which the multiple-scattering compensation (Fdez-Aguera 2019, as Filament does)
   uses so that a white furnace returns exactly 1.
-The specular prefilter runs on the GPU (shaders/ibl_prefilter.comp; passes/environment.py).
+The specular prefilter and the irradiance map are made on the GPU (shaders/ibl_prefilter.comp,
+shaders/ibl_irradiance.comp; passes/environment.py). Nine SH coefficients were the irradiance
+first: on llvmpipe their 27 multiply-adds of uniforms cost more per pixel (about 6 ms at 1280x720)
+than one bilinear fetch of a 32 x 32 map, which is also exact where SH9 rings.
 """
 
 from __future__ import annotations
@@ -17,53 +17,11 @@ from functools import lru_cache
 
 import numpy as np
 
-from viewer.scene.environment import texel_directions, texel_solid_angles
 
 MIN_ROUGHNESS = 0.03  # as brdf.glsl: a perfect mirror is clamped to this
 SPECULAR_SIZE = (512, 512)  # the octahedral prefiltered map's level 0 (roughness 0); level k is halved k times
 DFG_SIZE = 32
 DFG_SAMPLES = 1024
-SH_BAND_SCALE = (np.pi, 2.0 * np.pi / 3.0, np.pi / 4.0)  # the cosine lobe's SH convolution per band
-
-
-def sh9_basis(d: np.ndarray) -> np.ndarray:
-    """(..., 9) real SH basis Y_00, Y_1-1, Y_10, Y_11, Y_2-2, Y_2-1, Y_20, Y_21, Y_22 at unit d."""
-    x, y, z = d[..., 0], d[..., 1], d[..., 2]
-    return np.stack([
-        np.full_like(x, 0.282095),
-        0.488603 * y, 0.488603 * z, 0.488603 * x,
-        1.092548 * x * y, 1.092548 * y * z, 0.315392 * (3.0 * z * z - 1.0), 1.092548 * x * z,
-        0.546274 * (x * x - y * y),
-    ], axis=-1)
-
-
-def _downsample(pixels: np.ndarray, max_width: int = 512) -> np.ndarray:
-    """Box-average to at most max_width (SH9 sees only the lowest frequencies); keeps the integral."""
-    p = np.asarray(pixels, dtype=np.float64)
-    while p.shape[1] > max_width and p.shape[0] % 2 == 0 and p.shape[1] % 2 == 0:
-        p = p.reshape(p.shape[0] // 2, 2, p.shape[1] // 2, 2, 3).mean(axis=(1, 3))
-    return p
-
-
-def irradiance_sh9(pixels: np.ndarray, rotation: np.ndarray | None = None) -> np.ndarray:
-    """(9, 3) coefficients c such that sum_i c_i Y_i(n) = irradiance(n) / pi (the radiance a white
-    Lambertian surface with world normal n reflects). `rotation` (3, 3) takes world directions to
-    the environment's axes (None: the same axes): the projection is made in world axes, so that
-    the shader does not turn every normal."""
-    p = _downsample(pixels)
-    # A tiny map (a 1x1 environment is one texel at the horizon) is a poor quadrature of its own
-    # integral: repeat its texels (nearest) to at least 128 x 64 so that a constant map projects
-    # to a constant.
-    p = np.repeat(np.repeat(p, -(-64 // p.shape[0]), axis=0), -(-128 // p.shape[1]), axis=1)
-    h, w = p.shape[:2]
-    weights = np.broadcast_to(texel_solid_angles(w, h), (h, w))
-    dirs = texel_directions(w, h)  # environment axes
-    if rotation is not None:
-        dirs = dirs @ np.asarray(rotation, np.float64)  # env -> world is the transpose
-    basis = sh9_basis(dirs)  # (h, w, 9)
-    coeffs = np.einsum("hwi,hwc,hw->ic", basis, p, weights)
-    band = np.array([SH_BAND_SCALE[0]] + [SH_BAND_SCALE[1]] * 3 + [SH_BAND_SCALE[2]] * 5)
-    return coeffs * band[:, None] / np.pi
 
 
 def hammersley(n: int) -> np.ndarray:

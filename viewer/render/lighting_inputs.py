@@ -4,8 +4,8 @@ Every pass that shades (the screen pass, light volumes, tiled shading, forward, 
 its lighting inputs from here, not from each other: ambient and directional light and the HDR
 clamp (uniforms of common/lights.glsl), the AO that lighting uses (the name "ao" on the frame's
 blackboard, white where nothing made it), and the frame's point and spot light records, one
-storage buffer uploaded once per frame whichever passes read it; the environment (its SH9
-irradiance, prefiltered map and the BRDF table) and the shadow map of the key light.
+storage buffer uploaded once per frame whichever passes read it; the environment (its
+irradiance and prefiltered maps and the BRDF table) and the shadow map of the key light.
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ import numpy as np
 
 from viewer.render.bindings import SamplerBinder, linear
 from viewer.render.gpu_scene import set_uniforms
-from viewer.render.ibl import SPECULAR_SIZE, dfg_table, irradiance_sh9, prefilter_levels
+from viewer.render.ibl import SPECULAR_SIZE, dfg_table, prefilter_levels
 from viewer.scene import transforms
 from viewer.scene.environment import rotation_y
 
@@ -48,7 +48,6 @@ def light_uniforms(frame) -> dict:
     """Ambient, directional lights and the HDR clamp, for common/lights.glsl (the environment's
     uniforms are `LightingInputs.environment_uniforms`)."""
     s = frame.settings.lighting
-    scene = frame.scene
     dirs = lit_directional(frame)
     scale = s.intensity_scale
     direction = [tuple(np.asarray(l.direction, float) / max(np.linalg.norm(l.direction), 1e-30)) for l in dirs]
@@ -93,7 +92,6 @@ class LightingInputs:
         self.records: moderngl.Buffer | None = None
         self._filled_for = None  # the FrameContext whose records the buffer holds
         self._dfg: moderngl.Texture | None = None
-        self._sh, self._sh_for = None, None  # SH9 of the environment with key _sh_for
 
     @staticmethod
     def defines(frame) -> dict:
@@ -111,17 +109,11 @@ class LightingInputs:
         return out
 
     def environment_uniforms(self, frame) -> dict:
-        """SH9 irradiance (scaled), the rotation and the prefiltered map's levels."""
-        env = frame.environment
+        """The environment's scale, rotation and the prefiltered map's levels."""
         s = frame.settings.lighting
         out = {"u_env_rotation": transforms.gl_bytes(rotation_y(s.environment_rotation))}
         if environment_map(frame):
-            key = (env.key, float(s.environment_rotation))
-            if self._sh_for != key:
-                self._sh = irradiance_sh9(env.pixels, rotation_y(s.environment_rotation))
-                self._sh_for = key
             scale = float(s.environment_intensity) * float(s.intensity_scale)
-            out["u_env_sh"] = [tuple(float(c) for c in row) for row in self._sh * scale]
             out["u_env_scale"] = scale
             out["u_env_max_lod"] = float(prefilter_levels(*SPECULAR_SIZE) - 1)
         return out
@@ -143,6 +135,7 @@ class LightingInputs:
         binder.bind("u_dfg", self.dfg())
         if environment_map(frame):
             binder.bind("u_env_specular", frame.pool.texture("env_specular"))  # trilinear, set by its pass
+            binder.bind("u_env_irradiance", frame.pool.texture("env_irradiance"))
         set_uniforms(program, light_uniforms(frame))
         set_uniforms(program, self.environment_uniforms(frame))
         shadow = frame.resources.get("shadow")

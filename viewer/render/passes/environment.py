@@ -1,11 +1,12 @@
-"""Image-based lighting, the GPU half: the environment uploaded with its mip chain, and its GGX
-prefiltered map (shaders/ibl_prefilter.comp), one mip level per roughness step.
+"""Image-based lighting, the GPU half: the environment uploaded with its mip chain, its GGX
+prefiltered map (shaders/ibl_prefilter.comp), one mip level per roughness step, and its diffuse
+irradiance map (shaders/ibl_irradiance.comp).
 
 Both targets are persistent: the pass runs once per environment (its file, or the studio's
 size) and the renderer keeps them while `content_key` holds, so a frame pays nothing for them.
 A uniform environment (the demos' ambient colour) needs neither: the screen pass shades with
-its colour directly. The irradiance (SH9) and the BRDF table are made on the CPU, in
-viewer/render/ibl.py, and bound by the lighting inputs.
+its colour directly. The BRDF table is made on the CPU, in viewer/render/ibl.py, and bound by
+the lighting inputs.
 """
 
 from __future__ import annotations
@@ -22,6 +23,8 @@ from viewer.render.registry import register_pass
 from viewer.render.targets import TargetDesc
 from viewer.scene.environment import solid_angle_mips
 
+IRRADIANCE_SIZE = (32, 32)  # octahedral; irradiance is smooth: bilinear between 32 x 32 texels
+IRRADIANCE_SOURCE_WIDTH = 128  # the grid of directions it sums over (128 x 64)
 PREFILTER_SAMPLES = 128  # at level 1; each level after has a quarter of the texels and 4x the samples
 MAX_PREFILTER_SAMPLES = 2048
 
@@ -57,13 +60,14 @@ class EnvironmentPass(Pass):
     def targets(self, settings, traits):
         size = tuple(traits.environment_size)
         return {"env_source": TargetDesc(3, "f4", fixed=size, mips=full_mips(size), persistent=True),
-                "env_specular": specular_desc()}
+                "env_specular": specular_desc(),
+                "env_irradiance": TargetDesc(4, "f2", fixed=IRRADIANCE_SIZE, persistent=True)}
 
     def io(self, settings):
-        return (), ("env_source", "env_specular")
+        return (), ("env_source", "env_specular", "env_irradiance")
 
     def publish(self, settings):
-        return {"environment": "env_specular", "environment_source": "env_source"}
+        return {"environment": "env_specular", "environment_source": "env_source", "irradiance": "env_irradiance"}
 
     def disabled(self, settings):
         return "lighting.ambient = false" if not settings.lighting.ambient else None
@@ -117,5 +121,22 @@ class EnvironmentPass(Pass):
         out.release()
         packed.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
         packed.repeat_x, packed.repeat_y = True, False
+        self._irradiance(frame, source)
         frame.ctx.finish()
         frame.stats["ibl_prefilter_ms"] = (perf_counter() - t0) * 1e3
+
+    @staticmethod
+    def _irradiance(frame, source) -> None:
+        """The diffuse irradiance map: a 128 x 64 grid of the source against the cosine of each
+        output texel's direction (shaders/ibl_irradiance.comp)."""
+        lod = float(np.log2(max(source.size[0] / IRRADIANCE_SOURCE_WIDTH, 1.0)))
+        out = frame.pool.texture("env_irradiance")
+        cs = frame.shaders.compute("ibl_irradiance.comp")
+        source.use(0)
+        out.bind_to_image(1, read=False, write=True)
+        set_uniforms(cs, {"u_source": 0, "u_out": 1, "u_lod": lod, "u_out_size": IRRADIANCE_SIZE,
+                          "u_grid": (IRRADIANCE_SOURCE_WIDTH, IRRADIANCE_SOURCE_WIDTH // 2)})
+        cs.run(-(-IRRADIANCE_SIZE[0] // 8), -(-IRRADIANCE_SIZE[1] // 8), 1)
+        frame.ctx.memory_barrier()
+        out.filter = (moderngl.LINEAR, moderngl.LINEAR)
+        out.repeat_x = out.repeat_y = False

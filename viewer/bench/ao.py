@@ -11,12 +11,12 @@ from __future__ import annotations
 import numpy as np
 
 from viewer.bench.common import figure, markdown_table, median_ms, pareto, progress, renderer_session, report
-from viewer.bench.views import ao_camera
+from viewer.bench.views import ao_views
 from viewer.render.export import upsample_nearest
 
 METHODS = ("hemisphere", "gtao")
 SAMPLES = (4, 8, 16, 32, 64)
-COLUMNS = [("scene", "scene", ""), ("method", "method", ""), ("samples", "samples", "d"), ("blur", "blur", ""),
+COLUMNS = [("scene", "scene", ""), ("view", "view", ""), ("method", "method", ""), ("samples", "samples", "d"), ("blur", "blur", ""),
            ("ms", "ms", ".2f"), ("mae", "MAE", ".4f"), ("rmse", "RMSE", ".4f"), ("p95", "p95", ".3f"),
            ("bias", "bias", "+.4f"), ("ratio", "MAE / trivial", ".2f"), ("pareto", "Pareto", "")]
 
@@ -59,29 +59,47 @@ def run(scene_specs, size=(1280, 720), methods=METHODS, samples=SAMPLES, blurs=(
     with renderer_session(size) as renderer:
         for spec in scene_specs:
             scene = load_scene(spec)
-            camera = ao_camera(scene, size[0] / size[1])
-            radius = ssao_radius(scene, Settings())
-            ref = reference_ao(scene, camera, size, radius, ref_samples)
-            log(f"{scene.name}: R = {radius:.4g}, reference {ref_samples} rays/px "
-                f"({'cached' if ref.cached else f'{ref.seconds:.1f} s'})")
-            scene_rows = []
-            for res in resolutions:
-                for method in methods:
-                    for n in samples:
-                        for blur in blurs:
-                            s = Settings()
-                            s.ssao.method, s.ssao.samples, s.ssao.blur, s.ssao.resolution = method, int(n), bool(blur), res
-                            ms, ao, covered = ssao_frame(renderer, scene, camera, s, frames)
-                            if ao.shape != ref.ao.shape:  # half resolution: compare at the frame's pixels
-                                ao = upsample_nearest(ao, ref.ao.shape)
-                            row = {"scene": scene.name, "method": method if res == "full" else f"{method} (half res)",
-                                   "samples": int(n), "blur": bool(blur), "ms": ms, "radius": radius,
-                                   "size": f"{size[0]}x{size[1]}", "resolution": res, **ao_errors(ao, ref.ao, covered)}
-                            scene_rows.append(row)
-            for row, front in zip(scene_rows, pareto([(r["ms"], r["mae"]) for r in scene_rows])):
-                row["pareto"] = "yes" if front else ""
-            rows += scene_rows
+            for view, camera, inside in ao_views(scene, size[0] / size[1]):
+                rows += _view_rows(renderer, scene, view, camera, inside, size, methods, samples, blurs, frames,
+                                   ref_samples, resolutions, log)
     return rows
+
+
+def _view_rows(renderer, scene, view, camera, inside, size, methods, samples, blurs, frames, ref_samples,
+               resolutions, log) -> list[dict]:
+    from viewer.reference.ao import reference_ao
+    from viewer.render.ao_params import ssao_radius
+    from viewer.render.settings import Settings
+
+    radius = ssao_radius(scene, Settings())
+    ref = reference_ao(scene, camera, size, radius, ref_samples)
+    log(f"{scene.name} ({view}): R = {radius:.4g}, reference {ref_samples} rays/px "
+        f"({'cached' if ref.cached else f'{ref.seconds:.1f} s'})")
+    rows = []
+    for res in resolutions:
+        for method in methods:
+            for n in samples:
+                for blur in blurs:
+                    s = Settings()
+                    s.ssao.method, s.ssao.samples, s.ssao.blur, s.ssao.resolution = method, int(n), bool(blur), res
+                    ms, ao, covered = ssao_frame(renderer, scene, camera, s, frames)
+                    if ao.shape != ref.ao.shape:  # half resolution: compare at the frame's pixels
+                        ao = upsample_nearest(ao, ref.ao.shape)
+                    rows.append({"scene": scene.name, "view": view, "interior": inside,
+                                 "method": method if res == "full" else f"{method} (half res)",
+                                 "samples": int(n), "blur": bool(blur), "ms": ms, "radius": radius,
+                                 "size": f"{size[0]}x{size[1]}", "resolution": res, **ao_errors(ao, ref.ao, covered)})
+    for row, front in zip(rows, pareto([(r["ms"], r["mae"]) for r in rows])):
+        row["pareto"] = "yes" if front else ""
+    return rows
+
+
+def interior_summary(rows: list[dict]) -> str:
+    """Per view, the default method (GTAO, 16 samples, blur): MAE, bias and the ratio to AO = 1."""
+    picked = [r for r in rows if r["method"].startswith("gtao") and r["samples"] == 16 and r["blur"]]
+    return markdown_table(picked, [("scene", "scene", ""), ("view", "view", ""), ("interior", "interior", ""),
+                                   ("method", "method", ""), ("mae", "MAE", ".4f"), ("bias", "bias", "+.4f"),
+                                   ("trivial_mae", "MAE of AO = 1", ".4f"), ("ratio", "ratio to AO = 1", ".2f")])
 
 
 def table(rows: list[dict]) -> str:
@@ -89,11 +107,11 @@ def table(rows: list[dict]) -> str:
 
 
 def plot(rows: list[dict], path) -> None:
-    scenes = list(dict.fromkeys(r["scene"] for r in rows))
+    scenes = list(dict.fromkeys((r["scene"], r.get("view", "default")) for r in rows))
     with figure(path, 1, len(scenes), figsize=(5.5 * len(scenes), 4.2), squeeze=False) as (fig, axes):
         markers = {"hemisphere": "o", "gtao": "s", "hemisphere (half res)": "v", "gtao (half res)": "D"}
         for ax, scene in zip(axes[0], scenes):
-            rs = [r for r in rows if r["scene"] == scene]
+            rs = [r for r in rows if (r["scene"], r.get("view", "default")) == scene]
             for method in dict.fromkeys(r["method"] for r in rs):
                 for blur, fill in ((False, "none"), (True, None)):
                     pts = sorted((r["ms"], r["mae"], r["samples"]) for r in rs if r["method"] == method and r["blur"] == blur)
@@ -110,7 +128,7 @@ def plot(rows: list[dict], path) -> None:
             ax.set_xscale("log")
             ax.set_xlabel("AO passes, ms (median, fenced)")
             ax.set_ylabel("MAE against ray-traced AO")
-            ax.set_title(f"{scene} ({rs[0]['size']})")
+            ax.set_title(f"{scene[0]} {scene[1]} ({rs[0]['size']})")
             ax.grid(True, which="both", alpha=0.3)
             ax.legend(fontsize=7)
 
@@ -120,6 +138,7 @@ def main(args) -> int:
 
     size = parse_size(args.size)
     samples = tuple(int(v) for v in args.samples.split(",")) if args.samples else SAMPLES
-    rows = run(args.scenes or ["demo:atrium", "demo:cornell"], size, samples=samples, frames=args.frames,
+    rows = run(args.scenes or ["demo:atrium", "demo:cornell", "demo:interior"], size, samples=samples, frames=args.frames,
                ref_samples=args.ref_samples, resolutions=tuple(args.resolutions.split(",")))
-    return report(rows, table(rows), plot, args)
+    return report(rows, table(rows) + "\n\n### Per view, the default method (GTAO, 16 samples, blur)\n\n"
+                  + interior_summary(rows), plot, args)

@@ -298,7 +298,59 @@ def instances(options: dict) -> Scene:
     return scene
 
 
-DEMOS = {"atrium": atrium, "cornell": cornell, "spheres": spheres, "instances": instances}
+# ---------------------------------------------------------------------------------------------
+# demo:interior
+# ---------------------------------------------------------------------------------------------
+
+
+def interior(options: dict) -> Scene:
+    """A hall for ambient occlusion where screen space runs out: two rows of columns (columns
+    behind columns), a ceiling with beams above the view, and a back room seen through a door."""
+    b = SceneBuilder("demo:interior")
+    plaster = b.material("plaster", base_color=(0.78, 0.75, 0.7, 1.0), roughness=0.9)
+    stone = b.material("stone", base_color=(0.62, 0.6, 0.56, 1.0), roughness=0.8)
+    wood = b.material("wood", base_color=(0.45, 0.3, 0.18, 1.0), roughness=0.7)
+    x0, x1, z0, z1, h = -8.0, 8.0, -5.0, 5.0, 5.0
+    b.add(stone, shapes.quad((x0, 0, z1), (x1 - x0, 0, 0), (0, 0, z0 - z1), 1, (8, 5)))  # floor
+    b.add(plaster, shapes.quad((x0, h, z0), (x1 - x0, 0, 0), (0, 0, z1 - z0), 1, (8, 5)))  # ceiling, facing down
+    b.add(plaster, shapes.quad((x0, 0, z0), (x1 - x0, 0, 0), (0, h, 0), 1, (8, 2)))  # back wall (-z), facing +z
+    b.add(plaster, shapes.quad((x1, 0, z1), (x0 - x1, 0, 0), (0, h, 0), 1, (8, 2)))  # front wall (+z), facing -z
+    b.add(plaster, shapes.quad((x0, 0, z1), (0, 0, z0 - z1), (0, h, 0), 1, (5, 2)))  # end wall (-x), facing +x
+    b.add(plaster, shapes.quad((x1, 0, z0), (0, 0, z1 - z0), (0, h, 0), 1, (5, 2)))  # end wall (+x), facing -x
+    # Two rows of columns: seen from one end of the hall, each hides the ones behind it.
+    column = shapes.lathe([(0.32, 0.0), (0.32, 0.2), (0.24, 0.3), (0.22, h - 0.45), (0.3, h - 0.25), (0.38, h - 0.12),
+                           (0.38, h)], 20, 0.5)
+    for x in np.arange(-6.5, 3.0, 2.0):
+        for z in (-2.0, 2.0):
+            b.add(stone, column, _at(float(x), 0.0, z))
+    for x in np.arange(-7.0, 4.0, 2.0):  # beams under the ceiling, across the hall
+        b.add(wood, shapes.box((0.3, 0.4, z1 - z0)), _at(float(x), h - 0.2, 0.0))
+    # A partition at x = 4 with a door to the back room (x 4..8).
+    t, door_w, door_h = 0.25, 1.4, 2.4
+    b.add(plaster, shapes.box((t, h, 4.3)), _at(4.0, h / 2, z0 + 4.3 / 2))
+    b.add(plaster, shapes.box((t, h, z1 - (z0 + 4.3 + door_w))), _at(4.0, h / 2, (z1 + z0 + 4.3 + door_w) / 2))
+    b.add(plaster, shapes.box((t, h - door_h, door_w)), _at(4.0, door_h + (h - door_h) / 2, z0 + 4.3 + door_w / 2))
+    # The back room: a table, a bench against the wall, shelves.
+    b.add(wood, shapes.box((1.6, 0.08, 0.9)), _at(6.2, 0.78, 0.0))
+    for dx in (-0.7, 0.7):
+        for dz in (-0.35, 0.35):
+            b.add(wood, shapes.box((0.08, 0.74, 0.08)), _at(6.2 + dx, 0.37, dz))
+    b.add(wood, shapes.box((0.5, 0.45, 3.0)), _at(7.7, 0.225, -1.0))
+    for y in (1.0, 1.6, 2.2):
+        b.add(wood, shapes.box((0.35, 0.05, 2.0)), _at(7.8, y, 2.5))
+    # Crates and a low bench in the hall.
+    b.add(wood, shapes.box((0.8, 0.8, 0.8)), _at(-5.5, 0.4, -4.3, 15))
+    b.add(wood, shapes.box((0.6, 0.6, 0.6)), _at(-4.9, 0.3, -4.4, 40))
+    b.add(stone, shapes.box((2.5, 0.45, 0.5)), _at(0.0, 0.225, 4.5))
+    b.light(type="point", position=(-3.0, 3.8, 0.0), color=(1.0, 0.8, 0.6), intensity=18.0, range=10.0, name="hall")
+    b.light(type="point", position=(6.0, 3.0, 0.0), color=(1.0, 0.85, 0.7), intensity=8.0, range=6.0, name="room")
+    scene = b.build()
+    scene.ambient_color, scene.ambient_intensity = (0.7, 0.72, 0.78), 0.4
+    scene.camera = Camera(position=(-7.4, 1.6, 0.3), target=(4.0, 1.5, 0.8), fov_y=60.0, near=0.05, far=30.0)
+    return scene
+
+
+DEMOS = {"atrium": atrium, "cornell": cornell, "spheres": spheres, "instances": instances, "interior": interior}
 # demo:NAME?key=value options and how each value is parsed.
 DEMO_OPTIONS: dict[str, dict] = {"atrium": {"lights": int}, "cornell": {}, "spheres": {"lights": int}, "instances": {"n": int}}
 

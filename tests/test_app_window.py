@@ -216,6 +216,15 @@ def test_scripted_screenshot_command(tmp_path):
     assert not (tmp_path / "s.json").exists()  # scripted runs do not overwrite the user's settings
 
 
+def test_screenshot_without_frames_saves_the_first_frame_and_exits(tmp_path):
+    out = tmp_path / "first.png"
+    env = dict(os.environ, VIEWER_SETTINGS=str(tmp_path / "s.json"))
+    proc = subprocess.run([sys.executable, "-m", "viewer", "view", "demo:cornell", "--size", "320x200",
+                           "--screenshot", str(out)], capture_output=True, text=True, timeout=180, env=env)
+    assert proc.returncode == 0, proc.stderr
+    assert out.exists()
+
+
 def test_no_display_is_one_line(tmp_path):
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
     proc = subprocess.run([sys.executable, "-m", "viewer", "view", "demo:cornell", "--frames", "1"],

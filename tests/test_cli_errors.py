@@ -126,3 +126,60 @@ def test_process_exit_code_and_stderr(tmp_path):
     assert proc.returncode == 2
     assert proc.stderr.strip().count("\n") == 0 and "no such file" in proc.stderr
     assert proc.stdout == ""
+
+
+# ---- rough edges a new user met (issue 17) -------------------------------------------------------
+
+
+def test_closed_pipe_exits_quietly():
+    """`viewer plan | head -1` and friends: no BrokenPipeError traceback, whichever run."""
+    for argv in (["plan", "demo:cornell"], ["info", "demo:atrium"]):
+        for _ in range(3):
+            p = subprocess.run(f"{sys.executable} -m viewer {' '.join(argv)} | head -1", shell=True,
+                               capture_output=True, text=True, timeout=60)
+            assert "Traceback" not in p.stderr and "BrokenPipe" not in p.stderr, p.stderr
+            assert p.stdout.strip()
+
+
+def test_negative_vector_values_as_people_type_them(capsys, tmp_path):
+    code, out, err = run_cli(capsys, "render", "demo:cornell", "-o", str(tmp_path / "a.png"), "--size", "32x18",
+                             "--look-from", "-3,2,5", "--look-at", "-0.5,0.5,-1e-1")
+    assert code == 0, err
+    assert (tmp_path / "a.png").exists()
+
+
+@pytest.mark.parametrize("argv,needle", [
+    (["--fov", "0"], "bad --fov 0"),
+    (["--view", ""], "--view"),
+])
+def test_values_that_were_silently_ignored_are_refused(capsys, tmp_path, argv, needle):
+    code, _, err = run_cli(capsys, "render", "demo:cornell", "-o", str(tmp_path / "a.png"), "--size", "32x18", *argv)
+    assert_one_line_error(code, err, needle)
+
+
+def test_stats_frames_without_stats_warns(capsys, tmp_path):
+    code, _, err = run_cli(capsys, "render", "demo:cornell", "-o", str(tmp_path / "a.png"), "--size", "32x18",
+                           "--stats-frames", "3")
+    assert code == 0 and "--stats-frames has no effect without --stats" in err
+
+
+def test_bench_tables_keep_stdout_for_the_table(capsys, tmp_path):
+    code, out, err = run_cli(capsys, "bench", "plan", "demo:cornell", "--size", "32x18", "--frames", "1",
+                             "--json", str(tmp_path / "p.json"))
+    assert code == 0 and "wrote" not in out and "wrote" in err
+
+
+def test_a_size_software_gl_cannot_hold_is_refused_at_once(capsys, tmp_path):
+    """12000 x 12000 once ran 20 s and ended in a framebuffer traceback."""
+    import time
+
+    t0 = time.perf_counter()
+    code, _, err = run_cli(capsys, "render", "demo:cornell", "-o", str(tmp_path / "a.png"), "--size", "12000x12000")
+    assert time.perf_counter() - t0 < 10
+    assert_one_line_error(code, err, "12000x12000", "GiB")
+
+
+def test_render_creates_its_output_folder(capsys, tmp_path):
+    out = tmp_path / "new" / "deeper" / "a.png"
+    code, _, err = run_cli(capsys, "render", "demo:cornell", "-o", str(out), "--size", "32x18")
+    assert code == 0 and out.exists(), err

@@ -56,6 +56,67 @@ def parse_vec3(text: str, what: str) -> tuple[float, float, float]:
     return values
 
 
+STATS_FRAMES = 5
+VECTOR_OPTIONS = ("--look-from", "--look-at")
+_NUMBERS = re.compile(r"^-[\d.]+(e[-+]?\d+)?(,[-+]?[\d.]+(e[-+]?\d+)?)*$", re.IGNORECASE)
+
+
+def join_negative_vectors(argv: list[str]) -> list[str]:
+    """`--look-from -3,2,5` as people type it: argparse would take "-3,2,5" for an option."""
+    out, i = [], 0
+    while i < len(argv):
+        if argv[i] in VECTOR_OPTIONS and i + 1 < len(argv) and _NUMBERS.match(argv[i + 1]):
+            out.append(f"{argv[i]}={argv[i + 1]}")
+            i += 2
+            continue
+        out.append(argv[i])
+        i += 1
+    return out
+
+
+def _quiet_stdout() -> None:
+    """After a closed pipe (`viewer plan | head -1`): send what is left of stdout nowhere, so that
+    the interpreter's last flush does not raise again."""
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, sys.stdout.fileno())
+
+
+SOFTWARE_TEXTURE_BYTES = 3 * 2**29  # 1.5 GiB: llvmpipe's framebuffers are incomplete beyond (10000^2 RGBA32F works, 10300^2 not)
+
+
+def available_memory() -> int | None:
+    """Bytes the system can still give (MemAvailable), or None where it cannot say."""
+    try:
+        for line in Path("/proc/meminfo").read_text().splitlines():
+            if line.startswith("MemAvailable:"):
+                return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    return None
+
+
+def check_fits(ctx, scene, settings, size) -> None:
+    """Refuse, before any allocation, a size the GL cannot hold or whose targets the memory cannot."""
+    from viewer.render.pipeline import plan
+
+    limit = min(int(ctx.info.get("GL_MAX_TEXTURE_SIZE", 16384)), int(ctx.info.get("GL_MAX_RENDERBUFFER_SIZE", 16384)))
+    if max(size) > limit:
+        raise ViewerError(f"--size {size[0]}x{size[1]}: this GL's textures are at most {limit} px a side")
+    from viewer.render.context import is_software
+
+    frame_plan = plan(scene, settings, size, software=is_software(ctx))
+    name, desc = max(frame_plan.targets.items(), key=lambda kv: kv[1].bytes_at(size, size), default=(None, None))
+    largest = desc.bytes_at(size, size) if desc is not None else 0
+    if is_software(ctx) and largest > SOFTWARE_TEXTURE_BYTES:  # llvmpipe refuses larger textures (measured)
+        raise ViewerError(f"--size {size[0]}x{size[1]}: the {name} target needs {largest / 2**30:.1f} GiB, more than "
+                          f"the {SOFTWARE_TEXTURE_BYTES / 2**30:.1f} GiB one texture may have on software GL")
+    need = frame_plan.total_bytes
+    free = available_memory()
+    if free is not None and need > 0.8 * free:
+        raise ViewerError(f"--size {size[0]}x{size[1]}: the frame's targets need {need / 2**30:.1f} GiB, "
+                          f"more than the {free / 2**30:.1f} GiB of memory available")
+
+
 def build_settings(args, base=None):
     """--settings FILE (or `base`, or the defaults), then --set and --view on top."""
     from viewer.render.settings import Settings, apply_override, set_value
@@ -66,7 +127,7 @@ def build_settings(args, base=None):
         settings = base if base is not None else Settings()
     for text in getattr(args, "set", None) or []:
         apply_override(settings, text)
-    if getattr(args, "view", None):
+    if getattr(args, "view", None) is not None:  # --view "" is a bad view, not no view
         set_value(settings, "render.view", args.view, "--view")
     return settings
 
@@ -86,13 +147,13 @@ def build_camera(args, scene, size):
         base = scene.file_camera(index, time)
     else:
         base = scene.default_camera(size[0] / size[1], time)
-    if not (args.look_from or args.look_at or args.fov):
+    if not (args.look_from or args.look_at or args.fov is not None):
         return base
     eye = parse_vec3(args.look_from, "--look-from") if args.look_from else tuple(base.position)
     target = parse_vec3(args.look_at, "--look-at") if args.look_at else tuple(base.target)
     if np.allclose(eye, target):
         raise ViewerError("--look-from and --look-at are the same point")
-    fov = float(args.fov) if args.fov else base.fov_y
+    fov = float(args.fov) if args.fov is not None else base.fov_y
     if not 0.1 <= fov <= 170.0:
         raise ViewerError(f"bad --fov {fov:g}: expected degrees in [0.1, 170]")
     near, far = fit_clip_planes(eye, scene.bounds())
@@ -112,6 +173,8 @@ def cmd_render(args) -> int:
     settings = build_settings(args)
     if args.stats:
         settings.profile.fence = True  # time each pass on its own
+    elif args.stats_frames != STATS_FRAMES:
+        print("viewer: warning: --stats-frames has no effect without --stats", file=sys.stderr)
     out = Path(args.output)
     if out.suffix.lower() != ".png":
         raise ViewerError("the output must be a .png file", str(out))
@@ -123,6 +186,11 @@ def cmd_render(args) -> int:
     camera = build_camera(args, scene, size)
     inputs = reference_inputs(scene, camera, size, settings, args.ref_samples)
     ctx = create_headless_context()
+    try:
+        check_fits(ctx, scene, settings, size)
+    except ViewerError:
+        release_context(ctx)
+        raise
     renderer = Renderer(ctx, size)
     try:
         frame = renderer.render(scene, camera, settings, time=args.time, inputs=inputs, shutter=args.shutter)
@@ -131,6 +199,7 @@ def cmd_render(args) -> int:
             for _ in range(args.accumulate):
                 frame = renderer.render(scene, camera, settings, time=args.time, inputs=inputs, refine=True)
         try:
+            out.parent.mkdir(parents=True, exist_ok=True)  # one rule for -o, --screenshot and --gbuffer-out
             frame.save_png(out)
         except OSError as exc:
             raise ViewerError(f"cannot write the image ({exc.strerror})", str(out)) from None
@@ -201,9 +270,11 @@ def print_stats(renderer, frame, settings, timed: list) -> None:
 def cmd_view(args) -> int:
     from viewer.app.settings_store import SettingsStore
     from viewer.app.window import ViewerApp
-    scripted = args.frames is not None
     if args.screenshot and Path(args.screenshot).suffix.lower() != ".png":
         raise ViewerError("the screenshot must be a .png file", args.screenshot)
+    if args.screenshot and args.frames is None:
+        args.frames = 1  # save after the first frame and exit, rather than run until closed
+    scripted = args.frames is not None
     store = SettingsStore()
     # Scripted runs start from defaults so that their pictures do not depend on the user's file.
     settings = build_settings(args, None if (scripted or args.settings) else store.load())
@@ -312,7 +383,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="still-frame refinement: average N sub-pixel-jittered frames (4 make the 2 x 2 supersampled image)")
     r.add_argument("--gbuffer-out", metavar="DIR", help="also write the decoded G-buffer as .npy files")
     r.add_argument("--stats", action="store_true", help="print ms per pass and the G-buffer's memory")
-    r.add_argument("--stats-frames", type=positive_int, default=5, metavar="N",
+    r.add_argument("--stats-frames", type=positive_int, default=STATS_FRAMES, metavar="N",
                    help="with --stats: time N frames after the first and print the medians")
     r.add_argument("--ref-samples", type=positive_int, default=256, help="rays per pixel of the reference AO (views ao_reference, ao_error)")
     r.epilog = "views: " + ", ".join(view_names())
@@ -322,7 +393,7 @@ def build_parser() -> argparse.ArgumentParser:
     _common(v)
     v.set_defaults(size="1280x800")
     v.add_argument("--frames", type=positive_int, help="run this many frames, then exit (for scripts and tests)")
-    v.add_argument("--screenshot", metavar="FILE", help="with --frames: save the window, panel included, as PNG")
+    v.add_argument("--screenshot", metavar="FILE", help="save the window, panel included, as PNG after --frames N frames (default 1), then exit")
     v.add_argument("--window", default="pyglet", choices=("pyglet", "glfw"), help="moderngl-window backend")
     v.add_argument("--orbit-seconds", type=float, default=0.0, metavar="S",
                    help="turn the orbit camera at 45 deg/s for the first S seconds of wall time (measurement)")
@@ -401,7 +472,7 @@ def main(argv: list[str] | None = None) -> int:
         warnings.simplefilter("ignore")
     try:
         parser = build_parser()
-        args = parser.parse_args(argv)
+        args = parser.parse_args(join_negative_vectors(list(argv)))
         if args.command is None:  # plain `viewer` opens the default scene
             args = parser.parse_args(["view"])
         return int(args.func(args) or 0)
@@ -410,3 +481,6 @@ def main(argv: list[str] | None = None) -> int:
         return exc.exit_code
     except KeyboardInterrupt:
         return 130
+    except BrokenPipeError:  # the reader went away (`| head`): a quiet exit
+        _quiet_stdout()
+        return 0

@@ -134,8 +134,8 @@ def report(rows: list[dict], table: str, plot, args) -> int:
     print(table)
     if getattr(args, "json", None):
         write_json(args.json, rows)
-        print(f"wrote {args.json}")
+        progress(f"wrote {args.json}")  # stderr: stdout carries only the table
     if getattr(args, "plot", None):
         plot(rows, args.plot)
-        print(f"wrote {args.plot}")
+        progress(f"wrote {args.plot}")
     return 0

@@ -183,3 +183,21 @@ def test_render_creates_its_output_folder(capsys, tmp_path):
     out = tmp_path / "new" / "deeper" / "a.png"
     code, _, err = run_cli(capsys, "render", "demo:cornell", "-o", str(out), "--size", "32x18")
     assert code == 0 and out.exists(), err
+
+
+def test_missing_material_library_warns(capsys, tmp_path):
+    (tmp_path / "t.obj").write_text("mtllib nothere.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl red\nf 1 2 3\n")
+    code, _, err = run_cli(capsys, "render", str(tmp_path / "t.obj"), "-o", str(tmp_path / "a.png"), "--size", "32x18")
+    assert code == 0 and "material library 'nothere.mtl' not found" in err
+
+
+def test_bare_form_is_view(capsys):
+    """`viewer demo:cornell` is `viewer view demo:cornell` (a missing scene shows it: no 'invalid choice')."""
+    code, _, err = run_cli(capsys, "no-such-scene.glb", "--frames", "1")
+    assert_one_line_error(code, err, "no-such-scene.glb")
+
+
+def test_writer_help_writes_no_file(tmp_path):
+    p = subprocess.run([sys.executable, "-m", "viewer.scene.gltf_writer", "--help"], cwd=tmp_path,
+                       capture_output=True, text=True, timeout=60)
+    assert p.returncode == 0 and "usage" in p.stdout and not (tmp_path / "--help").exists()

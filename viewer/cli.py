@@ -57,6 +57,7 @@ def parse_vec3(text: str, what: str) -> tuple[float, float, float]:
 
 
 STATS_FRAMES = 5
+COMMANDS = ("view", "render", "plan", "info", "bench")
 VECTOR_OPTIONS = ("--look-from", "--look-at")
 _NUMBERS = re.compile(r"^-[\d.]+(e[-+]?\d+)?(,[-+]?[\d.]+(e[-+]?\d+)?)*$", re.IGNORECASE)
 
@@ -264,7 +265,7 @@ def print_stats(renderer, frame, settings, timed: list) -> None:
     total = renderer.gbuffer_bytes(settings, live)
     print(f"  {'total':<10} {'':<8} {gbuffer.bytes_per_pixel(settings, live):2d} B/px  {total / 2**20:8.2f} MiB")
     print(f"all targets of this frame's plan: {frame.plan.total_bytes / 2**20:.2f} MiB")
-    print("stats: " + ", ".join(f"{k}={v}" for k, v in frame.stats.items()))
+    print("stats: " + ", ".join(f"{k}={v:.3g}" if isinstance(v, float) else f"{k}={v}" for k, v in frame.stats.items()))
 
 
 def cmd_view(args) -> int:
@@ -359,7 +360,9 @@ def _common(p: argparse.ArgumentParser, scene=True) -> None:
         p.add_argument("scene", nargs="?", default=DEFAULT_SCENE, help="a .gltf/.glb/.obj path or demo:NAME (default demo:atrium)")
     p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a setting, e.g. render.exposure=1.5")
     p.add_argument("--settings", metavar="FILE", help="a JSON settings file")
-    p.add_argument("--view", help="debug view to show (see `viewer render --help`)")
+    from viewer.render.views import view_names
+
+    p.add_argument("--view", help="what to show: final (default) or a debug view (" + ", ".join(view_names()[1:]) + ")")
     p.add_argument("--size", default="1280x720", help="WxH in pixels (default 1280x720)")
     p.add_argument("--camera", type=int, metavar="N", help="view through the file's camera N (viewer info lists them; "
                    "default: the first one, else a camera framing the whole animation)")
@@ -417,7 +420,7 @@ def build_parser() -> argparse.ArgumentParser:
     ao.add_argument("--resolutions", default="full", help="comma-separated: full, half")
     li = _bench_parser(bsub, "lights", "frame ms against light count for volumes, tiled and forward")
     li.add_argument("scene", nargs="?", default="demo:atrium", help="a demo that takes ?lights=N (default demo:atrium)")
-    li.add_argument("--counts", default="1,16,64,256,1024,4096")
+    li.add_argument("--counts", default="1,16,64,256,1024,4096", metavar="N,N,...", help="light counts, one row each")
     fi = _bench_parser(bsub, "filters", "AA, motion blur and bloom: ms and error against their references")
     fi.add_argument("scene", nargs="?", default="demo:atrium")
     pl = _bench_parser(bsub, "plan", "frame ms of the pruned plan against every pass forced on")
@@ -429,6 +432,7 @@ def build_parser() -> argparse.ArgumentParser:
     so.add_argument("--toggle-every", type=positive_int, default=100, help="frames between settings changes")
     so.add_argument("--resize-every", type=positive_int, default=500, help="frames between size changes")
     so.set_defaults(frames=10000)
+    next(a for a in so._actions if a.dest == "frames").help = "frames to run in all (default 10000)"
     al = bsub.add_parser("all", help="every benchmark into one report.md with its tables and plots")
     al.add_argument("--out", required=True, metavar="DIR", help="where report.md, the JSON and the plots go")
     al.add_argument("--quick", action="store_true", help="small sizes and few frames: checks that all run")
@@ -450,10 +454,10 @@ def build_parser() -> argparse.ArgumentParser:
 def _bench_parser(bsub, name: str, help: str, size: str = "1280x720"):
     """A `viewer bench NAME` parser with the options every benchmark takes."""
     b = bsub.add_parser(name, help=help)
-    b.add_argument("--size", default=size)
+    b.add_argument("--size", default=size, metavar="WxH", help=f"render size (default {size})")
     b.add_argument("--frames", type=positive_int, default=5, help="timed frames per row (median)")
-    b.add_argument("--json", metavar="FILE")
-    b.add_argument("--plot", metavar="FILE.png")
+    b.add_argument("--json", metavar="FILE", help="also write the rows as JSON")
+    b.add_argument("--plot", metavar="FILE.png", help="also draw the plot")
     b.set_defaults(func=lambda a: _bench(name, a))
     return b
 
@@ -472,7 +476,10 @@ def main(argv: list[str] | None = None) -> int:
         warnings.simplefilter("ignore")
     try:
         parser = build_parser()
-        args = parser.parse_args(join_negative_vectors(list(argv)))
+        argv = join_negative_vectors(list(argv))
+        if argv and argv[0] not in COMMANDS and argv[0] not in ("-h", "--help"):
+            argv = ["view", *argv]  # the bare form: `viewer demo:cornell`, `viewer --frames 2 --screenshot x.png`
+        args = parser.parse_args(argv)
         if args.command is None:  # plain `viewer` opens the default scene
             args = parser.parse_args(["view"])
         return int(args.func(args) or 0)

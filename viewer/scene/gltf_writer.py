@@ -109,4 +109,9 @@ def write_light_test_scene(path) -> Path:
 
 
 if __name__ == "__main__":
-    print(write_light_test_scene(sys.argv[1] if len(sys.argv) > 1 else "assets/scenes/lights.gltf"))
+    import argparse
+
+    parser = argparse.ArgumentParser(prog="python -m viewer.scene.gltf_writer",
+                                     description="write the animated-lights glTF test scene")
+    parser.add_argument("path", nargs="?", default="assets/scenes/lights.gltf", help="where to write it")
+    print(write_light_test_scene(parser.parse_args().path))

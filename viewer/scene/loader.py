@@ -87,7 +87,12 @@ class SceneFolderResolver(trimesh.resolvers.FilePathResolver):
             self.refused.append(exc)
             raise
         if not Path(name).suffix.lower() in IMAGE_SUFFIXES:
-            return super().get(name)
+            try:
+                return super().get(name)
+            except Exception:
+                if Path(name).suffix.lower() == ".mtl":  # trimesh would go on without a word: all grey
+                    self.warnings.append(f"material library '{name[:60]}' not found: its materials are drawn grey")
+                raise
         try:
             data = super().get(name)
         except Exception:  # missing: trimesh would drop the texture without a word

@@ -201,3 +201,10 @@ def test_writer_help_writes_no_file(tmp_path):
     p = subprocess.run([sys.executable, "-m", "viewer.scene.gltf_writer", "--help"], cwd=tmp_path,
                        capture_output=True, text=True, timeout=60)
     assert p.returncode == 0 and "usage" in p.stdout and not (tmp_path / "--help").exists()
+
+
+@pytest.mark.parametrize("name", ["empty.obj", "empty.gltf", "empty.glb"])
+def test_an_empty_file_is_refused_whatever_its_format(capsys, tmp_path, name):
+    (tmp_path / name).write_bytes(b"")
+    code, _, err = run_cli(capsys, "info", str(tmp_path / name))
+    assert_one_line_error(code, err, name, "is empty")

@@ -44,6 +44,12 @@ def create_window(size: tuple[int, int], backend: str = "pyglet"):
     if not has_display():
         raise ViewerError("no display to open a window on (DISPLAY is not set); "
                           "render headless instead: viewer render [SCENE] -o out.png")
+    if backend == "glfw":
+        try:
+            import glfw  # noqa: F401  (moderngl-window imports it; say what to install if it is not there)
+        except ImportError:
+            raise ViewerError("--window glfw needs the glfw package: pip install 'deferred-viewer[glfw]' "
+                              "(or use the default, --window pyglet)") from None
     try:
         cls = moderngl_window.get_local_window_cls(backend)
         wnd = cls(title="Deferred viewer", size=size, resizable=True, gl_version=(4, 3), vsync=False,

@@ -166,6 +166,8 @@ def _precheck(path: Path) -> GltfDocument | None:
     Returns the validated glTF document (None for OBJ)."""
     suffix = path.suffix.lower()
     size = path.stat().st_size
+    if size == 0:  # one rule for every format (an empty OBJ once loaded as an empty scene)
+        raise SceneError("is empty (0 bytes)", str(path))
     if size > MAX_FILE_BYTES:
         raise SceneError(f"is {size} bytes, more than the {MAX_FILE_BYTES} a scene file may have", str(path))
     data = path.read_bytes()

@@ -208,3 +208,11 @@ def test_an_empty_file_is_refused_whatever_its_format(capsys, tmp_path, name):
     (tmp_path / name).write_bytes(b"")
     code, _, err = run_cli(capsys, "info", str(tmp_path / name))
     assert_one_line_error(code, err, name, "is empty")
+
+
+def test_info_says_whose_lights_they_are(capsys, tmp_path):
+    (tmp_path / "t.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    code, out, _ = run_cli(capsys, "info", str(tmp_path / "t.obj"))
+    assert code == 0 and "the viewer's key and fill" in out
+    code, out, _ = run_cli(capsys, "info", "demo:atrium")
+    assert code == 0 and "the viewer's" not in out

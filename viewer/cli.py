@@ -305,7 +305,9 @@ def cmd_info(args) -> int:
               + (f" textures: {', '.join(tex)}" if tex else ""))
     textures = scene.textures()
     print(f"textures: {len(textures)}" + "".join(f"\n  {t.name}: {t.size[0]}x{t.size[1]}" for t in textures))
-    print(f"lights: {len(scene.lights)}")
+    print(f"environment: {scene.environment} (what lighting.environment = auto lights it with)")
+    rig = " (the viewer's key and fill: the file has no lights)" if scene.viewer_lights else ""
+    print(f"lights: {len(scene.lights)}{rig}")
     for light in scene.lights:
         extra = f" range {light.range:g}" if light.type != "directional" else ""
         print(f"  {light.type} '{light.name}': intensity {light.intensity:g} colour {tuple(round(c, 3) for c in light.color)}{extra}")

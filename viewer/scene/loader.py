@@ -157,6 +157,7 @@ def _finish(scene: Scene) -> Scene:
     scene.environment = "studio"
     if not scene.lights:
         scene.lights = _default_rig(scene)
+        scene.viewer_lights = True
     return scene
 
 

@@ -299,6 +299,7 @@ class Scene:
     ambient_color: tuple = (1.0, 1.0, 1.0)
     ambient_intensity: float = 0.1
     environment: str = "uniform"  # what lighting.environment = auto lights it with (files: "studio")
+    viewer_lights: bool = False  # its lights are the viewer's default rig, not the file's
     camera: Camera | None = None
     source: Path | None = None
     warnings: list[str] = field(default_factory=list)

@@ -87,12 +87,18 @@ def lathe(profile, segments: int = 32, uv_scale: float = 1.0, smooth: bool = Tru
         axis=-1,
     ) * uv_scale
     m = len(r)
+    on_axis = 1e-9 * max(float(np.abs(r).max()), 1e-30)  # sin(pi) is 1.2e-16, not 0
     f = []
     for i in range(segments):
         for j in range(m - 1):
             a = i * m + j
             b = (i + 1) * m + j
-            f += [(a, b, b + 1), (a, b + 1, a + 1)]
+            # A profile point on the axis (radius 0) is one point for every segment: the
+            # triangle that would join it to itself has no area, so it is not made.
+            if abs(r[j]) > on_axis:
+                f.append((a, b, b + 1))
+            if abs(r[j + 1]) > on_axis:
+                f.append((a, b + 1, a + 1))
     return p.reshape(-1, 3), n.reshape(-1, 3), uv.reshape(-1, 2), np.array(f, dtype=np.int64)
 
 

@@ -14,11 +14,7 @@ from viewer.render.settings import Settings
 from viewer.scene import environment
 
 
-def write_hdr(path, rgb) -> str:
-    import cv2
-
-    cv2.imwrite(str(path), np.ascontiguousarray(np.asarray(rgb, np.float32)[..., ::-1]))
-    return str(path)
+write_hdr = environment.write_file
 
 
 def test_white_furnace_returns_one_for_white_dielectrics_and_metals(make_renderer, tmp_path):
@@ -100,7 +96,7 @@ def test_environment_files_are_read_as_linear_rgb(tmp_path):
     rgb = np.zeros((8, 16, 3), np.float32)
     rgb[..., 0], rgb[..., 1], rgb[..., 2] = 4.0, 0.5, 0.125  # red brightest: catches a BGR swap
     write_hdr(tmp_path / "a.hdr", rgb)
-    cv2.imwrite(str(tmp_path / "a.exr"), rgb[..., ::-1].copy())
+    cv2.imwrite(str(tmp_path / "a.exr"), rgb[..., ::-1].copy())  # written by OpenCV itself, not by the code under test
     for name in ("a.hdr", "a.exr"):
         env = environment.load_file(tmp_path / name)
         assert env.size == (16, 8)

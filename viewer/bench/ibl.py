@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from viewer.bench.common import markdown_table, median_of, progress, renderer_session, write_json
+from viewer.bench.common import figure, markdown_table, median_of, progress, renderer_session, write_json
 from viewer.render.export import decode_octahedral, srgb_to_linear
 from viewer.render.settings import Settings, without_filters
 
@@ -50,27 +50,21 @@ def sphere_scene(base_color, metallic: float, roughness: float):
 
 def constant_environment_file(folder: Path, value: float = 1.0, size=(64, 32)) -> Path:
     """A .hdr of one radiance everywhere (1.0 is exact in RGBE)."""
-    import cv2
+    from viewer.scene.environment import write_file
 
-    path = folder / "furnace.hdr"
-    cv2.imwrite(str(path), np.full((size[1], size[0], 3), value, np.float32))
-    return path
+    return Path(write_file(folder / "furnace.hdr", np.full((size[1], size[0], 3), value, np.float32)))
 
 
 def smooth_sky_file(folder: Path) -> Path:
     """A smooth sky: a blue gradient over a grey ground and a broad warm glow (no sharp edges),
     where the split sum's assumptions hold best."""
-    import cv2
-
-    from viewer.scene.environment import texel_directions
+    from viewer.scene.environment import texel_directions, write_file
 
     d = texel_directions(128, 64)
     sky = 0.4 + 0.6 * np.clip(d[..., 1], 0, 1)[..., None] * np.array([0.6, 0.8, 1.0])
     sun = np.array([0.5, 0.6, -0.62]) / np.linalg.norm([0.5, 0.6, -0.62])
     glow = 2.0 * np.exp(-8 * (1 - d @ sun))[..., None] * np.array([1.0, 0.8, 0.6])
-    path = folder / "smooth_sky.hdr"
-    cv2.imwrite(str(path), np.ascontiguousarray((sky + glow).astype(np.float32)[..., ::-1]))
-    return path
+    return Path(write_file(folder / "smooth_sky.hdr", sky + glow))
 
 
 def furnace_rows(renderer, map_path: Path) -> list[dict]:
@@ -216,29 +210,21 @@ def main(args) -> int:
 
 
 def _plot(path, report) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(1, 2, figsize=(10, 3.6))
-    rows = report["furnace"]
-    labels = [f"{r['environment']}\n{r['material'].split()[1]} r{r['roughness']:.1f}" for r in rows]
-    ax[0].bar(range(len(rows)), [r["worst"] for r in rows])
-    ax[0].axhline(0.02, color="r", ls="--", label="2 % target")
-    ax[0].set_xticks(range(len(rows)), labels, fontsize=6)
-    ax[0].set_ylabel("max |radiance - 1|")
-    ax[0].set_title("white furnace")
-    ax[0].legend()
-    cost = [c for c in report["cost"] if c["environment"] == "studio"]
-    mc = {r["scene"]: r for r in report["monte_carlo"] if r["environment"] == "studio"}
-    for c in cost:
-        err = mc.get(c["scene"], {}).get("p99_facing", float("nan"))
-        ax[1].scatter([c["vs_uniform"]], [err])
-        ax[1].annotate(c["scene"], (c["vs_uniform"], err), fontsize=7)
-    ax[1].set_xlabel("screen lighting, studio / uniform")
-    ax[1].set_ylabel("p99 rel. error (n.v >= 0.1) vs Monte Carlo")
-    ax[1].set_title("cost and error")
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    with figure(path, 1, 2, figsize=(10, 3.6)) as (fig, ax):
+        rows = report["furnace"]
+        labels = [f"{r['environment']}\n{r['material'].split()[1]} r{r['roughness']:.1f}" for r in rows]
+        ax[0].bar(range(len(rows)), [r["worst"] for r in rows])
+        ax[0].axhline(0.02, color="r", ls="--", label="2 % target")
+        ax[0].set_xticks(range(len(rows)), labels, fontsize=6)
+        ax[0].set_ylabel("max |radiance - 1|")
+        ax[0].set_title("white furnace")
+        ax[0].legend()
+        cost = [c for c in report["cost"] if c["environment"] == "studio"]
+        mc = {r["scene"]: r for r in report["monte_carlo"] if r["environment"] == "studio"}
+        for c in cost:
+            err = mc.get(c["scene"], {}).get("p99_facing", float("nan"))
+            ax[1].scatter([c["vs_uniform"]], [err])
+            ax[1].annotate(c["scene"], (c["vs_uniform"], err), fontsize=7)
+        ax[1].set_xlabel("screen lighting, studio / uniform")
+        ax[1].set_ylabel("p99 rel. error (n.v >= 0.1) vs Monte Carlo")
+        ax[1].set_title("cost and error")

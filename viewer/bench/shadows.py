@@ -14,7 +14,7 @@ from __future__ import annotations
 from pathlib import Path
 
 
-from viewer.bench.common import markdown_table, median_of, progress, renderer_session, write_json
+from viewer.bench.common import figure, markdown_table, median_of, progress, renderer_session, report
 from viewer.render.settings import Settings
 
 MAP_SIZES = (512, 1024, 1536, 2048, 4096)
@@ -98,33 +98,21 @@ def main(args) -> int:
             rows += measure_scene(r, spec, size, args.frames)
     print(f"## Shadow maps against ray-traced shadows ({size[0]}x{size[1]}; ms: what shadows add, fenced medians "
           f"of {args.frames} frames)\n")
-    print(markdown_table(rows, [("scene", "scene", "s"), ("map_size", "map", "d"), ("filter", "filter", "s"),
-                                ("cascades", "cascades", "d"), ("ms", "ms added", ".1f"), ("frame_ratio", "frame x", ".3f"),
-                                ("wrong_interior", "wrong interior", ".4%"), ("wrong_edges", "wrong near edges", ".2%"),
-                                ("default", "default", "")]))
-    if args.json:
-        write_json(args.json, rows)
-    if args.plot:
-        _plot(args.plot, rows)
-    return 0
+    return report(rows, markdown_table(rows, [("scene", "scene", "s"), ("map_size", "map", "d"), ("filter", "filter", "s"),
+                                              ("cascades", "cascades", "d"), ("ms", "ms added", ".1f"),
+                                              ("frame_ratio", "frame x", ".3f"), ("wrong_interior", "wrong interior", ".4%"),
+                                              ("wrong_edges", "wrong near edges", ".2%"), ("default", "default", "")]),
+                  _plot, args)
 
 
-def _plot(path, rows) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
-    for scene in dict.fromkeys(r["scene"] for r in rows):
-        for filt, marker in zip(FILTERS, "os^D"):
-            pts = [r for r in rows if r["scene"] == scene and r["filter"] == filt]
-            for ax, key in zip(axes, ("wrong_interior", "wrong_edges")):
-                ax.plot([p["ms"] for p in pts], [p[key] * 100 for p in pts], marker=marker, label=f"{scene} {filt}")
-    for ax, title in zip(axes, ("wrong state away from edges (%)", "wrong state near edges (%)")):
-        ax.set_xlabel("ms added by shadows")
-        ax.set_title(title)
-    axes[1].legend(fontsize=6)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+def _plot(rows, path) -> None:
+    with figure(path, 1, 2, figsize=(10, 3.8)) as (fig, axes):
+        for scene in dict.fromkeys(r["scene"] for r in rows):
+            for filt, marker in zip(FILTERS, "os^D"):
+                pts = [r for r in rows if r["scene"] == scene and r["filter"] == filt]
+                for ax, key in zip(axes, ("wrong_interior", "wrong_edges")):
+                    ax.plot([p["ms"] for p in pts], [p[key] * 100 for p in pts], marker=marker, label=f"{scene} {filt}")
+        for ax, title in zip(axes, ("wrong state away from edges (%)", "wrong state near edges (%)")):
+            ax.set_xlabel("ms added by shadows")
+            ax.set_title(title)
+        axes[1].legend(fontsize=6)

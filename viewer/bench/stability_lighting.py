@@ -9,6 +9,7 @@ Monte Carlo reference (viewer/reference/ibl.py) where it is not noisier than wha
 from __future__ import annotations
 
 import tempfile
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -18,18 +19,18 @@ from viewer.bench.stability_scenes import floor_and_box, framed, transformed
 from viewer.render.settings import Settings
 from viewer.scene import shapes
 from viewer.scene.demos import SceneBuilder, load_demo
+from viewer.scene.environment import write_file
 from viewer.scene.model import Camera
 
-_ENV_DIR = Path(tempfile.mkdtemp(prefix="viewer-env-"))
+@lru_cache(maxsize=1)
+def _env_dir() -> Path:
+    """A folder for the cases' environment files, made when a case first needs one (not on import)."""
+    return Path(tempfile.mkdtemp(prefix="viewer-env-"))
 
 
 def _hdr_file(name: str, pixels: np.ndarray) -> str:
-    import cv2
-
-    path = _ENV_DIR / f"{name}.hdr"
-    if not path.exists():
-        cv2.imwrite(str(path), np.ascontiguousarray(pixels[..., ::-1], dtype=np.float32))  # RGB -> BGR
-    return str(path)
+    path = _env_dir() / f"{name}.hdr"
+    return str(path) if path.exists() else write_file(path, pixels)
 
 
 def shadow_error(session, scene, camera, size=SIZE, **changes) -> tuple[float, str]:

@@ -90,11 +90,13 @@ class Renderer:
 
     # ---- planning ---------------------------------------------------------------------
     def plan(self, scene: Scene, settings: Settings, inputs=(), camera_moving: bool = False, refining: bool = False,
-             animated: bool | None = None) -> Plan:
+             animated: bool | None = None, environment=None) -> Plan:
         """Re-planned only when what the frame calls for, the settings or the sizes change.
-        `animated`: whether meshes move this frame (default: whether the scene animates any)."""
+        `animated`: whether meshes move this frame (default: whether the scene animates any);
+        `environment`: the frame's, if the caller has resolved it already."""
+        environment = environment or frame_environment(scene, settings)
         traits = SceneTraits.of(scene, inputs, camera_moving, upscaled=self.render_size != self.size, software=self.software,
-                                refining=refining, animated=animated, environment=frame_environment(scene, settings),
+                                refining=refining, animated=animated, environment=environment,
                                 environment_intensity=settings.lighting.environment_intensity)
         planned = {k: v for k, v in settings.to_dict().items() if k not in PLAN_NEUTRAL_GROUPS}
         key = (traits, json.dumps(planned, sort_keys=True), self.size, self.render_size)
@@ -152,7 +154,9 @@ class Renderer:
         # Meshes move on screen only where this pose differs from the one motion is measured
         # against: a paused animation needs no velocity target.
         pose_moved = scene.geometry_animated and not pose.same_as(motion.previous_pose)
-        plan = self.plan(scene, settings, tuple(inputs), motion.camera_moved, refining, animated=pose_moved)
+        environment = frame_environment(scene, settings)  # resolved once: the plan and the passes share it
+        plan = self.plan(scene, settings, tuple(inputs), motion.camera_moved, refining, animated=pose_moved,
+                         environment=environment)
         self.pool.realize(plan.targets)
         t0 = perf_counter()
         # The light path, all vectorised: animate, pack, frustum-cull. Its Python cost is reported.
@@ -163,7 +167,7 @@ class Renderer:
                              self.render_size, self.screen, self.lighting, inputs, directional=scene.directional_at(time),
                              motion=motion, live=plan.live, plan=plan, output_size=self.size,
                              refine_index=self.refine_index, present_into=present_into,
-                             environment=frame_environment(scene, settings))
+                             environment=environment)
         frame.stats["light_cpu_ms"] = light_ms
         self.timer.begin_frame(settings.profile.fence)
         if reversed_z:

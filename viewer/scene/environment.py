@@ -237,6 +237,15 @@ def _load_cached(resolved: str, mtime: int, size: int, where: str) -> Environmen
     return Environment(where, image, ("file", resolved, mtime, size), repairs=repairs)
 
 
+def write_file(path, rgb) -> str:
+    """Write (H, W, 3) linear RGB as a .hdr or .exr that load_file reads back (tests, benches)."""
+    os.environ.setdefault("OPENCV_IO_ENABLE_OPENEXR", "1")
+    import cv2
+
+    cv2.imwrite(str(path), np.ascontiguousarray(np.asarray(rgb, np.float32)[..., ::-1]))  # RGB -> OpenCV's BGR
+    return str(path)
+
+
 def resolve(name: str, scene) -> Environment:
     """The environment a setting names: "auto" is the scene's own (studio for files, the ambient
     colour for the demos), "studio", "uniform", or a path."""

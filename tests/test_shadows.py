@@ -119,3 +119,50 @@ def test_plan_says_why_shadows_run_or_not(make_renderer):
     step = r.plan(scene("demo:atrium"), albedo).step("shadow_map")
     assert not step.runs and step.reason == "not consumed"
     assert r.plan(scene("demo:atrium"), Settings()).step("shadow_map").runs
+
+
+def test_below_full_resolution_one_scene_wide_map_is_drawn_once_and_stays_right(gl):
+    """Dynamic resolution: while the view moves (render scale < 1) a still scene's map covers the
+    whole scene, independent of the camera, so it is drawn on the first such frame and kept; from
+    every camera it still agrees with ray-traced shadows."""
+    from viewer.render.renderer import Renderer
+
+    sc = scene("demo:atrium")
+    r = Renderer(gl, (SIZE[0] * 2, SIZE[1] * 2), render_size=SIZE)
+    try:
+        s = Settings()
+        s.render.view = "shadow"
+        step = r.plan(sc, s).step("shadow_map")
+        assert step.runs and "whole scene" in step.detail and "kept" in step.detail, step.detail
+        base = sc.default_camera(SIZE[0] / SIZE[1])
+        moved = Camera(tuple(np.asarray(base.position) + (2.0, 0.5, -1.0)), base.target, fov_y=base.fov_y,
+                       near=base.near, far=base.far)
+        draws = []
+        for cam in (base, moved):
+            frame = r.render(sc, cam, s)
+            draws.append(frame.stats["shadow_draws"])
+            assert frame.stats["shadow_cascades"] == 1
+            ref = reference_shadows(sc, cam, SIZE, key_direction(sc))
+            check(f"scene_wide_{len(draws)}", frame, ref, compare(frame.target("shadow_visibility"), ref,
+                                                                  frame.target("vdepth")))
+        assert draws[0] > 0 and draws[1] == 0, draws  # drawn once, then kept for the moved camera
+    finally:
+        r.release()
+
+
+def test_scene_wide_fit_does_not_depend_on_the_camera():
+    """Its light-space matrix, applied to camera-relative points, gives the same map coordinates
+    from any camera position (the map can be kept), even 1e5 from the origin."""
+    from viewer.render.shadow_fit import fit_scene
+
+    lo, hi = np.array([1e5 - 5.0, -1.0, 2.0]), np.array([1e5 + 7.0, 4.0, 9.0])
+    anchor = 0.5 * (lo + hi)
+    world = np.array([1e5 + 1.25, 0.5, 3.0])
+    coords = []
+    for eye in (np.array([1e5, 2.0, 20.0]), np.array([1e5 - 30.0, 10.0, -4.0])):
+        fit = fit_scene((0.3, -1.0, -0.2), (lo, hi), 1024, True, eye, anchor)
+        c = fit.cascades[0]
+        p = fit.light_view @ np.append(world - eye, 1.0)
+        coords.append((p[0] * c.uv[0] + c.uv[2], p[1] * c.uv[1] + c.uv[3], p[2]))
+    assert np.allclose(coords[0], coords[1], atol=1e-9), coords
+    assert all(0.0 < v < 1.0 for v in coords[0]), coords

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from viewer.render import registry
 from viewer.render.framegraph import Pass, Plan, plan_frame
-from viewer.render.scene_traits import SceneTraits
+from viewer.render.scene_traits import SceneTraits, scale_between
 from viewer.render.views import find_view
 from viewer.scene.environment import frame_environment
 
@@ -19,7 +19,8 @@ def plan(scene, settings, size: tuple[int, int] = (1280, 720), passes: list[Pass
     """The frame plan for a scene, settings (whose render.view is the output) and size. No GL:
     `software` says whether it is for a software rasteriser (llvmpipe, the default) or a GPU."""
     render_size = render_size or size
-    traits = SceneTraits.of(scene, inputs, upscaled=render_size != size, software=software,
+    traits = SceneTraits.of(scene, inputs, upscaled=render_size != size,
+                            render_scale=scale_between(render_size, size), software=software,
                             environment=frame_environment(scene, settings),
                             environment_intensity=settings.lighting.environment_intensity)
     return plan_frame(passes or standard_passes(), traits, settings, find_view(settings.render.view), size, render_size)

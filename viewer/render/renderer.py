@@ -29,7 +29,7 @@ from viewer.render.gl_raw import clip_control, has_clip_control
 from viewer.render.gpu_scene import GpuScene
 from viewer.render.lighting_inputs import LightingInputs
 from viewer.render.lights import LightPacker, visible
-from viewer.render.scene_traits import SceneTraits
+from viewer.render.scene_traits import SceneTraits, scale_between
 from viewer.render.settings import Settings
 from viewer.render.shaders import ShaderLibrary
 from viewer.render.targets import TargetPool, read_target
@@ -95,7 +95,8 @@ class Renderer:
         `animated`: whether meshes move this frame (default: whether the scene animates any);
         `environment`: the frame's, if the caller has resolved it already."""
         environment = environment or frame_environment(scene, settings)
-        traits = SceneTraits.of(scene, inputs, camera_moving, upscaled=self.render_size != self.size, software=self.software,
+        traits = SceneTraits.of(scene, inputs, camera_moving, upscaled=self.render_size != self.size,
+                                render_scale=scale_between(self.render_size, self.size), software=self.software,
                                 refining=refining, animated=animated, environment=environment,
                                 environment_intensity=settings.lighting.environment_intensity)
         planned = {k: v for k, v in settings.to_dict().items() if k not in PLAN_NEUTRAL_GROUPS}

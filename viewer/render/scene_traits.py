@@ -32,6 +32,7 @@ class SceneTraits:
     camera_moving: bool = False  # the camera moved since the previous frame (or a shutter was given)
     inputs: frozenset = frozenset()  # names of arrays handed to render(..., inputs=...)
     upscaled: bool = False  # the render size differs from the output size
+    render_scale: float = 1.0  # render size / output size (the smaller of the two axes; dynamic resolution)
     software: bool = True  # the GL is a software rasteriser (llvmpipe): its costs are not a GPU's
     refining: bool = False  # a still frame: jittered frames are being averaged (render(refine=True))
     shadow_cascades: int = 1  # what shadows.cascades = 0 (automatic) gives, from the default view's depth range
@@ -48,7 +49,8 @@ class SceneTraits:
         return self.point_lights + self.spot_lights
 
     @classmethod
-    def of(cls, scene, inputs=(), camera_moving: bool = False, upscaled: bool = False, software: bool = True,
+    def of(cls, scene, inputs=(), camera_moving: bool = False, upscaled: bool = False, render_scale: float = 1.0,
+           software: bool = True,
            refining: bool = False, animated: bool | None = None, environment=None,
            environment_intensity: float = 1.0) -> "SceneTraits":
         """`environment`: the viewer.scene.environment.Environment that lights the frame (None:
@@ -71,10 +73,16 @@ class SceneTraits:
             camera_moving=bool(camera_moving),
             inputs=frozenset(inputs),
             upscaled=bool(upscaled),
+            render_scale=min(float(render_scale), 1.0),
             software=bool(software),
             refining=bool(refining),
             **material_traits(scene),
         )
+
+
+def scale_between(render_size, size) -> float:
+    """The render scale that SceneTraits.render_scale holds: render size over output size."""
+    return min(render_size[0] / max(size[0], 1), render_size[1] / max(size[1], 1))
 
 
 _MATERIAL_TRAITS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()

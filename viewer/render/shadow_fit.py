@@ -102,13 +102,11 @@ def fit_cascades(camera, direction, bounds, count: int, map_size: int, reversed_
     """Cascades for a frame camera (viewer.render.camera.FrameCamera), the light's travel
     direction and the world bounds of the casters (lo, hi); cascade i occupies atlas column i.
     Every cascade shares the light's rotation and depth range: only its square differs."""
+    basis = light_basis(direction)
+    box_lo, box_hi = _light_box(basis, bounds, camera.position)
+    box_radius = 0.5 * float(np.max(box_hi[:2] - box_lo[:2])) * 1.02
     lo = np.asarray(bounds[0], np.float64) - camera.position
     hi = np.asarray(bounds[1], np.float64) - camera.position
-    basis = light_basis(direction)
-    corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
-    box_light = corners @ basis.T  # the casters in light space
-    box_lo, box_hi = box_light.min(axis=0), box_light.max(axis=0)
-    box_radius = 0.5 * float(np.max(box_hi[:2] - box_lo[:2])) * 1.02
     near, far = depth_extent(camera, lo, hi)
     squares = []
     start = near
@@ -118,10 +116,47 @@ def fit_cascades(camera, direction, bounds, count: int, map_size: int, reversed_
         radius = float(np.max(np.linalg.norm(pts - centre, axis=1)))
         if box_radius < radius:  # the scene is smaller than the slice: frame the scene
             radius, centre = box_radius, 0.5 * (box_lo + box_hi)
-        radius = max(radius, 1e-30)
-        texel = 2.0 * radius / map_size
-        squares.append((float(end), (np.floor(centre[:2] / texel) + 0.5) * texel, radius, texel))  # whole texels
+        squares.append(_square(float(end), centre, radius, map_size))
         start = end
+    return _light_space(basis, box_lo, box_hi, squares, reversed_z)
+
+
+def fit_scene(direction, bounds, map_size: int, reversed_z: bool, camera_position, anchor) -> ShadowFit:
+    """One cascade over the casters' whole bounds, whatever the view: its map depends only on the
+    light and the casters, so it can be drawn once and kept while they stay still. The square is
+    fitted and snapped about `anchor` (a world point that does not move with the camera, e.g. the
+    bounds' centre), then the matrices are made camera-relative: the same map for every camera."""
+    basis = light_basis(direction)
+    box_lo, box_hi = _light_box(basis, bounds, anchor)
+    radius = 0.5 * float(np.max(box_hi[:2] - box_lo[:2])) * 1.02
+    fit = _light_space(basis, box_lo, box_hi, [_square(np.inf, 0.5 * (box_lo + box_hi), radius, map_size)], reversed_z)
+    shift = np.eye(4)  # camera-relative -> anchor-relative
+    shift[:3, 3] = np.asarray(camera_position, np.float64) - np.asarray(anchor, np.float64)
+    c = fit.cascades[0]
+    fit.cascades[0] = Cascade(c.far, c.clip @ shift, c.cull @ shift, c.uv, c.texel)
+    fit.light_view = fit.light_view @ shift
+    return fit
+
+
+def _light_box(basis, bounds, origin) -> tuple[np.ndarray, np.ndarray]:
+    """The casters' bounds, relative to `origin`, as a box in light space."""
+    lo = np.asarray(bounds[0], np.float64) - origin
+    hi = np.asarray(bounds[1], np.float64) - origin
+    corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+    box_light = corners @ basis.T
+    return box_light.min(axis=0), box_light.max(axis=0)
+
+
+def _square(end: float, centre, radius: float, map_size: int) -> tuple:
+    """A cascade's square in light space, its centre snapped to whole texels (no shimmer)."""
+    radius = max(radius, 1e-30)
+    texel = 2.0 * radius / map_size
+    return end, (np.floor(centre[:2] / texel) + 0.5) * texel, radius, texel
+
+
+def _light_space(basis, box_lo, box_hi, squares, reversed_z: bool) -> ShadowFit:
+    """The matrices of the cascades' squares, sharing the light's rotation and depth range."""
+    count = len(squares)
     margin = max(sq[3] for sq in squares)  # a texel of the coarsest cascade each side
     z_near = float(box_hi[2]) + margin  # towards the light
     depth_range = max(z_near - (float(box_lo[2]) - margin), 1e-30)

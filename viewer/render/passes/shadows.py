@@ -23,7 +23,7 @@ from viewer.render.fullscreen import draw_fullscreen
 from viewer.render.gl_raw import GL_DEPTH_COMPONENT32F
 from viewer.render.lighting_inputs import lit_directional, shadowed_light
 from viewer.render.registry import register_pass
-from viewer.render.shadow_fit import MAX_CASCADES, fit_cascades
+from viewer.render.shadow_fit import MAX_CASCADES, fit_cascades, fit_scene
 from viewer.render.targets import TargetDesc
 from viewer.render.views import View
 from viewer.scene import transforms
@@ -35,10 +35,32 @@ def cascade_count(settings, traits) -> int:
     return int(settings.shadows.cascades) or int(traits.shadow_cascades)
 
 
-def atlas_desc(settings, traits) -> TargetDesc:
+MIN_SCALED_SIZE = 256  # a smaller map than this is not worth its blur while the view moves
+
+
+def scene_wide(traits) -> bool:
+    """Below full resolution (dynamic resolution: the view moves), a scene whose meshes stand
+    still gets one cascade over its whole bounds instead of cascades fitted to the view: that map
+    does not depend on the camera, so it is drawn once and kept while the light stays (the
+    fitted cascades come back with the full-resolution frame when the view stops)."""
+    return traits.render_scale < 1.0 and not traits.animated
+
+
+def map_size(settings, traits) -> int:
+    """Texels per side of a cascade: shadows.map_size, except for an animated scene below full
+    resolution, whose map is drawn every frame: there it scales with the render size, so that a
+    shadow texel covers as many pixels as at full resolution and the map costs what the frame can afford."""
     size = int(settings.shadows.map_size)
-    return TargetDesc(1, "f4", depth=True, fixed=(size * cascade_count(settings, traits), size),
-                      internal_format=GL_DEPTH_COMPONENT32F)
+    if traits.render_scale >= 1.0 or scene_wide(traits):
+        return size
+    return max(min(size, MIN_SCALED_SIZE), int(round(size * traits.render_scale)))
+
+
+def atlas_desc(settings, traits) -> TargetDesc:
+    size = map_size(settings, traits)
+    count = 1 if scene_wide(traits) else cascade_count(settings, traits)
+    return TargetDesc(1, "f4", depth=True, fixed=(size * count, size), internal_format=GL_DEPTH_COMPONENT32F,
+                      persistent=scene_wide(traits))
 
 
 @dataclass
@@ -80,10 +102,15 @@ class ShadowMapPass(Pass):
         return None
 
     def why_runs(self, traits, settings):
+        size = map_size(settings, traits)
+        if scene_wide(traits):
+            return (f"the brightest directional light casts: below full resolution (x{traits.render_scale:.2f}) one "
+                    f"{size}x{size} cascade over the whole scene, {settings.shadows.filter} filtering, drawn once and "
+                    "kept while the light and the meshes stay still")
         n = cascade_count(settings, traits)
-        size = settings.shadows.map_size
         auto = " (automatic: the default view's depth range)" if not settings.shadows.cascades else ""
-        return (f"the brightest directional light casts: {n} cascade{'s' if n > 1 else ''}{auto} of {size}x{size}, "
+        scaled = f" (scaled with the render size, x{traits.render_scale:.2f})" if size != settings.shadows.map_size else ""
+        return (f"the brightest directional light casts: {n} cascade{'s' if n > 1 else ''}{auto} of {size}x{size}{scaled}, "
                 f"{settings.shadows.filter} filtering, fitted to the view every frame")
 
     def execute(self, frame) -> None:
@@ -93,12 +120,30 @@ class ShadowMapPass(Pass):
             return
         key = shadowed_light(frame)
         atlas = frame.pool.texture("shadow_map")
-        size = int(settings.map_size)
+        size = atlas.size[1]  # map_size(): the atlas is one cascade high
         count = atlas.size[0] // size
         cam = frame.camera
         bounds = frame.scene.pose_bounds(frame.pose) if frame.scene.geometry_animated else frame.scene.bounds()
-        fit = fit_cascades(cam, dirs[key].direction, bounds, count, size, cam.reversed_z)
+        direction = dirs[key].direction
+        kept = None
+        if scene_wide(frame.plan.traits):
+            anchor = 0.5 * (np.asarray(bounds[0], np.float64) + np.asarray(bounds[1], np.float64))
+            fit = fit_scene(direction, bounds, size, cam.reversed_z, cam.position, anchor)
+            kept = (id(frame.scene), tuple(np.round(np.asarray(direction, np.float64), 12)), tuple(anchor), size,
+                    cam.reversed_z)
+        else:
+            fit = fit_cascades(cam, direction, bounds, count, size, cam.reversed_z)
         cascades = fit.cascades
+        if kept is None or not frame.pool.is_current("shadow_map", kept):
+            self._draw(frame, cascades, size)
+            if kept is not None:
+                frame.pool.mark_current("shadow_map", kept)
+        else:
+            frame.stats["shadow_draws"] = 0  # the scene-wide map still holds
+        self._publish(frame, fit, atlas)
+
+    def _draw(self, frame, cascades, size: int) -> None:
+        cam = frame.camera
         fbo = frame.pool.framebuffer((), "shadow_map")
         fbo.use()
         fbo.clear(depth=cam.depth_clear)
@@ -117,6 +162,13 @@ class ShadowMapPass(Pass):
                 ("OPAQUE", "MASK"), cull=False)
         ctx.viewport = (0, 0, *frame.size)
         frame.stats["shadow_draws"] = draws
+
+    @staticmethod
+    def _publish(frame, fit, atlas) -> None:
+        """The map and its matrices, for the lighting passes."""
+        settings = frame.settings.shadows
+        cam = frame.camera
+        cascades = fit.cascades
         taps = TAPS[settings.filter]
         atlas.compare_func = "<=" if not cam.reversed_z else ">="
         linear = settings.filter != "none"

@@ -8,6 +8,7 @@ import base64
 import copy
 import json
 import struct
+import time
 import tracemalloc
 import zlib
 
@@ -79,6 +80,27 @@ def test_bad_gltf_is_refused_with_its_reason(capsys, tmp_path, name):
     path = write_gltf(tmp_path, tree)
     line = one_line_error(capsys, "info", str(path))
     assert str(path) in line and needle in line, line
+
+
+def chain_of_nodes(levels: int) -> dict:
+    """The seed whose one mesh hangs at the end of a chain of `levels` nodes, each the next's parent."""
+    tree = seeds.textured_gltf()
+    tree["nodes"] = [{"children": [k + 1]} for k in range(levels - 1)] + [{"mesh": 0}]
+    tree["scenes"] = [{"nodes": [0]}]
+    return tree
+
+
+def test_a_deep_chain_of_nodes_is_refused_quickly_and_the_limit_loads(capsys, tmp_path):
+    """A 100,000-node chain (2.3 MB) ran for more than a minute (the cycle check was quadratic);
+    now it is refused at once, while a chain at the stated limit loads."""
+    from viewer.scene.gltf_validate import MAX_NODE_DEPTH
+
+    t0 = time.perf_counter()
+    line = one_line_error(capsys, "info", str(write_gltf(tmp_path, chain_of_nodes(100_000))))
+    assert f"levels deep in the node hierarchy (at most {MAX_NODE_DEPTH})" in line, line
+    assert time.perf_counter() - t0 < 20.0  # not a timing test: a hang guard (was > 60 s)
+    scene = load_scene(str(write_gltf(tmp_path, chain_of_nodes(MAX_NODE_DEPTH), "limit.gltf")))
+    assert len(scene.instances) == 1
 
 
 def test_truncated_external_buffer(capsys, tmp_path):

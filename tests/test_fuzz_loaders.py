@@ -117,6 +117,27 @@ def test_mutated_gltf_loads_or_fails_cleanly(world, seed, edits):
 
 
 @FUZZ
+@given(parents=st.lists(st.integers(min_value=-1, max_value=60), min_size=1, max_size=60),
+       chain=st.sampled_from([0, 100, 2047, 2048, 30_000]))
+def test_node_hierarchies_load_or_fail_cleanly(world, parents, chain):
+    """Random forests, cycles, two parents, self-parents, and a deep chain appended: a one-line
+    error or a scene, quickly (a chain of children was quadratic before)."""
+    tree = seeds.textured_gltf()
+    n = len(parents) + chain
+    nodes = [{"mesh": 0} for _ in range(n)]
+    for child, parent in enumerate(parents):
+        if 0 <= parent < len(parents):
+            nodes[parent].setdefault("children", []).append(child)
+    for k in range(len(parents), n - 1):
+        nodes[k]["children"] = [k + 1]
+    tree["nodes"] = nodes
+    tree["scenes"] = [{"nodes": [0] + ([len(parents)] if chain else [])}]
+    path = world / "hierarchy.gltf"
+    path.write_text(json.dumps(tree))
+    load_checked(path)
+
+
+@FUZZ
 @given(edits=st.lists(st.tuples(st.integers(min_value=0, max_value=4000), st.integers(min_value=0, max_value=255)), max_size=12),
        cut=st.one_of(st.none(), st.integers(min_value=0, max_value=4000)),
        header=st.one_of(st.none(), st.tuples(st.sampled_from([8, 12, 16, 20]),

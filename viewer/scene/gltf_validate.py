@@ -25,6 +25,7 @@ from viewer.scene.gltf_json import COMPONENTS as TYPE_COMPONENTS, TEXTURE_SLOTS
 
 MAX_FILE_BYTES = 2 << 30
 MAX_ACCESSOR_ELEMENTS = 1 << 27
+MAX_NODE_DEPTH = 2048  # levels of children; real skeletons and scenes stay far below (a rope of joints: hundreds)
 MISSING = -1
 COMPONENT_BYTES = {5120: 1, 5121: 1, 5122: 2, 5123: 2, 5125: 4, 5126: 4}
 ALPHA_MODES = ("OPAQUE", "MASK", "BLEND")
@@ -308,12 +309,26 @@ class Checker:
                 lights = self._light_defs()
                 if not (isinstance(ref["light"], int) and not isinstance(ref["light"], bool) and 0 <= ref["light"] < len(lights)):
                     self.fail(f"{where}.extensions.KHR_lights_punctual.light", f"{_short(ref['light'])} is not an index into the lights")
-        for start in range(len(nodes)):  # a cycle has no root: walking up from it never ends
-            seen, j = 0, start
-            while j != -1:
-                j, seen = parent[j], seen + 1
-                if seen > len(nodes):
-                    self.fail(f"nodes[{start}]", "is part of a cycle of children")
+        self._depths(parent)
+
+    def _depths(self, parent: list[int]) -> None:
+        """Refuse cycles and hierarchies deeper than MAX_NODE_DEPTH, in time linear in the nodes:
+        each node's depth is found once, walking up only to the nearest node already known."""
+        depth = [-1] * len(parent)  # -1: not known yet; -2: on the path being walked
+        for start in range(len(parent)):
+            path, j = [], start
+            while j != -1 and depth[j] == -1:
+                depth[j] = -2
+                path.append(j)
+                j = parent[j]
+            if j != -1 and depth[j] == -2:  # a cycle has no root: walking up met its own path
+                self.fail(f"nodes[{j}]", "is part of a cycle of children")
+            d = depth[j] if j != -1 else -1
+            for k in reversed(path):
+                d += 1
+                depth[k] = d
+            if path and d >= MAX_NODE_DEPTH:
+                self.fail(f"nodes[{path[0]}]", f"is {d + 1} levels deep in the node hierarchy (at most {MAX_NODE_DEPTH})")
 
     def animations(self) -> None:
         for i, a in enumerate(self.objects("animations")):

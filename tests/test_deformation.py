@@ -147,3 +147,6 @@ def test_velocity_follows_skinned_motion_and_a_paused_pose_has_none(make_rendere
     paused = r.render(sc, camera, s, time=0.6)
     assert "velocity" not in paused.plan.targets, "a paused skinned scene needs no velocity target"
     assert not paused.plan.step("motion_blur").runs
+    assert "nothing moved since the previous frame" in paused.plan.step("motion_blur").detail
+    first = make_renderer(SIZE).render(sc, camera, s, time=0.6)  # one frame, no shutter: no motion to blur
+    assert not first.plan.step("motion_blur").runs and "velocity" not in first.plan.targets

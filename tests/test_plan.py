@@ -238,3 +238,33 @@ def test_switching_views_releases_targets_without_leaking(gl, make_renderer):
         r.render(sc, None, final)
     after = gl_object_counts(gl)
     assert after == before, {k: (before[k], after[k]) for k in before if before[k] != after[k]}
+
+
+def test_a_drag_keeps_the_motion_targets_and_still_frames_free_them_later(gl, make_renderer):
+    """Frames of a drag alternate between moving and still (issue 17, item 17): the velocity and
+    motion-blur targets the still frames drop are taken up again, not reallocated; after
+    KEEP_FRAMES still frames they are released, and GL objects do not grow."""
+    from viewer.render.targets import KEEP_FRAMES
+
+    sc = scene("demo:spheres")
+    r = make_renderer((64, 36))
+    s = Settings()
+    cams = [Camera((0.1 * k, 1.0, 4.0), (0.0, 1.0, 0.0), fov_y=38.0, near=0.05, far=10.0) for k in range(12)]
+    r.render(sc, cams[0], s)
+    r.render(sc, cams[1], s)
+    assert r.pool.has("velocity") and r.pool.has("hdr_temp")
+    made = (r.pool.texture("velocity").glo, r.pool.texture("hdr_temp").glo)
+    before = gl_object_counts(gl)
+    for k in range(2, 12):
+        still = r.render(sc, cams[k - 1], s)  # the same camera again: nothing moved
+        assert not still.plan.step("motion_blur").runs and not r.pool.has("velocity")
+        moving = r.render(sc, cams[k], s)
+        assert moving.plan.step("motion_blur").runs
+        assert (r.pool.texture("velocity").glo, r.pool.texture("hdr_temp").glo) == made, "reallocated"
+    assert gl_object_counts(gl) == before
+    r.render(sc, cams[11], s)
+    assert gl_object_counts(gl) == before  # still parked, one frame after
+    for _ in range(KEEP_FRAMES):  # KEEP_FRAMES frames after the one that dropped them
+        r.render(sc, cams[11], s)
+    after = gl_object_counts(gl)
+    assert after["texture"] < before["texture"], (before, after)  # the parked targets are gone

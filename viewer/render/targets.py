@@ -2,8 +2,9 @@
 
 A pass declares the descriptors of the targets it writes (Pass.targets); the frame plan collects
 those that running passes use; the pool allocates a texture for a descriptor only when a running
-pass needs it and releases it when the plan drops it. Framebuffers over pool textures are cached
-and released with them.
+pass needs it and releases it when the plan has not used it for KEEP_FRAMES frames (a drag whose
+frames alternate between moving and still would otherwise free and reallocate the motion targets
+every other frame). Framebuffers over pool textures are cached and released with them.
 
 Sizes: a target is a scale of the *render* size (the default), a scale of the *output* size (what
 the caller asked for; the present pass writes it), a fixed size, or one texel per tile. A resize
@@ -20,6 +21,8 @@ import moderngl
 import numpy as np
 
 from viewer.render.gl_raw import GL_DEPTH_COMPONENT32F, make_depth_float32
+
+KEEP_FRAMES = 8  # plans (frames) a dropped target stays allocated, ready to be taken up again
 
 
 @dataclass(frozen=True)
@@ -106,6 +109,10 @@ class TargetPool:
         self._textures: dict[str, tuple[TargetDesc, moderngl.Texture]] = {}
         self._fbos: dict[tuple, moderngl.Framebuffer] = {}
         self._current: dict[str, object] = {}  # persistent target -> what its contents were made from
+        # Targets the plan dropped, kept for KEEP_FRAMES realize() calls: name -> (desc, texture,
+        # the call that dropped it). Not `has()`: nothing reads them until a plan takes them up again.
+        self._parked: dict[str, tuple[TargetDesc, moderngl.Texture, int]] = {}
+        self._realized = 0
 
     @property
     def frame_size(self) -> tuple[int, int]:
@@ -120,6 +127,8 @@ class TargetPool:
         self.render_size, self.output_size = render_size, output_size
         for name in [n for n, (d, _) in self._textures.items() if d.follows() in changed]:
             self._release(name)
+        for name in [n for n, (d, _, _) in self._parked.items() if d.follows() in changed]:
+            self._release_parked(name)
 
     def texture(self, name: str) -> moderngl.Texture:
         return self._textures[name][1]
@@ -133,14 +142,30 @@ class TargetPool:
     def realize(self, targets: dict[str, TargetDesc]) -> None:
         """Allocate what `targets` lists and is missing; release what it no longer lists, but keep
         persistent targets that it merely leaves out (their contents are dear to make again)."""
+        self._realized += 1
         for name in list(self._textures):
-            desc, _ = self._textures[name]
+            desc, tex = self._textures[name]
             wanted = targets.get(name)
-            if wanted != desc and not (wanted is None and desc.persistent):
+            if wanted == desc or (wanted is None and desc.persistent):
+                continue
+            if wanted is None:  # dropped: parked for a few frames, in case the next plans want it back
+                del self._textures[name]
+                self._current.pop(name, None)
+                self._parked[name] = (desc, tex, self._realized)
+            else:
                 self._release(name)
         for name, desc in targets.items():
             if name not in self._textures:
-                self._textures[name] = (desc, self._allocate(desc))
+                parked = self._parked.get(name)
+                if parked is not None and parked[0] == desc:
+                    del self._parked[name]
+                    self._textures[name] = (desc, parked[1])
+                else:
+                    if parked is not None:
+                        self._release_parked(name)
+                    self._textures[name] = (desc, self._allocate(desc))
+        for name in [n for n, (_, _, since) in self._parked.items() if self._realized - since >= KEEP_FRAMES]:
+            self._release_parked(name)
 
     # ---- persistent contents ------------------------------------------------------------
     def is_current(self, name: str, key) -> bool:
@@ -180,7 +205,14 @@ class TargetPool:
     def _release(self, name: str) -> None:
         _, tex = self._textures.pop(name)
         self._current.pop(name, None)
-        doomed = [k for k in self._fbos if name in k[0] or k[1] == name]
+        self._release_texture(tex)
+
+    def _release_parked(self, name: str) -> None:
+        self._release_texture(self._parked.pop(name)[1])
+
+    def _release_texture(self, tex: moderngl.Texture) -> None:
+        """A texture and every cached framebuffer that attaches it."""
+        doomed = [k for k in self._fbos if tex.glo in k[2] or k[3] == tex.glo]
         if doomed:
             # moderngl re-binds the last framebuffer it used when it makes a new one; if that one
             # was released, the re-bind of its dead name raises GL_INVALID_OPERATION. Park on the
@@ -193,6 +225,8 @@ class TargetPool:
     def release_all(self) -> None:
         for name in list(self._textures):
             self._release(name)
+        for name in list(self._parked):
+            self._release_parked(name)
 
     @property
     def counts(self) -> dict[str, int]:

@@ -39,7 +39,9 @@ class MotionBlurPass(Pass):
         return "lighting.technique = forward has no velocity target" if t == "forward" else None
 
     def not_needed(self, traits, settings):
-        return None if traits.moving else "no mesh is animated and the camera did not move"
+        # traits.animated is whether this frame's pose differs from the previous frame's (or the
+        # shutter's start): an animated file drawn twice at one time has nothing to blur.
+        return None if traits.moving else "nothing moved since the previous frame (no mesh and not the camera)"
 
     def execute(self, frame) -> None:
         s = frame.settings.motion_blur

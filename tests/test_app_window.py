@@ -333,3 +333,44 @@ def _test_file_cameras_in_the_window(make_app, tmp_path):
     assert np.allclose(app.controller.target, app.scene.file_camera(1).target, atol=1e-6)
     app.step()
     assert not app.frame.camera.orthographic
+
+
+def test_the_scene_is_framed_beside_the_panel_and_h_hides_it(isolated):
+    isolated()
+
+
+def _test_the_scene_is_framed_beside_the_panel_and_h_hides_it(make_app, tmp_path):
+    """Issue 17, item 13: the free camera is centred (a lens shift) and framed (F) in the part of
+    the window the panel leaves free; H hides the panel, and the view is centred in the window."""
+    import PIL.Image
+
+    app = make_app(size=(800, 500))
+    app.resolution.min_scale = 1.0  # the screenshot is compared with the frame: full size
+    app.step()
+    app.step()
+    share = app._panel_share()
+    assert 0.3 < share < 0.5, share  # a 300-px panel on an 800-px window
+    keys, mods = app.wnd.keys, app.wnd.modifiers
+    app.on_key(keys.F, keys.ACTION_PRESS, mods)
+    app.step()
+    lo, hi = app.scene.bounds()
+    corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+
+    def ndc(points):
+        fc = app.frame.camera
+        c = (fc.view_proj_rel @ np.c_[points - fc.position, np.ones(len(points))].T).T
+        return c[:, :2] / c[:, 3:]
+
+    centre = ndc(((lo + hi) / 2)[None])[0]
+    assert abs(centre[0] - share) < 0.02 and abs(centre[1]) < 0.02, (centre, share)  # the free part's centre
+    x = ndc(corners)[:, 0]
+    assert x.min() >= 2 * share - 1 - 1e-6 and x.max() <= 1 + 1e-6, (x, share)  # all of it beside the panel
+    assert x.min() < 2 * share - 1 + 0.4  # and framed to it, not to a smaller part
+    app.on_key(keys.H, keys.ACTION_PRESS, mods)
+    app.on_key(keys.H, keys.ACTION_RELEASE, mods)
+    app.step()
+    assert not app.show_panel and app._panel_share() == 0.0
+    assert abs(ndc(((lo + hi) / 2)[None])[0][0]) < 0.02  # centred in the whole window now
+    shot = np.asarray(PIL.Image.open(app.save_screenshot(tmp_path / "hidden.png")).convert("RGB")).astype(int)
+    diff = np.abs(shot[:, :300] - app.frame.image()[:, :300].astype(int)).mean()
+    assert diff < 1.0, diff  # no panel drawn

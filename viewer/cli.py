@@ -357,7 +357,7 @@ def _software_gl() -> bool:
 # ---- argument parsing -------------------------------------------------------------------
 
 
-def _common(p: argparse.ArgumentParser, scene=True) -> None:
+def _common(p: argparse.ArgumentParser, scene=True, size="1280x720") -> None:
     if scene:
         p.add_argument("scene", nargs="?", default=DEFAULT_SCENE, help="a .gltf/.glb/.obj path or demo:NAME (default demo:atrium)")
     p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a setting, e.g. render.exposure=1.5")
@@ -365,7 +365,7 @@ def _common(p: argparse.ArgumentParser, scene=True) -> None:
     from viewer.render.views import view_names
 
     p.add_argument("--view", help="what to show: final (default) or a debug view (" + ", ".join(view_names()[1:]) + ")")
-    p.add_argument("--size", default="1280x720", help="WxH in pixels (default 1280x720)")
+    p.add_argument("--size", default=size, help=f"WxH in pixels (default {size})")
     p.add_argument("--camera", type=int, metavar="N", help="view through the file's camera N (viewer info lists them; "
                    "default: the first one, else a camera framing the whole animation)")
 
@@ -395,8 +395,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.set_defaults(func=cmd_render)
 
     v = sub.add_parser("view", help="open the interactive viewer (the default command)")
-    _common(v)
-    v.set_defaults(size="1280x800")
+    _common(v)  # the window opens at --size (1280x720, the size the benches measure)
     v.add_argument("--frames", type=positive_int, help="run this many frames, then exit (for scripts and tests)")
     v.add_argument("--screenshot", metavar="FILE", help="save the window, panel included, as PNG after --frames N frames (default 1), then exit")
     v.add_argument("--window", default="pyglet", choices=("pyglet", "glfw"), help="moderngl-window backend")

@@ -18,8 +18,8 @@ from viewer.errors import SettingsError
 from viewer.render.settings import Settings, set_value, walk
 from viewer.render.views import view_names
 
-PANEL_WIDTH = 410
-ITEM_WIDTH = 200
+PANEL_WIDTH = 300  # a quarter of a 1280-px window; the scene is framed in the rest (window.py)
+ITEM_WIDTH = 140
 ERROR_COLOR = imgui.ImVec4(1.0, 0.35, 0.3, 1.0)
 DIM_COLOR = imgui.ImVec4(0.65, 0.65, 0.65, 1.0)
 OPEN_GROUPS = ("render", "lighting")
@@ -67,6 +67,7 @@ class Panel:
         self.rects: dict[str, tuple[float, float, float, float]] = {}
         self.path_text = ""
         self.settings_error: str | None = None
+        self.covers = (8.0 + PANEL_WIDTH, True)  # (right edge in window pixels, whether it is open), as last drawn
         self._light_count: int | None = None
         self._light_count_active = False
         # Controls that are state, not settings, shown inside a settings group's header.
@@ -86,8 +87,13 @@ class Panel:
         imgui.set_next_window_pos(imgui.ImVec2(8, 8), imgui.Cond_.first_use_ever)
         height = max(imgui.get_io().display_size.y - 16, 100)
         imgui.set_next_window_size(imgui.ImVec2(PANEL_WIDTH, height), imgui.Cond_.first_use_ever)
-        imgui.begin("Deferred viewer")
+        expanded, _ = imgui.begin("Deferred viewer (H hides)")
+        self.covers = (imgui.get_window_pos().x + imgui.get_window_width(), expanded)
+        if not expanded:  # collapsed to its title bar
+            imgui.end()
+            return actions
         imgui.push_item_width(ITEM_WIDTH)
+        self._status_line(state)
         if imgui.button("Reset settings"):
             actions.reset_settings = True
         self._record("reset")
@@ -105,6 +111,17 @@ class Panel:
         return actions
 
     # ---- sections ---------------------------------------------------------------------------
+    def _status_line(self, state: PanelState) -> None:
+        """What a user looks for first, above the fold: the frame rate, the frame time, and the
+        render scale of dynamic resolution (and refinement when the view stands still)."""
+        last = state.frame_ms_history[-1] if state.frame_ms_history else 0.0
+        refined = f" +{state.refined}" if state.refined else ""  # jittered frames averaged in
+        imgui.text(f"{state.fps:.1f} fps  {last:.0f} ms  scale {state.scale:.2f}{refined}")
+        if imgui.is_item_hovered():
+            imgui.set_tooltip("frames per second, the last frame's time, the render scale per axis (dynamic "
+                              "resolution) and, when still, how many jittered frames refine the picture")
+        self._record("scale")
+
     def _scene_section(self, state: PanelState, actions: PanelActions) -> None:
         sc = state.scene
         imgui.set_next_item_open(True, imgui.Cond_.first_use_ever)
@@ -168,7 +185,7 @@ class Panel:
         current = state.settings.render.view
         for i, view in enumerate(view_names()):
             if i % 3:
-                imgui.same_line(12 + (i % 3) * 110)
+                imgui.same_line(8 + (i % 3) * (PANEL_WIDTH - 16) / 3)
             label = "G-buffer overlay" if view == "gbuffer" else view
             if imgui.radio_button(f"{label}##view", current == view):
                 self._set(state, "render.view", view, actions)
@@ -241,9 +258,6 @@ class Panel:
         if not imgui.collapsing_header("Timing"):
             return
         imgui.text_colored(DIM_COLOR, state.timing_label)
-        quality = f"render scale {state.scale:.2f}" + (f", refined x{state.refined}" if state.refined else "")
-        imgui.text_colored(DIM_COLOR, f"{state.fps:.1f} fps, {quality}")
-        self._record("scale")
         total = sum(state.timings.values())
         for name, ms in state.timings.items():
             imgui.progress_bar(ms / total if total > 0 else 0.0, imgui.ImVec2(-1, 0), f"{name}  {ms:.2f} ms")

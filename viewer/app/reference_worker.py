@@ -29,7 +29,7 @@ class ReferenceWorker:
         if view not in views_needing("ao_reference"):
             return {}
         key = (id(scene), camera.position, camera.target, camera.fov_y, camera.near, camera.far, camera.projection,
-               camera.ortho_height, tuple(size), radius)
+               camera.ortho_height, tuple(camera.shift), tuple(size), radius)
         if key == self._key and self._result is not None:
             self.status = f"reference AO: {self.samples} rays per pixel"
             return {"ao_reference": self._result}

@@ -89,8 +89,8 @@ class ViewerApp:
         self.panel = Panel()
         self.fb_size = tuple(self.wnd.buffer_size)
         self.renderer = Renderer(self.ctx, self._render_size())
-        aspect = self.fb_size[0] / max(self.fb_size[1], 1)
-        self.controller = CameraController.from_camera(self.scene.default_camera(aspect), self.scene.bounds())
+        self.show_panel = True  # H hides it
+        self.controller = CameraController.from_camera(self.scene.default_camera(self._free_aspect()), self.scene.bounds())
         # The file's camera that the view follows (None: the free orbit/fly camera). A file with
         # cameras opens in its first one; moving the view leaves it for the free camera.
         self.file_camera: int | None = camera if camera is not None else (0 if self.scene.cameras else None)
@@ -181,7 +181,9 @@ class ViewerApp:
         elif key == keys.SPACE:
             self.playing = not self.playing
         elif key == keys.F:
-            self._free().frame_scene(self.fb_size[0] / max(self.fb_size[1], 1))
+            self._free().frame_scene(self._free_aspect())
+        elif key == keys.H:
+            self.show_panel = not self.show_panel
         elif key == keys.F12:
             self.save_screenshot()
         elif key == keys.G:
@@ -215,17 +217,32 @@ class ViewerApp:
         self.scene = scene
         self.error = None
         self.time = 0.0
-        aspect = self.fb_size[0] / max(self.fb_size[1], 1)
-        self.controller = CameraController.from_camera(scene.default_camera(aspect), scene.bounds())
+        self.controller = CameraController.from_camera(scene.default_camera(self._free_aspect()), scene.bounds())
         self.file_camera = 0 if scene.cameras else None
         return True
 
     # ---- the camera ---------------------------------------------------------------------
     def current_camera(self):
-        """The file camera being followed (where its node is now), else the free camera."""
+        """The file camera being followed (where its node is now, as its author framed it), else
+        the free camera, centred in the part of the window the panel leaves free (a lens shift)."""
+        from dataclasses import replace
+
         if self.file_camera is not None:
             return self.scene.file_camera(self.file_camera, self.time)
-        return self.controller.camera()
+        return replace(self.controller.camera(), shift=(self._panel_share(), 0.0))
+
+    def _panel_share(self) -> float:
+        """The share of the window's width, from the left, that the open panel covers (0 when it
+        is hidden or collapsed, or would leave less than 40 % of the window)."""
+        right, expanded = self.panel.covers
+        win_w = max(self.wnd.size[0], 1)
+        share = right / win_w if (self.show_panel and expanded) else 0.0
+        return share if 0.0 < share <= 0.6 else 0.0
+
+    def _free_aspect(self) -> float:
+        """Width / height of the part of the window the panel leaves free: what framing fits."""
+        w, h = self.fb_size
+        return w * (1.0 - self._panel_share()) / max(h, 1)
 
     def _free(self):
         """The free camera's controller, taking over from a file camera where the view is now."""
@@ -267,7 +284,7 @@ class ViewerApp:
         if actions.reset_settings:
             self.settings = Settings()
         if actions.frame_scene:
-            self._free().frame_scene(self.fb_size[0] / max(self.fb_size[1], 1))
+            self._free().frame_scene(self._free_aspect())
         if actions.camera_mode:
             self.controller.mode = actions.camera_mode
         if actions.file_camera is not None:
@@ -322,7 +339,8 @@ class ViewerApp:
                            self.reference.status if self.settings.render.view in views_needing("ao_reference") else "",
                            scale=self.resolution.scale, refined=self.frame.refined if self.frame else 0,
                            file_camera=self.file_camera)
-        self.apply(self.panel.draw(state))
+        if self.show_panel:
+            self.apply(self.panel.draw(state))
         imgui.render()
 
         from viewer.render.ao_params import ssao_radius

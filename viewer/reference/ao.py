@@ -53,7 +53,7 @@ def scene_fingerprint(scene: Scene, pose: Pose) -> str:
 def _key(scene: Scene, pose: Pose, camera: Camera, size, radius: float, samples: int, seed: int) -> str:
     h = hashlib.sha1(f"v{CACHE_VERSION}|{scene_fingerprint(scene, pose)}|{size}|{radius!r}|{samples}|{seed}".encode())
     cam = (camera.position, camera.target, camera.up, camera.fov_y, camera.near, camera.far, camera.ortho_height,
-           float(camera.orthographic))
+           float(camera.orthographic)) + ((camera.shift,) if any(camera.shift) else ())  # old keys stay valid
     h.update(repr(tuple(tuple(map(float, c)) if isinstance(c, (tuple, list, np.ndarray)) else float(c) for c in cam)).encode())
     return h.hexdigest()[:24]
 

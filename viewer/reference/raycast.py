@@ -74,8 +74,8 @@ def camera_ray_bundle(camera: Camera, size: tuple[int, int]) -> tuple[np.ndarray
     right = np.cross(forward, np.asarray(camera.up, dtype=np.float64))
     right /= np.linalg.norm(right)
     up = np.cross(right, forward)
-    sx = (np.arange(w) + 0.5) / w * 2.0 - 1.0
-    sy = 1.0 - (np.arange(h) + 0.5) / h * 2.0  # row 0 at the top
+    sx = (np.arange(w) + 0.5) / w * 2.0 - 1.0 - camera.shift[0]  # the lens shift moves the image centre
+    sy = 1.0 - (np.arange(h) + 0.5) / h * 2.0 - camera.shift[1]  # row 0 at the top
     gx, gy = np.meshgrid(sx, sy)
     if camera.orthographic:
         half_h = camera.ortho_height

@@ -217,6 +217,9 @@ class Camera:
     projection: str = "perspective"
     ortho_height: float = 1.0
     name: str = ""
+    # Lens shift: the image centre moves to this NDC point (x right, y up); the window uses it to
+    # centre the view in the part of the window that its panel leaves free.
+    shift: tuple = (0.0, 0.0)
 
     @property
     def orthographic(self) -> bool:
@@ -227,8 +230,14 @@ class Camera:
 
     def projection_matrix(self, aspect: float) -> np.ndarray:
         if self.orthographic:
-            return transforms.orthographic(self.ortho_height, aspect, self.near, self.far)
-        return transforms.perspective(self.fov_y, aspect, self.near, self.far)
+            m = transforms.orthographic(self.ortho_height, aspect, self.near, self.far)
+            m[0, 3] += self.shift[0]  # w = 1
+            m[1, 3] += self.shift[1]
+            return m
+        m = transforms.perspective(self.fov_y, aspect, self.near, self.far)
+        m[0, 2] -= self.shift[0]  # w = -z
+        m[1, 2] -= self.shift[1]
+        return m
 
     def pixels_per_unit(self, height_px: float, view_depth: float) -> float:
         """How many pixels one world unit spans at a view depth, vertically."""

@@ -99,3 +99,15 @@ def test_light_count_slider(gl, make_renderer):
         assert d.renderer.plan(d.scene, d.settings).step("light_volumes").reason == "not needed"
     finally:
         d.close()
+
+
+def test_every_settings_group_has_a_readable_title():
+    """Issue 17, item 14: not "Ssao", "Aa", "Motion_blur"."""
+    from viewer.app.panel import group_title
+    from viewer.render.settings import Settings, walk
+
+    groups = {leaf.key.split(".")[0] for leaf in walk(Settings())}
+    titles = {g: group_title(g) for g in groups}
+    assert titles["ssao"].startswith("Ambient occlusion") and titles["aa"] == "Antialiasing"
+    assert titles["motion_blur"] == "Motion blur" and titles["gbuffer"] == "G-buffer"
+    assert all("_" not in t and t[0].isupper() for t in titles.values()), titles

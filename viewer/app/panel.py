@@ -23,6 +23,13 @@ ITEM_WIDTH = 140
 ERROR_COLOR = imgui.ImVec4(1.0, 0.35, 0.3, 1.0)
 DIM_COLOR = imgui.ImVec4(0.65, 0.65, 0.65, 1.0)
 OPEN_GROUPS = ("render", "lighting")
+# Section titles of the settings groups; a new group without one is shown as its name, spaced.
+GROUP_TITLES = {"aa": "Antialiasing", "ssao": "Ambient occlusion (SSAO)", "motion_blur": "Motion blur",
+                "gbuffer": "G-buffer", "plan": "Frame plan settings", "profile": "Profiling", "debug": "Debug views"}
+
+
+def group_title(group: str) -> str:
+    return GROUP_TITLES.get(group, group.replace("_", " ").capitalize())
 
 
 @dataclass
@@ -206,7 +213,7 @@ class Panel:
                 group = g
                 if g in OPEN_GROUPS:
                     imgui.set_next_item_open(True, imgui.Cond_.first_use_ever)
-                open_group = imgui.collapsing_header(g.capitalize())
+                open_group = imgui.collapsing_header(f"{group_title(g)}##{g}")
                 self._record(f"group.{g}")
             if not open_group:
                 continue

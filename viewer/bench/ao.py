@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from viewer.bench.common import figure, markdown_table, median_ms, pareto, progress, renderer_session, report
+from viewer.bench.common import figure, markdown_table, median_ms, pareto, plain_log_axis, progress, renderer_session, report
 from viewer.bench.views import ao_views
 from viewer.render.export import upsample_nearest
 
@@ -125,7 +125,7 @@ def plot(rows: list[dict], path) -> None:
             front = sorted((r["ms"], r["mae"]) for r in rs if r["pareto"])
             ax.plot(*zip(*front), color="black", linewidth=2.5, alpha=0.25, label="Pareto front")
             ax.axhline(rs[0]["trivial_mae"], color="grey", linestyle="--", linewidth=1, label="AO = 1 (trivial)")
-            ax.set_xscale("log")
+            plain_log_axis(ax, "x")
             ax.set_xlabel("AO passes, ms (median, fenced)")
             ax.set_ylabel("MAE against ray-traced AO")
             ax.set_title(f"{scene[0]} {scene[1]} ({rs[0]['size']})")

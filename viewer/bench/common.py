@@ -129,6 +129,17 @@ def figure(path, *args, **kwargs):
         plt.close(fig)
 
 
+def plain_log_axis(ax, which: str = "x") -> None:
+    """A log axis whose ticks read 2, 5, 20 rather than 2x10^0: ms and counts are read as numbers."""
+    from matplotlib.ticker import FuncFormatter, LogLocator
+
+    axis = ax.xaxis if which == "x" else ax.yaxis
+    (ax.set_xscale if which == "x" else ax.set_yscale)("log")
+    axis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+    axis.set_minor_locator(LogLocator(subs=(2.0, 5.0)))
+    axis.set_minor_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+
+
 def report(rows: list[dict], table: str, plot, args) -> int:
     """What every `viewer bench` command ends with: the table, and JSON and a plot if asked."""
     print(table)

@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
-from viewer.bench.common import figure, markdown_table, progress, renderer_session, report
+from viewer.bench.common import figure, markdown_table, plain_log_axis, progress, renderer_session, report
 from viewer.errors import ViewerError
 
 TECHNIQUES = ("volumes", "tiled", "forward")
@@ -116,8 +116,8 @@ def plot(rows, path) -> None:
             lpts = [(r["lights"], r["lighting_ms"]) for r in rows if r["technique"] == technique and np.isfinite(r["lighting_ms"])]
             if lpts and technique != "forward":
                 ax.plot(*zip(*lpts), marker=".", linestyle=":", label=f"{technique} (its lighting passes)")
-        ax.set_xscale("log")
-        ax.set_yscale("log")
+        plain_log_axis(ax, "x")
+        plain_log_axis(ax, "y")
         ax.set_xlabel("lights")
         ax.set_ylabel("ms (median, fenced)")
         ax.set_title(f"{rows[0]['scene'] if 'scene' in rows[0] else ''} frame time against light count")

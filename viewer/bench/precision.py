@@ -219,8 +219,8 @@ def plot(rows, path) -> None:
                 # step each such label down a line.
                 close = previous is not None and previous[0] == r["bytes"] and previous[1] / max(r["mid"], 1e-12) < 2.0
                 dy = previous[2] - 10 if close else 0
-                ax.annotate(r["key"], (r["bytes"], max(r["mid"], 1e-12)), textcoords="offset points",
-                            xytext=(8, dy - 3), fontsize=8)
+                ax.annotate(r["encoding"], (r["bytes"], max(r["mid"], 1e-12)), textcoords="offset points",
+                            xytext=(8, dy - 3), fontsize=7)  # the table's names, not the codes
                 previous = (r["bytes"], max(r["mid"], 1e-12), dy)
             ax.set_yscale("log")
             ax.margins(x=0.12, y=0.12)

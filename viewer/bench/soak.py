@@ -118,8 +118,9 @@ def plot(rows, path) -> None:
     samples = rows[0]["samples"]
     with figure(path, figsize=(9, 3.6)) as (fig, ax):
         frames = [s["frame"] for s in samples]
+        every = frames[1] - frames[0] if len(frames) > 1 else 0  # toggle_every (20 with --quick)
         rss = ax.plot(frames, [s["rss_mib"] for s in samples], color="tab:blue", label="RSS (MiB, left)")
-        ax.set_xlabel("frame (samples every 100; frame 0 is after the warm-up)")
+        ax.set_xlabel(f"frame (samples every {every}; frame 0 is after the warm-up)")
         ax.set_ylabel("RSS (MiB)", color="tab:blue")
         ax2 = ax.twinx()
         # The count moves with the settings variant (each plan allocates its own targets); what must hold

@@ -23,7 +23,7 @@ from typing import Callable
 import numpy as np
 
 from viewer.bench import stability_lighting
-from viewer.bench.common import figure, progress
+from viewer.bench.common import figure, plain_log_axis, progress
 from viewer.reference.raycast import interior
 from viewer.bench.stability_checks import (SIZE, Session, cpu_relative_error, forward_error, nonfinite_targets,
                                            oracle_errors, quad_stack_depth)
@@ -365,7 +365,7 @@ def plot(rows, path) -> None:
         ratio = [max(r["error"] / r["bound"], 1e-4) if r["bound"] > 0 else (0.0 if r["error"] == 0 else 10.0) for r in shown]
         ax.barh(range(len(shown)), [max(v, 1e-4) for v in ratio], color=["tab:green" if r["ok"] == "yes" else "tab:red" for r in shown])
         ax.axvline(1.0, color="k", linestyle=":")
-        ax.set_xscale("log")
+        plain_log_axis(ax, "x")
         ax.set_yticks(range(len(shown)), [r["case"] for r in shown], fontsize=8)
         ax.invert_yaxis()
         ax.set_xlabel("error / bound (at or left of the line passes; an error of 0 is drawn at 1e-4)")

@@ -216,3 +216,20 @@ def test_info_says_whose_lights_they_are(capsys, tmp_path):
     assert code == 0 and "the viewer's key and fill" in out
     code, out, _ = run_cli(capsys, "info", "demo:atrium")
     assert code == 0 and "the viewer's" not in out
+
+
+def test_info_says_where_an_unbounded_light_is_cut_off(capsys, tmp_path):
+    """Issue 17, item 9: a light without a range is bounded where its falloff ends; info says where."""
+    import re
+
+    from viewer.render.lights import RANGE_CUTOFF
+    from viewer.scene import gltf_writer, load_scene
+
+    path = tmp_path / "lights.gltf"
+    gltf_writer.write_light_test_scene(path)
+    light = next(l for l in load_scene(str(path)).lights if l.name == "unbounded")
+    code, out, _ = run_cli(capsys, "info", str(path))
+    line = next(l for l in out.splitlines() if "'unbounded'" in l)
+    cut = float(re.search(r"cut off at ([0-9.e+-]+)", line).group(1))
+    assert code == 0 and "range unbounded" in line
+    assert abs(cut - (max(light.color) * light.intensity / RANGE_CUTOFF) ** 0.5) < 1e-3 * cut, (line, light)

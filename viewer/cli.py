@@ -308,8 +308,14 @@ def cmd_info(args) -> int:
     print(f"environment: {scene.environment} (what lighting.environment = auto lights it with)")
     rig = " (the viewer's key and fill: the file has no lights)" if scene.viewer_lights else ""
     print(f"lights: {len(scene.lights)}{rig}")
+    from viewer.render.lights import RANGE_CUTOFF, effective_range
+
     for light in scene.lights:
         extra = f" range {light.range:g}" if light.type != "directional" else ""
+        if light.type != "directional" and not np.isfinite(light.range):
+            cut = float(effective_range(np.array([max(light.color) * light.intensity]), np.array([np.inf]))[0])
+            extra = (f" range unbounded: its volume is cut off at {cut:.4g} (where intensity / d^2 falls to "
+                     f"{RANGE_CUTOFF:g}, at render.intensity_scale 1)")
         print(f"  {light.type} '{light.name}': intensity {light.intensity:g} colour {tuple(round(c, 3) for c in light.color)}{extra}")
     print(f"bounds: min {tuple(round(float(v), 6) for v in lo)} max {tuple(round(float(v), 6) for v in hi)}")
     if scene.skins or any(m.morph_targets for m in scene.meshes):

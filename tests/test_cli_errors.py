@@ -233,3 +233,31 @@ def test_info_says_where_an_unbounded_light_is_cut_off(capsys, tmp_path):
     cut = float(re.search(r"cut off at ([0-9.e+-]+)", line).group(1))
     assert code == 0 and "range unbounded" in line
     assert abs(cut - (max(light.color) * light.intensity / RANGE_CUTOFF) ** 0.5) < 1e-3 * cut, (line, light)
+
+
+def test_ctrl_c_during_a_bench_keeps_the_rows_already_measured(tmp_path):
+    """Issue 17, item 10: a real SIGINT once the second row is done (each row is announced on
+    stderr): exit 130, the finished rows as a table and in --json, marked interrupted."""
+    import json
+    import signal
+    import subprocess
+    import sys
+
+    out_json = tmp_path / "rows.json"
+    proc = subprocess.Popen([sys.executable, "-m", "viewer", "bench", "shadows", "demo:spheres", "--size", "64x36",
+                             "--frames", "1", "--json", str(out_json)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True)
+    seen = []
+    while True:
+        line = proc.stderr.readline()
+        seen.append(line)
+        if not line or "row 2 done" in line:
+            break
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, "".join(seen) + err
+    assert "Traceback" not in err and "interrupted: " in err
+    data = json.loads(out_json.read_text())
+    assert data["interrupted"] is True and len(data["rows"]) >= 2
+    assert all(r["scene"] == "demo:spheres" for r in data["rows"])
+    assert out.count("| demo:spheres |") == len(data["rows"])  # the table on stdout has the same rows

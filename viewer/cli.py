@@ -472,7 +472,13 @@ def _bench_parser(bsub, name: str, help: str, size: str = "1280x720"):
 def _bench(name: str, args) -> int:
     import importlib
 
-    return importlib.import_module(f"viewer.bench.{name}").main(args)
+    from viewer.bench import common
+
+    common.start_rows()
+    try:
+        return importlib.import_module(f"viewer.bench.{name}").main(args)
+    except KeyboardInterrupt:  # Ctrl-C: keep what was measured
+        return common.interrupted(args)
 
 
 def main(argv: list[str] | None = None) -> int:

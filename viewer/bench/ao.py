@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from viewer.bench.common import figure, markdown_table, median_ms, pareto, plain_log_axis, progress, renderer_session, report
+from viewer.bench.common import Rows, figure, markdown_table, median_ms, pareto, plain_log_axis, progress, renderer_session, report
 from viewer.bench.views import ao_views
 from viewer.render.export import upsample_nearest
 
@@ -55,7 +55,7 @@ def run(scene_specs, size=(1280, 720), methods=METHODS, samples=SAMPLES, blurs=(
     from viewer.render.settings import Settings
     from viewer.scene import load_scene
 
-    rows = []
+    rows = Rows()
     with renderer_session(size) as renderer:
         for spec in scene_specs:
             scene = load_scene(spec)
@@ -75,7 +75,7 @@ def _view_rows(renderer, scene, view, camera, inside, size, methods, samples, bl
     ref = reference_ao(scene, camera, size, radius, ref_samples)
     log(f"{scene.name} ({view}): R = {radius:.4g}, reference {ref_samples} rays/px "
         f"({'cached' if ref.cached else f'{ref.seconds:.1f} s'})")
-    rows = []
+    rows = Rows()
     for res in resolutions:
         for method in methods:
             for n in samples:

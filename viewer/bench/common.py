@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import sys
+import time
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -81,7 +82,7 @@ def markdown_table(rows: list[dict], columns: list[tuple[str, str, str]]) -> str
     def cell(v, f):
         if isinstance(v, float) and not np.isfinite(v):
             return "-"
-        text = format(v, f) if f and isinstance(v, (int, float)) else str(v)
+        text = format(v, f) if f and isinstance(v, (int, float)) and not isinstance(v, bool) else str(v)
         return text.replace("|", "\\|")  # a pipe inside a cell would split it
 
     body = ["| " + " | ".join(cell(r[k], f) for k, _, f in columns) + " |" for r in rows]
@@ -96,6 +97,61 @@ def _finite(v):
     if isinstance(v, (list, tuple)):
         return [_finite(x) for x in v]
     return v
+
+
+class Rows(list):
+    """A bench's result rows. Each row is also kept in FINISHED when it is added (append, +=,
+    extend), and announced on stderr: a long bench shows its progress, and on Ctrl-C the command
+    still writes what it measured (`interrupted`)."""
+
+    def append(self, row) -> None:
+        super().append(row)
+        _finished(row)
+
+    def extend(self, rows) -> None:
+        rows = list(rows)
+        super().extend(rows)
+        for row in rows:
+            _finished(row)
+
+    def __iadd__(self, rows):
+        self.extend(rows)
+        return self
+
+
+FINISHED: list[dict] = []  # every row of the running bench command, in the order it was finished
+_finished_ids: set[int] = set()
+_started = [time.perf_counter()]
+
+
+def start_rows() -> None:
+    """A bench command begins: no rows yet."""
+    FINISHED.clear()
+    _finished_ids.clear()
+    _started[0] = time.perf_counter()
+
+
+def _finished(row: dict) -> None:
+    if id(row) in _finished_ids:  # an inner list's row, added again to the outer list
+        return
+    _finished_ids.add(id(row))
+    FINISHED.append(row)
+    label = " ".join(str(v) for k, v in row.items() if isinstance(v, str) and v and k != "note")[:90]
+    progress(f"  row {len(FINISHED)} done ({time.perf_counter() - _started[0]:.0f} s){': ' + label if label else ''}")
+
+
+def interrupted(args) -> int:
+    """Ctrl-C during a bench: the rows finished so far as a table on stdout and in --json (marked
+    "interrupted": true), then exit code 130."""
+    rows = list(FINISHED)
+    if rows:
+        keys = list(dict.fromkeys(k for r in rows for k, v in r.items() if isinstance(v, (str, int, float, bool))))
+        print(markdown_table([{k: r.get(k, "") for k in keys} for r in rows], [(k, k, ".4g") for k in keys]))
+        if getattr(args, "json", None):
+            write_json(args.json, rows, interrupted=True)
+            progress(f"wrote {args.json} ({len(rows)} rows)")
+    progress(f"interrupted: {len(rows)} rows finished")
+    return 130
 
 
 def write_json(path, rows: list[dict], **extra) -> None:

@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 from scipy import ndimage
 
-from viewer.bench.common import Session, figure, markdown_table, median_ms, median_of, progress, report, timed_frames
+from viewer.bench.common import Rows, Session, figure, markdown_table, median_ms, median_of, progress, report, timed_frames
 from viewer.bench.references import BEFORE_AA, box_downsample, shutter_average, supersampled
 from viewer.reference.tonemap import display
 from viewer.render.settings import without_filters
@@ -68,7 +68,7 @@ def aa_rows(make, scene, camera, size, frames) -> list[dict]:
     base = without_filters(keep=AA)
     ref = supersampled(make, scene, camera, base, size, 2, 2)
     edges = edge_mask(make(size).render(scene, camera, without_filters(render__view="albedo")))
-    rows = []
+    rows = Rows()
     none_ms = None
     for mode in ("none", "fxaa", "mask"):
         s = without_filters(keep=AA, aa__mode=mode)
@@ -98,7 +98,7 @@ def accumulate_rows(renderer, scene, camera, ref, edges, counts=(4, 16)) -> list
 
     s = without_filters(keep=AA)
     s.render.refine_frames = max(counts)
-    rows = []
+    rows = Rows()
     renderer.render(scene, camera, s)  # compile outside the timing
     renderer.ctx.finish()
     t0 = perf_counter()
@@ -123,7 +123,7 @@ def motion_rows(make, scene, camera, size, frames, subframes: int = 32) -> list[
     shutter = 1.0 / 30.0
     ref = shutter_average(r, scene, camera, without_filters(keep=AA), 0.0, shutter, prev, subframes)
     edges = edge_mask(r.render(scene, camera, without_filters(keep=BEFORE_AA, render__view="albedo")))
-    rows = []
+    rows = Rows()
     for n in (0,) + MB_SAMPLES:
         s = without_filters(keep=AA, aa__mode="none")
         s.motion_blur.enabled = n > 0
@@ -143,7 +143,7 @@ def bloom_rows(make, scene, camera, size, frames) -> list[dict]:
     from viewer.render.settings import Settings
 
     r = make(size)
-    rows = []
+    rows = Rows()
     for levels in (4, 6, 8):
         s = Settings()
         s.aa.mode = "none"

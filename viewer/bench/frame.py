@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from viewer.bench.common import figure, markdown_table, progress, report, timed_frames
+from viewer.bench.common import Rows, figure, markdown_table, progress, report, timed_frames
 
 CALIBRATION = """#version 430 core
 uniform sampler2D u_source;
@@ -77,7 +77,8 @@ def frame_rows(scene_spec: str, size, frames: int, log=progress) -> tuple[list[d
         timed = timed_frames(r, scene, None, Settings(), frames)
         unit = calibration_ms(r.ctx, size)
     log(f"{scene_spec} at {size[0]}x{size[1]}: calibration pass {unit:.2f} ms")
-    rows = [{"row": f"pass {name}", "ms": float(np.median([f.timings[name] for f in timed]))} for name in timed[0].timings]
+    rows = Rows()
+    rows += [{"row": f"pass {name}", "ms": float(np.median([f.timings[name] for f in timed]))} for name in timed[0].timings]
     total = float(np.median([f.total_ms for f in timed]))
     rows.append({"row": "frame", "ms": total, "note": f"{scene_spec}, {size[0]}x{size[1]}, default settings"})
     rows.append({"row": "calibration", "ms": unit, "note": "8 RGBA16F texel fetches -> RGBA8, full screen"})
@@ -118,7 +119,7 @@ def instance_rows(size=(320, 180), counts=INSTANCE_COUNTS, frames: int = 3, log=
     from viewer.render.settings import Settings
     from viewer.scene import load_scene
 
-    rows = []
+    rows = Rows()
     with renderer_session(size) as r:
         for n in counts:
             scene = load_scene(f"demo:instances?n={n}")
@@ -180,7 +181,7 @@ def skinning_rows(sizes=((1280, 720), (320, 180)), frames: int = 7, log=progress
     from viewer.render.settings import Settings
     from viewer.scene.model import Camera
 
-    rows = []
+    rows = Rows()
     for size in sizes:
         from viewer.render.context import create_headless_context, release_context
 

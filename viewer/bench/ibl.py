@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from viewer.bench.common import figure, markdown_table, median_of, progress, renderer_session, write_json
+from viewer.bench.common import Rows, figure, markdown_table, median_of, progress, renderer_session, write_json
 from viewer.render.export import decode_octahedral, srgb_to_linear
 from viewer.render.settings import Settings, without_filters
 
@@ -68,7 +68,7 @@ def smooth_sky_file(folder: Path) -> Path:
 
 
 def furnace_rows(renderer, map_path: Path) -> list[dict]:
-    rows = []
+    rows = Rows()
     for kind, env in (("uniform", "uniform"), ("map", str(map_path))):
         for label, base, metallic, rough in (("white dielectric", (1, 1, 1), 0.0, 1.0),
                                             ("white dielectric", (1, 1, 1), 0.0, 0.5),
@@ -175,7 +175,7 @@ def main(args) -> int:
                                              ("roughness", "roughness", ".2f"), ("min", "min", ".4f"),
                                              ("mean", "mean", ".4f"), ("max", "max", ".4f"), ("worst", "|x-1| max", ".4f")]))
     scenes = ([str(SHARED_HELMET)] if SHARED_HELMET.exists() else []) + ["demo:spheres?lights=0"]
-    mc_rows = []
+    mc_rows = Rows()
     with tempfile.TemporaryDirectory() as tmp, renderer_session((320, 320)) as r:
         sky = str(smooth_sky_file(Path(tmp)))
         for spec in scenes:
@@ -189,7 +189,7 @@ def main(args) -> int:
     print(markdown_table(mc_rows, [("scene", "scene", "s"), ("environment", "environment", "s"), ("pixels", "pixels", "d"),
                                    ("p50", "p50 rel. error", ".4f"), ("p99", "p99 rel. error", ".4f"), ("max", "max", ".4f"),
                                    ("facing_pixels", "pixels n.v >= 0.1", "d"), ("p99_facing", "p99 there", ".4f")]))
-    rows = []
+    rows = Rows()
     with renderer_session(size) as r:
         for spec in (scenes[0], "demo:atrium"):
             progress(f"cost at {size[0]}x{size[1]}: {Path(spec).name} ...")

@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
-from viewer.bench.common import figure, markdown_table, plain_log_axis, progress, renderer_session, report
+from viewer.bench.common import Rows, figure, markdown_table, plain_log_axis, progress, renderer_session, report
 from viewer.errors import ViewerError
 
 TECHNIQUES = ("volumes", "tiled", "forward")
@@ -66,7 +66,7 @@ def run(base: str = "demo:atrium", counts=COUNTS, size=(1280, 720), frames: int 
 
     if not base.startswith("demo:") or "lights" not in DEMO_OPTIONS.get(base[5:].split("?")[0], {}):
         raise ViewerError(f"bench lights needs a demo scene that takes ?lights=N ({', '.join('demo:' + d for d, o in DEMO_OPTIONS.items() if 'lights' in o)})", base)
-    rows: list[dict] = []
+    rows = Rows()
     one_light: dict[str, float] = {}
     forward_stopped = None
     with renderer_session(size) as renderer:

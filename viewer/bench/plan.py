@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from viewer.bench.common import figure, markdown_table, progress, renderer_session, report
+from viewer.bench.common import Rows, figure, markdown_table, progress, renderer_session, report
 
 # Scenes that need few effects, then scenes that need many. Real scenes come from ../shared/assets
 # next to the working directory's repository and are skipped, with a note, where it is absent.
@@ -61,7 +61,7 @@ def measure(renderer, scene, frames: int) -> dict:
 def run(specs, size=(1280, 720), frames=5, log=progress) -> list[dict]:
     from viewer.scene import load_scene
 
-    rows = []
+    rows = Rows()
     with renderer_session(size) as renderer:
         for spec in specs:
             path = resolve(spec)

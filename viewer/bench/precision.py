@@ -18,7 +18,7 @@ from __future__ import annotations
 import moderngl
 import numpy as np
 
-from viewer.bench.common import figure, markdown_table, progress, report
+from viewer.bench.common import Rows, figure, markdown_table, progress, report
 from viewer.render.export import decode_octahedral
 
 GL_RGB10_A2 = 0x8059
@@ -186,7 +186,7 @@ def run(spec="demo:atrium", size=(640, 360), log=progress) -> list[dict]:
         release_context(ctx)
     lo, hi = at_origin.pop("_depth_range")
     far_away.pop("_depth_range")
-    rows = []
+    rows = Rows()
     for kind, table_rows in (("position", POSITION_ROWS), ("normal", NORMAL_ROWS)):
         for key, label, nbytes in table_rows:
             r, f = at_origin[key], far_away[key]

@@ -14,7 +14,7 @@ from __future__ import annotations
 from pathlib import Path
 
 
-from viewer.bench.common import figure, markdown_table, median_of, progress, renderer_session, report
+from viewer.bench.common import Rows, figure, markdown_table, median_of, progress, renderer_session, report
 from viewer.render.settings import Settings
 
 MAP_SIZES = (512, 1024, 1536, 2048, 4096)
@@ -64,7 +64,7 @@ def measure_scene(renderer, spec: str, size, frames: int) -> list[dict]:
     off_settings = settings_for(2048, "pcf3", enabled=False)
     renderer.render(scene, camera, off_settings)
     default = Settings().shadows
-    rows = []
+    rows = Rows()
     for map_size in MAP_SIZES:
         for filt in FILTERS:
             frame = renderer.render(scene, camera, settings_for(map_size, filt, view="shadow"))
@@ -92,7 +92,7 @@ def main(args) -> int:
     from viewer.cli import parse_size
 
     size = parse_size(args.size)
-    rows = []
+    rows = Rows()
     with renderer_session(size) as r:
         for spec in scene_specs(args.scenes):
             rows += measure_scene(r, spec, size, args.frames)

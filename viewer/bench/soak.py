@@ -74,18 +74,26 @@ def run(spec="demo:atrium?lights=256", frames=10000, toggle_every=100, resize_ev
     start = {"gl": gl_object_counts(ctx), "rss": rss_bytes()}
     t0 = time.perf_counter()
     variant = size_index = 0
+    done, stopped = 0, False
     try:
-        for i in range(frames):
-            if i and i % resize_every == 0:
-                size_index += 1
-                renderer.resize(SIZES[size_index % len(SIZES)])
-            if i and i % toggle_every == 0:
-                variant += 1
-            renderer.render(scene, None, settings_for(variant), time=i / 60.0)
-            if i % toggle_every == 0 or i == frames - 1:
-                samples.append({"frame": i, "rss_mib": rss_bytes() / 2**20, "gl_objects": sum(gl_object_counts(ctx).values())})
-            if log and i and i % 1000 == 0:
-                log(f"frame {i}: RSS {samples[-1]['rss_mib']:.1f} MiB, {samples[-1]['gl_objects']} GL objects")
+        try:
+            for i in range(frames):
+                if i and i % resize_every == 0:
+                    size_index += 1
+                    renderer.resize(SIZES[size_index % len(SIZES)])
+                if i and i % toggle_every == 0:
+                    variant += 1
+                renderer.render(scene, None, settings_for(variant), time=i / 60.0)
+                done = i + 1
+                if i % toggle_every == 0 or i == frames - 1:
+                    samples.append({"frame": i, "rss_mib": rss_bytes() / 2**20, "gl_objects": sum(gl_object_counts(ctx).values())})
+                if log and i and i % 1000 == 0:
+                    log(f"frame {i}: RSS {samples[-1]['rss_mib']:.1f} MiB, {samples[-1]['gl_objects']} GL objects")
+        except KeyboardInterrupt:  # Ctrl-C: judge the frames drawn so far, and say so
+            stopped = True
+            if log:
+                log(f"interrupted after {done} frames: the drift below is over those")
+        frames = done
         seconds = time.perf_counter() - t0
         renderer.resize(SIZES[0])
         renderer.render(scene, None, settings_for(0), time=0.0)
@@ -97,7 +105,8 @@ def run(spec="demo:atrium?lights=256", frames=10000, toggle_every=100, resize_ev
     rss_drift = (end["rss"] - start["rss"]) / max(start["rss"], 1)
     return {"scene": spec, "frames": frames, "seconds": seconds, "start_gl": start["gl"], "end_gl": end["gl"],
             "gl_drift": gl_drift, "start_rss_mib": start["rss"] / 2**20, "end_rss_mib": end["rss"] / 2**20,
-            "rss_drift": rss_drift, "ok": not gl_drift and rss_drift < RSS_DRIFT_LIMIT, "samples": samples}
+            "rss_drift": rss_drift, "ok": not gl_drift and rss_drift < RSS_DRIFT_LIMIT, "samples": samples,
+            "interrupted": stopped}
 
 
 def rows_of(result: dict) -> list[dict]:
@@ -135,4 +144,6 @@ def plot(rows, path) -> None:
 def main(args) -> int:
     result = run(args.scene, args.frames, args.toggle_every, args.resize_every)
     report([result], table(result), plot, args)
+    if result["interrupted"]:
+        return 130
     return 0 if result["ok"] else 1

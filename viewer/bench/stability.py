@@ -23,7 +23,7 @@ from typing import Callable
 import numpy as np
 
 from viewer.bench import stability_lighting
-from viewer.bench.common import figure, plain_log_axis, progress
+from viewer.bench.common import Rows, figure, plain_log_axis, progress
 from viewer.reference.raycast import interior
 from viewer.bench.stability_checks import (SIZE, Session, cpu_relative_error, forward_error, nonfinite_targets,
                                            oracle_errors, quad_stack_depth)
@@ -335,7 +335,7 @@ def run(names=None, log=progress) -> list[dict]:
 
     ctx = create_headless_context()
     session = Session(ctx)
-    rows = []
+    rows = Rows()
     try:
         for case in [BY_NAME[n] for n in names] if names else CASES:
             r = run_case(session, case)

@@ -120,7 +120,7 @@ class PanelDriver:
         imgui.new_frame()
         plan = self.renderer.plan(self.scene, self.settings)
         state = PanelState(self.settings, self.scene, plan, {"gbuffer": 3.0, "tonemap": 1.0}, "test", [4.0, 5.0],
-                           error=getattr(self, "error", None))
+                           error=getattr(self, "error", None), legend=getattr(self, "legend", None))
         self.actions.append(self.panel.draw(state))
         imgui.render()
         self.fbo.use()

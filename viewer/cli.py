@@ -199,9 +199,16 @@ def cmd_render(args) -> int:
             settings.render.refine_frames = max(settings.render.refine_frames, args.accumulate)
             for _ in range(args.accumulate):
                 frame = renderer.render(scene, camera, settings, time=args.time, inputs=inputs, refine=True)
+        from PIL import Image
+
+        from viewer.render.legend import annotate, legend_for
+
+        legend = legend_for(frame)  # a debug view's scale, tile names, or why it is empty
+        if legend is not None and legend.empty:
+            print(f"viewer: warning: view {settings.render.view}: {legend.empty}", file=sys.stderr)
         try:
             out.parent.mkdir(parents=True, exist_ok=True)  # one rule for -o, --screenshot and --gbuffer-out
-            frame.save_png(out)
+            Image.fromarray(annotate(frame.image(), legend)).save(out)
         except OSError as exc:
             raise ViewerError(f"cannot write the image ({exc.strerror})", str(out)) from None
         print(f"wrote {out} ({size[0]}x{size[1]}, view {settings.render.view})")

@@ -51,6 +51,7 @@ class PanelState:
     scale: float = 1.0  # dynamic resolution: the render size per axis, of the window's
     refined: int = 0  # still-frame refinement: jittered frames in the picture
     file_camera: int | None = None  # the file's camera the view follows (None: the free camera)
+    legend: object = None  # viewer.render.legend.Legend of the view on screen (None: the final image)
 
 
 @dataclass
@@ -199,6 +200,36 @@ class Panel:
             self._record(f"view.{view}")
         if state.note:
             imgui.text_colored(DIM_COLOR, state.note)
+        if state.legend is not None:
+            self._legend(state.legend)
+
+    def _legend(self, legend) -> None:
+        """What the view's colours mean: its title, its colour bar with the range, why it is empty."""
+        from viewer.render.legend import heat_rgb, signed_rgb
+
+        imgui.push_text_wrap_pos(PANEL_WIDTH - 16)
+        imgui.text_colored(DIM_COLOR, legend.title)
+        if legend.empty:
+            imgui.text_colored(ERROR_COLOR, legend.empty)
+            self._record("legend.empty")
+        imgui.pop_text_wrap_pos()
+        if legend.scale:
+            draw = imgui.get_window_draw_list()
+            x0, y0 = imgui.get_cursor_screen_pos().x, imgui.get_cursor_screen_pos().y
+            width, height, steps = PANEL_WIDTH - 32, 10.0, 32
+            t = (np.arange(steps + 1)) / steps
+            rgb = heat_rgb(t) if legend.scale == "heat" else signed_rgb(2.0 * t - 1.0)
+            cols = [imgui.get_color_u32(imgui.ImVec4(*c, 1.0)) for c in rgb]
+            for k in range(steps):
+                a, b = x0 + width * k / steps, x0 + width * (k + 1) / steps
+                draw.add_rect_filled_multi_color(imgui.ImVec2(a, y0), imgui.ImVec2(b, y0 + height), cols[k], cols[k + 1],
+                                                 cols[k + 1], cols[k])
+            imgui.dummy(imgui.ImVec2(width, height))
+            self._record("legend.bar")
+            hi = f"{legend.hi:g}{' ' + legend.unit if legend.unit else ''}{' or more' if legend.scale == 'heat' else ''}"
+            imgui.text_colored(DIM_COLOR, f"{legend.lo:g}")
+            imgui.same_line(width - imgui.calc_text_size(hi).x + 8)
+            imgui.text_colored(DIM_COLOR, hi)
 
     def _settings_section(self, state: PanelState, actions: PanelActions) -> None:
         group = None

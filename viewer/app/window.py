@@ -231,6 +231,21 @@ class ViewerApp:
             return self.scene.file_camera(self.file_camera, self.time)
         return replace(self.controller.camera(), shift=(self._panel_share(), 0.0))
 
+    @staticmethod
+    def _label_tiles(legend, scale) -> None:
+        """The G-buffer overlay's tile names, on top of the picture (window pixels)."""
+        if legend is None or not legend.tiles:
+            return
+        from imgui_bundle import imgui
+
+        draw = imgui.get_background_draw_list()  # above the scene, below the panel
+        for name, (x, y, _, _) in legend.tiles:
+            pos = imgui.ImVec2(x * scale[0] + 4, y * scale[1] + 2)
+            size = imgui.calc_text_size(name)
+            draw.add_rect_filled(imgui.ImVec2(pos.x - 2, pos.y - 1), imgui.ImVec2(pos.x + size.x + 2, pos.y + size.y + 1),
+                                 imgui.get_color_u32(imgui.ImVec4(0.0, 0.0, 0.0, 0.75)))
+            draw.add_text(pos, imgui.get_color_u32(imgui.ImVec4(1.0, 1.0, 1.0, 1.0)), name)
+
     def _panel_share(self) -> float:
         """The share of the window's width, from the left, that the open panel covers (0 when it
         is hidden or collapsed, or would leave less than 40 % of the window)."""
@@ -310,6 +325,7 @@ class ViewerApp:
         from imgui_bundle import imgui
 
         from viewer.app.panel import PanelState
+        from viewer.render.legend import legend_for
 
         now = _time.perf_counter()
         interval = now - self._last
@@ -338,9 +354,10 @@ class ViewerApp:
                            self.time, self.playing, self.error, 1000.0 / np.mean(self.frame_ms[-30:]) if self.frame_ms else 0.0,
                            self.reference.status if self.settings.render.view in views_needing("ao_reference") else "",
                            scale=self.resolution.scale, refined=self.frame.refined if self.frame else 0,
-                           file_camera=self.file_camera)
+                           file_camera=self.file_camera, legend=legend_for(self.frame) if self.frame else None)
         if self.show_panel:
             self.apply(self.panel.draw(state))
+        self._label_tiles(state.legend, (win_w / fb_w, win_h / fb_h))
         imgui.render()
 
         from viewer.render.ao_params import ssao_radius

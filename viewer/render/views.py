@@ -36,6 +36,11 @@ def all_views() -> list[View]:
     return out
 
 
+def overlay_views() -> list[View]:
+    """The G-buffer overlay's tiles: the final image, then every view with an overlay slot, in slot order."""
+    return [FINAL] + sorted((v for v in all_views() if v.overlay_slot is not None), key=lambda v: v.overlay_slot)
+
+
 def view_names() -> tuple[str, ...]:
     return tuple(v.name for v in all_views())
 

@@ -11,10 +11,11 @@ import numpy as np
 from viewer.render.bindings import Sampled
 from viewer.render.framegraph import Pass, Stage
 from viewer.render.fullscreen import draw_fullscreen
+from viewer.render.legend import overlay_tiles
 from viewer.render.passes.tonemap import TONEMAPS
 from viewer.render.registry import register_pass
 from viewer.render.targets import TargetDesc
-from viewer.render.views import FINAL, View, all_views, find_view
+from viewer.render.views import View, find_view, overlay_views
 
 # Display mode -> (bilinear sampling, stand-in where the target was not made). Modes that sample
 # with texture() read sources at another resolution (half-resolution AO, the bloom chain).
@@ -39,11 +40,6 @@ def _dedupe(names) -> tuple[str, ...]:
 def view_reads(view: View) -> tuple[str, ...]:
     """What drawing a view reads: its source, the depth that masks the background, its extras."""
     return _dedupe((view.source, "vdepth") + view.extra)
-
-
-def overlay_views() -> list[View]:
-    """The final image, then every view with an overlay slot, in slot order."""
-    return [FINAL] + sorted((v for v in all_views() if v.overlay_slot is not None), key=lambda v: v.overlay_slot)
 
 
 def _inputs(frame, view: View) -> dict:
@@ -109,12 +105,8 @@ class GBufferOverlayPass(Pass):
         fbo.use()
         fbo.clear(0.0, 0.0, 0.0, 1.0)
         w, h = frame.size
-        tiles = overlay_views()
-        cols = 4
-        rows = -(-len(tiles) // cols)
-        tw, th = max(w // cols, 1), max(h // rows, 1)
+        views = overlay_views()
         uniforms = _uniforms(frame)
-        for i, view in enumerate(tiles):
-            col, row = i % cols, i // cols
-            # Row 0 of the grid is the top of the image, which is the top of the GL viewport.
-            _draw_tile(frame, fbo, view, (col * tw, h - (row + 1) * th, tw, th), uniforms)
+        for view, (x, y, tw, th) in zip(views, overlay_tiles((w, h), len(views))):
+            # The layout's row 0 is the top of the image; GL's viewport y runs up from the bottom.
+            _draw_tile(frame, fbo, view, (x, h - y - th, tw, th), uniforms)

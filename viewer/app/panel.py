@@ -305,6 +305,8 @@ class Panel:
         self._record("frame_plot")
 
     def _plan_section(self, state: PanelState) -> None:
+        if state.plan is not None:
+            imgui.set_next_item_open(True, imgui.Cond_.first_use_ever)
         if state.plan is None or not imgui.collapsing_header("Frame plan"):
             return
         if imgui.begin_table("plan", 4, imgui.TableFlags_.row_bg | imgui.TableFlags_.borders_inner_v):

@@ -70,7 +70,7 @@ def aa_rows(make, scene, camera, size, frames) -> list[dict]:
     edges = edge_mask(make(size).render(scene, camera, without_filters(render__view="albedo")))
     rows = Rows()
     none_ms = None
-    for mode in ("none", "fxaa", "mask"):
+    for mode in ("none", "fxaa", "mask", "smaa"):
         s = without_filters(keep=AA, aa__mode=mode)
         timed = timed_frames(make(size), scene, camera, s, frames)
         frame, frame_ms, aa_ms = timed[-1], median_of(timed), median_of(timed, ("antialias",))

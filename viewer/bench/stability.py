@@ -254,6 +254,27 @@ def _scaled(scale: float):
 
 
 
+def _smaa_invariance(session):
+    """SMAA sees only the finished image: moved 1e5 from the origin, or scaled by 1e-3 and 1e4,
+    the picture and its antialiasing stay the same; a grazing view and 1-pixel-wide images run."""
+    from viewer.render.settings import Settings
+
+    s = Settings()
+    s.aa.mode = "smaa"
+    base = transformed(load_demo("demo:cornell"), 1.0)
+    at_origin = session.render(base, framed(base), s).image().astype(int)
+    err, frames = 0.0, []
+    for scale, offset in ((1.0, (1e5, -1e5, 1e5)), (1e-3, (0.0, 0.0, 0.0)), (1e4, (0.0, 0.0, 0.0))):
+        sc = transformed(load_demo("demo:cornell"), scale, offset)
+        cam = framed(transformed(load_demo("demo:cornell"), scale)).translated(offset)
+        err = max(err, float(np.abs(session.render(sc, cam, s).image().astype(int) - at_origin).max()))
+        frames.append((sc, cam, SIZE, {"aa__mode": "smaa"}))
+    grazing = Camera((0.0, 0.15, 4.0), (0.0, 0.0, -20.0), fov_y=50, near=0.01, far=200)
+    frames += [(base, grazing, SIZE, {"aa__mode": "smaa"}), (base, framed(base, (1, 64)), (1, 64), {"aa__mode": "smaa"}),
+               (base, framed(base, (64, 1)), (64, 1), {"aa__mode": "smaa"})]
+    return err, frames, "aa.mode = smaa: demo:cornell at 1e5, x 1e-3, x 1e4 against it at the origin; grazing; 1 x 64, 64 x 1"
+
+
 def _degenerate(session):
     from viewer.scene import load_scene
 
@@ -309,6 +330,8 @@ CASES: list[Case] = [
     Case("far_from_origin", "a scene 1e5 from the origin", "max |moved - at origin| /255", 1, _far_from_origin),
     Case("tiny_scene", "a scene 2 mm across", "max |x 1e-3 - x 1| /255", 2, _scaled(1e-3)),
     Case("huge_scene", "a scene 20 km across", "max |x 1e4 - x 1| /255", 2, _scaled(1e4)),
+    Case("smaa_far_and_scaled", "SMAA 1x: 1e5 from the origin, x 1e-3, x 1e4, grazing, one-pixel-wide images",
+         "max |moved or scaled - at origin| /255", 2, _smaa_invariance),
     Case("degenerate_input", "zero-area triangles, NaN, zero and missing normals", "max |deferred - forward| /255", 1, _degenerate),
     Case("hdr_dim", "lights at 1e-6", "p99 relative HDR error vs float64 CPU", 0.02, _hdr(1e-6)),
     Case("hdr_bright", "lights at 1e6, overlapping", "p99 relative HDR error vs float64 CPU", 0.02, _hdr(1e6)),

@@ -151,7 +151,10 @@ class BloomSettings:
 @dataclass
 class AASettings:
     mode: str = option("mask", "fxaa: luma-edge AA everywhere (FXAA 3.11); mask: only on geometric edges found in "
-                     "the G-buffer, so textures stay sharp", choices=("none", "fxaa", "mask"))
+                     "the G-buffer, so textures stay sharp; smaa: SMAA 1x (luma edges, shapes, area texture)",
+                     choices=("none", "fxaa", "mask", "smaa"))
+    smaa_threshold: float = option(0.1, "smaa: luma step (of the sRGB-encoded image) that counts as an edge", lo=0.01,
+                                   hi=0.5)
     depth_edge: float = option(0.05, "mask: relative depth step that counts as an edge", lo=1e-4, hi=1.0)
     normal_edge: float = option(0.5, "mask: normals that differ more (cosine below this) make an edge", lo=-1.0, hi=1.0)
 

@@ -27,7 +27,7 @@ def test_interior_demo_has_hidden_occluders(make_renderer):
 
 def test_bench_reports_each_interior_view(gl):
     rows = ao.run(["demo:interior"], size=(64, 36), methods=("gtao",), samples=(16,), blurs=(True,), frames=1,
-                  ref_samples=16, log=lambda *_: None)
+                  ref_samples=16, log=lambda *_: None, baked=False)  # baked AO: tests/test_baked_ao.py
     assert [r["view"] for r in rows] == ["hall", "door"]
     for r in rows:
         assert r["interior"] and np.isfinite(r["mae"]) and np.isfinite(r["bias"])

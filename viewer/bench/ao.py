@@ -18,7 +18,8 @@ METHODS = ("hemisphere", "gtao")
 SAMPLES = (4, 8, 16, 32, 64)
 COLUMNS = [("scene", "scene", ""), ("view", "view", ""), ("method", "method", ""), ("samples", "samples", "d"), ("blur", "blur", ""),
            ("ms", "ms", ".2f"), ("mae", "MAE", ".4f"), ("rmse", "RMSE", ".4f"), ("p95", "p95", ".3f"),
-           ("bias", "bias", "+.4f"), ("ratio", "MAE / trivial", ".2f"), ("pareto", "Pareto", "")]
+           ("bias", "bias", "+.4f"), ("ratio", "MAE / trivial", ".2f"), ("bake_s", "bake s (load)", ".1f"),
+           ("pareto", "Pareto", "")]
 
 
 def ao_errors(ao: np.ndarray, ref: np.ndarray, covered: np.ndarray) -> dict:
@@ -34,7 +35,7 @@ def ao_errors(ao: np.ndarray, ref: np.ndarray, covered: np.ndarray) -> dict:
 AO_PASSES = ("ssao", "ssao_blur", "ao_upsample")  # what the ms column times
 
 
-def ssao_frame(renderer, scene, camera, settings, frames: int):
+def ssao_frame(renderer, scene, camera, settings, frames: int, passes=AO_PASSES):
     """Median ms of the AO passes, and the AO that lighting used (row 0 = top)."""
     from viewer.render.pipeline import plan
     from viewer.render.views import view_showing
@@ -42,14 +43,15 @@ def ssao_frame(renderer, scene, camera, settings, frames: int):
     s = settings.copy()
     ao_target = plan(scene, s, renderer.size, software=renderer.software).resolve("ao")  # the AO lighting uses
     s.render.view = view_showing(ao_target)
-    ms, frame = median_ms(renderer, scene, camera, s, AO_PASSES, frames)
+    ms, frame = median_ms(renderer, scene, camera, s, passes, frames)
     ao = frame.target(ao_target).astype(np.float32)
     covered = frame.target("vdepth") > 0
     return ms, ao, covered
 
 
 def run(scene_specs, size=(1280, 720), methods=METHODS, samples=SAMPLES, blurs=(False, True), frames: int = 5,
-        ref_samples: int = 256, resolutions=("full",), log=progress) -> list[dict]:
+        ref_samples: int = 256, resolutions=("full",), log=progress, baked: bool = True) -> list[dict]:
+    """`baked`: also the row of ssao.baked for every still scene (which bakes it, seconds each)."""
     from viewer.reference.ao import reference_ao
     from viewer.render.ao_params import ssao_radius
     from viewer.render.settings import Settings
@@ -60,12 +62,12 @@ def run(scene_specs, size=(1280, 720), methods=METHODS, samples=SAMPLES, blurs=(
         for spec in scene_specs:
             scene = load_scene(spec)
             for view, camera, inside in ao_views(scene, size[0] / size[1]):
-                rows += _view_rows(renderer, scene, view, camera, inside, size, methods, samples, blurs, frames,
+                rows += _view_rows(renderer, scene, view, camera, inside, size, methods, samples, blurs, frames, baked,
                                    ref_samples, resolutions, log)
     return rows
 
 
-def _view_rows(renderer, scene, view, camera, inside, size, methods, samples, blurs, frames, ref_samples,
+def _view_rows(renderer, scene, view, camera, inside, size, methods, samples, blurs, frames, baked, ref_samples,
                resolutions, log) -> list[dict]:
     from viewer.reference.ao import reference_ao
     from viewer.render.ao_params import ssao_radius
@@ -89,14 +91,45 @@ def _view_rows(renderer, scene, view, camera, inside, size, methods, samples, bl
                                  "method": method if res == "full" else f"{method} (half res)",
                                  "samples": int(n), "blur": bool(blur), "ms": ms, "radius": radius,
                                  "size": f"{size[0]}x{size[1]}", "resolution": res, **ao_errors(ao, ref.ao, covered)})
+    if baked:
+        rows += baked_rows(renderer, scene, view, camera, inside, size, radius, ref, frames, log)
     for row, front in zip(rows, pareto([(r["ms"], r["mae"]) for r in rows])):
         row["pareto"] = "yes" if front else ""
+        row.setdefault("bake_s", float("nan"))  # screen-space methods: nothing at load
     return rows
 
 
+_BAKED: dict = {}  # (id(scene), R) -> the BakedAO timed in this run
+
+
+def baked_rows(renderer, scene, view, camera, inside, size, radius, ref, frames, log) -> list[dict]:
+    """ssao.baked: AO ray-traced into a lightmap at load. ms is the frame's baked_ao pass; the bake
+    itself (load time, once per scene: timed here afresh) is in bake_s."""
+    from viewer.scene.baked_ao import SAMPLES
+    from viewer.render.settings import Settings
+    from viewer.scene.baked_ao import bake, bakeable
+
+    if not bakeable(scene):
+        return []
+    baked = _BAKED.get((id(scene), radius))
+    if baked is None:  # timed afresh once per scene and bench run (the cache is written for the renderer)
+        texels = Settings().ssao.baked_texels
+        baked = _BAKED[(id(scene), radius)] = bake(scene, radius, SAMPLES, refresh=True, texels_per_radius=texels)
+        log(f"{scene.name}: baked {baked.triangles} triangles, {baked.texels} texels x {SAMPLES} rays in {baked.seconds:.1f} s")
+    s = Settings()
+    s.ssao.baked = True
+    ms, ao, covered = ssao_frame(renderer, scene, camera, s, frames, passes=("baked_ao",))
+    return [{"scene": scene.name, "view": view, "interior": inside, "method": "baked lightmap", "samples": SAMPLES,
+             "blur": False, "ms": ms, "radius": radius, "size": f"{size[0]}x{size[1]}", "resolution": "lightmap",
+             "bake_s": baked.seconds, "bake_s_per_mtri": baked.seconds / max(baked.triangles, 1) * 1e6,
+             "texels": baked.texels, **ao_errors(ao, ref.ao, covered)}]
+
+
 def interior_summary(rows: list[dict]) -> str:
-    """Per view, the default method (GTAO, 16 samples, blur): MAE, bias and the ratio to AO = 1."""
-    picked = [r for r in rows if r["method"].startswith("gtao") and r["samples"] == 16 and r["blur"]]
+    """Per view, the default method (GTAO, 16 samples, blur) and the baked lightmap (ssao.baked):
+    MAE, bias and the ratio to AO = 1."""
+    picked = [r for r in rows if (r["method"].startswith("gtao") and r["samples"] == 16 and r["blur"])
+              or r["method"] == "baked lightmap"]
     return markdown_table(picked, [("scene", "scene", ""), ("view", "view", ""), ("interior", "interior", ""),
                                    ("method", "method", ""), ("mae", "MAE", ".4f"), ("bias", "bias", "+.4f"),
                                    ("trivial_mae", "MAE of AO = 1", ".4f"), ("ratio", "ratio to AO = 1", ".2f")])
@@ -140,5 +173,5 @@ def main(args) -> int:
     samples = tuple(int(v) for v in args.samples.split(",")) if args.samples else SAMPLES
     rows = run(args.scenes or ["demo:atrium", "demo:cornell", "demo:interior"], size, samples=samples, frames=args.frames,
                ref_samples=args.ref_samples, resolutions=tuple(args.resolutions.split(",")))
-    return report(rows, table(rows) + "\n\n### Per view, the default method (GTAO, 16 samples, blur)\n\n"
+    return report(rows, table(rows) + "\n\n### Per view, the default method (GTAO, 16 samples, blur) and the baked lightmap\n\n"
                   + interior_summary(rows), plot, args)

@@ -275,6 +275,30 @@ def _smaa_invariance(session):
     return err, frames, "aa.mode = smaa: demo:cornell at 1e5, x 1e-3, x 1e4 against it at the origin; grazing; 1 x 64, 64 x 1"
 
 
+def _baked_far_and_scaled(session):
+    """ssao.baked: the lightmap is unwrapped in texel units about the scene's centre and the rays
+    scale with R, so demo:cornell 1e5 from the origin, x 1e-3 and x 1e4 bakes the same AO."""
+    from viewer.render.settings import Settings
+
+    s = Settings()
+    s.ssao.baked, s.ssao.baked_texels = True, 4.0
+    changes = {"ssao__baked": True, "ssao__baked_texels": 4.0}
+
+    def ao(sc, cam):
+        frame = session.render(sc, cam, s)
+        return np.where(frame.target("vdepth") > 0, frame.target(frame.plan.resolve("ao")).astype(np.float64), 0.0)
+
+    base = transformed(load_demo("demo:cornell"), 1.0)
+    at_origin = ao(base, framed(base))
+    err, frames = 0.0, []
+    for scale, offset in ((1.0, (1e5, -1e5, 1e5)), (1e-3, (0.0, 0.0, 0.0)), (1e4, (0.0, 0.0, 0.0))):
+        sc = transformed(load_demo("demo:cornell"), scale, offset)
+        cam = framed(transformed(load_demo("demo:cornell"), scale)).translated(offset)
+        err = max(err, float(np.percentile(np.abs(ao(sc, cam) - at_origin), 99)))
+        frames.append((sc, cam, SIZE, changes))
+    return err, frames, "ssao.baked, 4 texels per R: demo:cornell at 1e5, x 1e-3, x 1e4 against it at the origin"
+
+
 def _degenerate(session):
     from viewer.scene import load_scene
 
@@ -332,6 +356,8 @@ CASES: list[Case] = [
     Case("huge_scene", "a scene 20 km across", "max |x 1e4 - x 1| /255", 2, _scaled(1e4)),
     Case("smaa_far_and_scaled", "SMAA 1x: 1e5 from the origin, x 1e-3, x 1e4, grazing, one-pixel-wide images",
          "max |moved or scaled - at origin| /255", 2, _smaa_invariance),
+    Case("baked_ao_far_and_scaled", "baked AO: 1e5 from the origin, x 1e-3, x 1e4", "p99 |AO moved or scaled - at origin|",
+         0.02, _baked_far_and_scaled),
     Case("degenerate_input", "zero-area triangles, NaN, zero and missing normals", "max |deferred - forward| /255", 1, _degenerate),
     Case("hdr_dim", "lights at 1e-6", "p99 relative HDR error vs float64 CPU", 0.02, _hdr(1e-6)),
     Case("hdr_bright", "lights at 1e6, overlapping", "p99 relative HDR error vs float64 CPU", 0.02, _hdr(1e6)),

@@ -87,6 +87,38 @@ def _stratified_cosine(count: int, samples: int, rng: np.random.Generator) -> np
     return np.stack([r * np.cos(phi), r * np.sin(phi), np.sqrt(np.maximum(0.0, 1.0 - u[..., 0]))], axis=-1)
 
 
+def occlusion_at(world: WorldMesh, p: np.ndarray, n: np.ndarray, radius: float, samples: int, rng: np.random.Generator,
+                 progress: str | None = None) -> np.ndarray:
+    """AO (the module docstring's estimate) at world points `p` with unit normals `n`, (K,) float64."""
+    values = np.empty(len(p), dtype=np.float64)
+    # Unscaled, so that the distances Embree takes (tfar = R) and returns are world distances;
+    # trimesh's wrapper still moves the origin to the mesh's corner, which keeps float32 precise.
+    intersector = trimesh.ray.ray_pyembree.RayMeshIntersector(world.mesh, scale_to_box=False)
+    scale = float(np.abs(world.mesh.vertices).max()) if len(world.mesh.vertices) else 1.0
+    eps = max(1e-4 * radius, 1e-6 * scale)
+    t_axis, b_axis = _basis(n)
+    per_batch = max(1, RAYS_PER_BATCH // samples)
+    batches = range(0, len(p), per_batch)
+    if progress:
+        try:
+            from tqdm import tqdm
+
+            batches = tqdm(batches, desc=progress, unit="batch", leave=False, disable=len(p) * samples < 4_000_000)
+        except ImportError:
+            pass
+    for start in batches:
+        sl = slice(start, start + per_batch)
+        m = len(p[sl])
+        local = _stratified_cosine(m, samples, rng)
+        dirs = (local[..., 0:1] * t_axis[sl, None] + local[..., 1:2] * b_axis[sl, None] + local[..., 2:3] * n[sl, None])
+        origins = np.broadcast_to((p[sl] + n[sl] * eps)[:, None, :], dirs.shape)
+        res = intersector._scene.run(origins.reshape(-1, 3).astype(np.float32), dirs.reshape(-1, 3).astype(np.float32),
+                                     dists=np.full(m * samples, radius, np.float32), output=1)
+        d = np.where(res["primID"] >= 0, res["tfar"], np.inf).reshape(m, samples)
+        values[sl] = 1.0 - falloff(d / radius).mean(axis=1)
+    return values
+
+
 def reference_ao(scene: Scene, camera: Camera, size: tuple[int, int], radius: float, samples: int = 256, seed: int = 0,
                  use_cache: bool = True, progress: bool = True, pose: Pose | None = None) -> ReferenceAO:
     """The ray-traced AO for every pixel the camera sees (see the module docstring), with the
@@ -107,32 +139,7 @@ def reference_ao(scene: Scene, camera: Camera, size: tuple[int, int], radius: fl
     ao = np.full(hit.shape, np.nan, dtype=np.float32)
     values = np.empty(len(p), dtype=np.float64)
     rng = np.random.default_rng(seed)
-    # Unscaled, so that the distances Embree takes (tfar = R) and returns are world distances;
-    # trimesh's wrapper still moves the origin to the mesh's corner, which keeps float32 precise.
-    intersector = trimesh.ray.ray_pyembree.RayMeshIntersector(world.mesh, scale_to_box=False)
-    scale = float(np.abs(world.mesh.vertices).max()) if len(world.mesh.vertices) else 1.0
-    eps = max(1e-4 * radius, 1e-6 * scale)
-    t_axis, b_axis = _basis(n)
-    per_batch = max(1, RAYS_PER_BATCH // samples)
-    batches = range(0, len(p), per_batch)
-    if progress:
-        try:
-            from tqdm import tqdm
-
-            batches = tqdm(batches, desc=f"reference AO ({samples} rays/px)", unit="batch", leave=False,
-                           disable=len(p) * samples < 4_000_000)
-        except ImportError:
-            pass
-    for start in batches:
-        sl = slice(start, start + per_batch)
-        m = len(p[sl])
-        local = _stratified_cosine(m, samples, rng)
-        dirs = (local[..., 0:1] * t_axis[sl, None] + local[..., 1:2] * b_axis[sl, None] + local[..., 2:3] * n[sl, None])
-        origins = np.broadcast_to((p[sl] + n[sl] * eps)[:, None, :], dirs.shape)
-        res = intersector._scene.run(origins.reshape(-1, 3).astype(np.float32), dirs.reshape(-1, 3).astype(np.float32),
-                                     dists=np.full(m * samples, radius, np.float32), output=1)
-        d = np.where(res["primID"] >= 0, res["tfar"], np.inf).reshape(m, samples)
-        values[sl] = 1.0 - falloff(d / radius).mean(axis=1)
+    values[:] = occlusion_at(world, p, n, radius, samples, rng, f"reference AO ({samples} rays/px)" if progress else None)
     ao[hit] = values
     seconds = time.perf_counter() - t0
     if use_cache:

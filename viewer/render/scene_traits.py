@@ -29,6 +29,7 @@ class SceneTraits:
     albedo_max: float = 0.0
     roughness_min: float = 1.0
     animated: bool = False  # meshes move (animated nodes, skins, morph weights); moving lights alone do not count
+    can_animate: bool = False  # some mesh of the scene ever moves (whether or not it does this frame)
     camera_moving: bool = False  # the camera moved since the previous frame (or a shutter was given)
     inputs: frozenset = frozenset()  # names of arrays handed to render(..., inputs=...)
     upscaled: bool = False  # the render size differs from the output size
@@ -70,6 +71,7 @@ class SceneTraits:
             environment_size=environment.texture_size if environment is not None else (1, 1),
             triangles=scene.triangle_count,
             animated=scene.geometry_animated if animated is None else bool(animated),
+            can_animate=bool(scene.geometry_animated),
             camera_moving=bool(camera_moving),
             inputs=frozenset(inputs),
             upscaled=bool(upscaled),

@@ -129,6 +129,10 @@ class SSAOSettings:
     resolution: str = option("auto", "AO resolution: half or full, with a depth-aware upsample to every pixel from "
                              "half; auto = half on software GL (llvmpipe), full on a GPU", choices=("auto", "full", "half"))
     direct: bool = option(False, "look-dev: AO also scales direct light, not only ambient")
+    baked: bool = option(False, "a still scene's AO ray-traced once into a lightmap (Embree, cached on disk) and used "
+                         "instead of screen-space AO; an animated scene keeps screen-space AO")
+    baked_texels: float = option(20.0, "baked AO: lightmap texels per AO radius R (bake time grows with its square)",
+                                 lo=1.0, hi=64.0)
 
     def switch_off(self) -> None:
         self.enabled = False

@@ -95,5 +95,5 @@ void main() {
     }
     // Relative to the slices' own unoccluded arcs, so that a flat surface is exactly 1 for any
     // slice count.
-    out_ao = unoccluded > 0.0 ? clamp(visible / unoccluded, 0.0, 1.0) : 1.0;
+    out_ao = final_ao(unoccluded > 0.0 ? visible / unoccluded : 1.0);
 }

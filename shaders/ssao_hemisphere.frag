@@ -56,5 +56,5 @@ void main() {
         if (dot(D, Ng) <= u_bias * u_radius) continue;  // the surface's own plane
         occlusion += 1.0;  // W is in the kernel's radius distribution (see above)
     }
-    out_ao = clamp(1.0 - occlusion / float(max(u_samples, 1)), 0.0, 1.0);
+    out_ao = final_ao(1.0 - occlusion / float(max(u_samples, 1)));
 }

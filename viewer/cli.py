@@ -432,6 +432,8 @@ def build_parser() -> argparse.ArgumentParser:
     ao.add_argument("--samples", help="comma-separated sample counts (default 4,8,16,32,64)")
     ao.add_argument("--ref-samples", type=positive_int, default=256, help="rays per pixel of the reference")
     ao.add_argument("--resolutions", default="full", help="comma-separated: full, half")
+    ao.add_argument("--tune", action="store_true", help="fit ssao.power and ssao.bias on held-in views and report them "
+                    "on held-out ones (viewer/bench/ao_tune.py) instead of the table")
     li = _bench_parser(bsub, "lights", "frame ms against light count for volumes, tiled and forward")
     li.add_argument("scene", nargs="?", default="demo:atrium", help="a demo that takes ?lights=N (default demo:atrium)")
     li.add_argument("--counts", default="1,16,64,256,1024,4096", metavar="N,N,...", help="light counts, one row each")

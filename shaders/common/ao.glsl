@@ -6,6 +6,13 @@
 
 uniform float u_radius;   // R, world units
 uniform float u_scale;    // AO target resolution / frame resolution (1 or 0.5)
+uniform float u_power;    // ssao.power: the estimate raised to it (XeGTAO's final value power; 1 = none)
+
+// The estimate as the pass writes it: AO^power, a correction fitted against the ray-traced
+// reference (viewer bench ao --tune) for what screen space cannot see.
+float final_ao(float ao) {
+    return pow(clamp(ao, 0.0, 1.0), u_power);
+}
 
 float falloff(float x) {
     return clamp(1.0 - x * x, 0.0, 1.0);

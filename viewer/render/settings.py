@@ -124,6 +124,8 @@ class SSAOSettings:
     samples: int = option(16, "depth samples per pixel (gtao: slices x steps x 2 sides)", lo=1, hi=64)
     radius: float = option(0.0, "world-space radius R; 0 = automatic, a fraction of the scene's size", lo=0.0, hi=1e9)
     bias: float = option(0.02, "an occluder must rise this fraction of R above the tangent plane", lo=0.0, hi=0.5)
+    power: float = option(1.25, "the screen-space estimate raised to this power (XeGTAO's final value power): > 1 "
+                          "darkens what screen space sees too little of; fitted by viewer bench ao --tune", lo=0.25, hi=4.0)
     intensity: float = option(1.0, "1 - intensity x occlusion; 0 turns AO off", lo=0.0, hi=4.0)
     blur: bool = option(True, "depth- and normal-aware 4x4 blur of the raw AO")
     resolution: str = option("auto", "AO resolution: half or full, with a depth-aware upsample to every pixel from "

@@ -101,7 +101,8 @@ def _full(frame) -> bool:
 
 
 def _ao_uniforms(frame) -> dict:
-    return {"u_radius": ssao_radius(frame.scene, frame.settings), "u_scale": ao_scale(frame.settings, frame.plan.traits)}
+    return {"u_radius": ssao_radius(frame.scene, frame.settings), "u_scale": ao_scale(frame.settings, frame.plan.traits),
+            "u_power": float(frame.settings.ssao.power)}
 
 
 @register_pass

@@ -4,6 +4,7 @@ measured against ray-traced AO. The bench reports MAE, bias and the ratio to AO 
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from conftest import scene
 from viewer.bench import ao
@@ -33,3 +34,18 @@ def test_bench_reports_each_interior_view(gl):
         assert r["interior"] and np.isfinite(r["mae"]) and np.isfinite(r["bias"])
         assert 0.0 < r["ratio"] < 1.0, r  # better than AO = 1, and worse than perfect
     assert "hall" in ao.interior_summary(rows)
+
+
+def test_tuning_fits_on_held_in_views_and_reports_held_out_ones(gl):
+    """bench ao --tune: every grid point is measured on every view; the pick is the best held-in
+    mean, and the held-out views (demo:interior) are reported, not fitted."""
+    from viewer.bench import ao_tune
+
+    rows, best = ao_tune.tune(size=(64, 36), ref_samples=16, powers=(1.0, 1.5), biases=(0.02,), log=lambda *_: None)
+    assert len(rows) == 2 and best is min(rows, key=lambda r: r["held_in"])
+    for r in rows:
+        held_in = np.mean([r[f"{s}/{n}"] for s, n in ao_tune.HELD_IN])
+        assert r["held_in"] == pytest.approx(held_in) and np.isfinite(r["held_out"])
+    assert {s for s, _ in ao_tune.HELD_OUT}.isdisjoint({s for s, _ in ao_tune.HELD_IN})
+    text = ao_tune.report_text(rows, best)
+    assert "held out: demo:interior hall, demo:interior door" in text and "fitted on the held-in views" in text

@@ -484,6 +484,8 @@ def _bench(name: str, args) -> int:
     from viewer.bench import common
 
     common.start_rows()
+    if name == "ao" and getattr(args, "tune", False):
+        name = "ao_tune"  # bench ao --tune: viewer/bench/ao_tune.py
     try:
         return importlib.import_module(f"viewer.bench.{name}").main(args)
     except KeyboardInterrupt:  # Ctrl-C: keep what was measured

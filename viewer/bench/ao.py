@@ -170,11 +170,6 @@ def main(args) -> int:
     from viewer.cli import parse_size
 
     size = parse_size(args.size)
-    if getattr(args, "tune", False):
-        from viewer.bench.ao_tune import report_text, tune
-
-        rows, best = tune(size, args.ref_samples)
-        return report(rows, report_text(rows, best), lambda *_: None, args)
     samples = tuple(int(v) for v in args.samples.split(",")) if args.samples else SAMPLES
     rows = run(args.scenes or ["demo:atrium", "demo:cornell", "demo:interior"], size, samples=samples, frames=args.frames,
                ref_samples=args.ref_samples, resolutions=tuple(args.resolutions.split(",")))

@@ -82,3 +82,11 @@ def report_text(rows: list[dict], best: dict) -> str:
               f"{best['held_in']:.3f} (default {default['held_in']:.3f}), held-out {best['held_out']:.3f} "
               f"(default {default['held_out']:.3f}); held-out bias "
             + ", ".join(f"{n} {best[f'{s}/{n} bias']:+.4f}" for s, n in HELD_OUT))
+
+
+def main(args) -> int:
+    from viewer.bench.common import report
+    from viewer.cli import parse_size
+
+    rows, best = tune(parse_size(args.size), args.ref_samples)
+    return report(rows, report_text(rows, best), lambda *_: None, args)

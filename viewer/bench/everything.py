@@ -62,6 +62,8 @@ def main(args) -> int:
         status = "" if code == 0 else f" — exit code {code}"
         sections.append(f"## {title}\n\n`viewer {' '.join(argv[:-4])}` ({seconds:.0f} s){status}\n\n{text}\n\n![{name}]({name}.png)\n")
         print(f"  done in {seconds:.0f} s{status}", flush=True)
+        if code == 130:  # Ctrl-C: the bench kept its finished rows; stop here, with the report so far
+            break
     (out / "report.md").write_text("\n".join(sections))
     print(f"wrote {out / 'report.md'}")
-    return 1 if failed else 0
+    return 130 if code == 130 else (1 if failed else 0)

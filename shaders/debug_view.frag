@@ -71,6 +71,11 @@ void main() {
     } else if (u_mode == MODE_GREY) {
         float v = texture(u_source, uv).r;
         c = bg ? vec3(0.0) : vec3(clamp(v, 0.0, 1.0));  // linear values as grey, as AO buffers are shown
+    } else if (u_mode == MODE_LAYER_DEPTH) {
+        // A second depth layer: its depth shaded as the depth view does, black where it has none.
+        float d = texelFetch(u_source, px, 0).r;
+        float shade = u_far > 1e29 ? 1.0 - u_near / d : (d - u_near) / (u_far - u_near);
+        c = d > 0.0 ? vec3(clamp(shade, 0.0, 1.0)) : vec3(0.0);
     } else if (u_mode == MODE_AO_ERROR) {
         // Signed: red where screen-space AO is lighter (misses occlusion), blue where darker.
         float e = clamp((texture(u_source2, uv).r - texture(u_source, uv).r) / u_error_range, -1.0, 1.0);

@@ -21,6 +21,9 @@ uniform int u_slices;
 uniform int u_steps;
 uniform float u_bias;
 uniform sampler2D u_noise;  // 4x4, r: slice angle offset, g: step offset, both in [0, 1)
+#ifdef SECOND_LAYER
+uniform sampler2D u_vdepth2;  // the second depth layer (shaders/second_layer.frag), 0 = none
+#endif
 
 out float out_ao;
 
@@ -76,17 +79,26 @@ void main() {
                 float t = (float(j) + noise.g) / float(u_steps);
                 vec2 q = centre + sgn * omega * max(t * radius_px, 1.0);
                 if (!on_screen(q)) break;
-                vec4 sp = surface_at(q);
-                if (sp.w <= 0.0) continue;
-                vec3 delta = u_view_rot * sp.xyz - P;
-                float dist = length(delta);
-                // The surface's own plane and what lies beyond R hide nothing.
-                if (dist >= u_radius || dot(delta, Ng) <= u_bias * u_radius) continue;
-                float hs = sgn * fast_acos(dot(delta / dist, V));
-                hs = n + clamp(hs - n, -HALF_PI, HALF_PI);
-                if (sgn * (h - hs) > 0.0) {
-                    hidden += falloff(dist / u_radius) * proj_len * (arc(h, n, cos_n, sin_n) - arc(hs, n, cos_n, sin_n));
-                    h = hs;
+#ifdef SECOND_LAYER
+                // Both layers at this step: the nearer first, then the surface it hides.
+                float d2 = texelFetch(u_vdepth2, ivec2(q), 0).r;
+                for (int layer = 0; layer < 2; ++layer) {
+                    vec4 sp = layer == 0 ? surface_at(q) : (d2 > 0.0 ? vec4(reconstruct_position(floor(q) + 0.5, d2), d2) : vec4(0.0));
+#else
+                {
+                    vec4 sp = surface_at(q);
+#endif
+                    if (sp.w <= 0.0) continue;
+                    vec3 delta = u_view_rot * sp.xyz - P;
+                    float dist = length(delta);
+                    // The surface's own plane and what lies beyond R hide nothing.
+                    if (dist >= u_radius || dot(delta, Ng) <= u_bias * u_radius) continue;
+                    float hs = sgn * fast_acos(dot(delta / dist, V));
+                    hs = n + clamp(hs - n, -HALF_PI, HALF_PI);
+                    if (sgn * (h - hs) > 0.0) {
+                        hidden += falloff(dist / u_radius) * proj_len * (arc(h, n, cos_n, sin_n) - arc(hs, n, cos_n, sin_n));
+                        h = hs;
+                    }
                 }
             }
         }

@@ -29,7 +29,8 @@ def test_interior_demo_has_hidden_occluders(make_renderer):
 def test_bench_reports_each_interior_view(gl):
     rows = ao.run(["demo:interior"], size=(64, 36), methods=("gtao",), samples=(16,), blurs=(True,), frames=1,
                   ref_samples=16, log=lambda *_: None, baked=False)  # baked AO: tests/test_baked_ao.py
-    assert [r["view"] for r in rows] == ["hall", "door"]
+    assert [r["view"] for r in rows if r["method"] == "gtao"] == ["hall", "door"]
+    assert [r["view"] for r in rows if r["method"] == "gtao, 2 layers"] == ["hall", "door"]
     for r in rows:
         assert r["interior"] and np.isfinite(r["mae"]) and np.isfinite(r["bias"])
         assert 0.0 < r["ratio"] < 1.0, r  # better than AO = 1, and worse than perfect
@@ -49,3 +50,36 @@ def test_tuning_fits_on_held_in_views_and_reports_held_out_ones(gl):
     assert {s for s, _ in ao_tune.HELD_OUT}.isdisjoint({s for s, _ in ao_tune.HELD_IN})
     text = ao_tune.report_text(rows, best)
     assert "held out: demo:interior hall, demo:interior door" in text and "fitted on the held-in views" in text
+
+
+def test_a_second_depth_layer_holds_what_the_first_hides_and_helps_ao(make_renderer):
+    """ssao.layers = 2 on the interior's views: where the second layer has a surface it lies at
+    least the separation behind the first; GTAO marching both layers is closer to the ray-traced
+    reference than with one (hall 0.42 -> 0.38 and door 0.56 -> 0.54 at 320x180)."""
+    from viewer.bench.ao import ao_errors, ssao_frame
+    from viewer.reference.ao import reference_ao
+    from viewer.render.ao_params import ssao_radius
+    from viewer.render.passes.second_layer import SEPARATION
+    from viewer.render.settings import Settings
+
+    sc = scene("demo:interior")
+    size = (192, 108)
+    r = make_renderer(size)
+    radius = ssao_radius(sc, Settings())
+    for name, cam, _ in ao_views(sc, size[0] / size[1]):
+        s = Settings()
+        s.ssao.layers, s.ssao.resolution, s.render.view = 2, "full", "depth2"
+        frame = r.render(sc, cam, s)
+        d1, d2 = frame.target("vdepth"), frame.target("vdepth2")
+        both = (d1 > 0) & (d2 > 0)
+        assert both.mean() > 0.2 and np.all(d2[both] >= d1[both] + SEPARATION * radius * 0.999), name
+        ref = reference_ao(sc, cam, size, radius, 128).ao
+        ratios = []
+        for layers in (1, 2):
+            s = Settings()
+            s.ssao.layers, s.ssao.resolution = layers, "full"
+            _, ao, covered = ssao_frame(r, sc, cam, s, 1)
+            ratios.append(ao_errors(ao, ref, covered)["ratio"])
+        assert ratios[1] < ratios[0], (name, ratios)
+    plan = r.plan(sc, Settings())
+    assert not plan.step("second_layer").runs and "ssao.layers = 1" in plan.step("second_layer").detail

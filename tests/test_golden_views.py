@@ -62,6 +62,8 @@ def test_view_matches_golden(make_renderer, view):
         motion = {"shutter": 0.1, "previous_camera": prev}
     if view == "ao_baked":  # the lightmap, coarse (4 texels per R) so that the bake takes a second
         s.ssao.baked, s.ssao.baked_texels = True, 4.0
+    if view == "depth2":
+        s.ssao.layers = 2
     r = make_renderer(SIZE)
     if view == "refined":  # still-frame refinement: four jittered frames averaged
         for _ in range(3):

@@ -91,11 +91,28 @@ def _view_rows(renderer, scene, view, camera, inside, size, methods, samples, bl
                                  "method": method if res == "full" else f"{method} (half res)",
                                  "samples": int(n), "blur": bool(blur), "ms": ms, "radius": radius,
                                  "size": f"{size[0]}x{size[1]}", "resolution": res, **ao_errors(ao, ref.ao, covered)})
+    rows += second_layer_rows(renderer, scene, view, camera, inside, size, radius, ref, samples, frames)
     if baked:
         rows += baked_rows(renderer, scene, view, camera, inside, size, radius, ref, frames, log)
     for row, front in zip(rows, pareto([(r["ms"], r["mae"]) for r in rows])):
         row["pareto"] = "yes" if front else ""
         row.setdefault("bake_s", float("nan"))  # screen-space methods: nothing at load
+    return rows
+
+
+def second_layer_rows(renderer, scene, view, camera, inside, size, radius, ref, samples, frames) -> list[dict]:
+    """ssao.layers = 2: GTAO (blur, full resolution) also marches the nearest surface behind each
+    pixel's; ms includes the extra depth pass."""
+    from viewer.render.settings import Settings
+
+    rows = []
+    for n in samples:
+        s = Settings()
+        s.ssao.method, s.ssao.samples, s.ssao.blur, s.ssao.resolution, s.ssao.layers = "gtao", int(n), True, "full", 2
+        ms, ao, covered = ssao_frame(renderer, scene, camera, s, frames, passes=("second_layer",) + AO_PASSES)
+        rows.append({"scene": scene.name, "view": view, "interior": inside, "method": "gtao, 2 layers", "samples": int(n),
+                     "blur": True, "ms": ms, "radius": radius, "size": f"{size[0]}x{size[1]}", "resolution": "full",
+                     **ao_errors(ao, ref.ao, covered)})
     return rows
 
 
@@ -128,7 +145,7 @@ def baked_rows(renderer, scene, view, camera, inside, size, radius, ref, frames,
 def interior_summary(rows: list[dict]) -> str:
     """Per view, the default method (GTAO, 16 samples, blur) and the baked lightmap (ssao.baked):
     MAE, bias and the ratio to AO = 1."""
-    picked = [r for r in rows if (r["method"].startswith("gtao") and r["samples"] == 16 and r["blur"])
+    picked = [r for r in rows if (r["method"] in ("gtao", "gtao, 2 layers") and r["samples"] == 16 and r["blur"])
               or r["method"] == "baked lightmap"]
     return markdown_table(picked, [("scene", "scene", ""), ("view", "view", ""), ("interior", "interior", ""),
                                    ("method", "method", ""), ("mae", "MAE", ".4f"), ("bias", "bias", "+.4f"),
@@ -142,7 +159,8 @@ def table(rows: list[dict]) -> str:
 def plot(rows: list[dict], path) -> None:
     scenes = list(dict.fromkeys((r["scene"], r.get("view", "default")) for r in rows))
     with figure(path, 1, len(scenes), figsize=(5.5 * len(scenes), 4.2), squeeze=False) as (fig, axes):
-        markers = {"hemisphere": "o", "gtao": "s", "hemisphere (half res)": "v", "gtao (half res)": "D"}
+        markers = {"hemisphere": "o", "gtao": "s", "hemisphere (half res)": "v", "gtao (half res)": "D", "gtao, 2 layers": "P",
+                   "baked lightmap": "*"}
         for ax, scene in zip(axes[0], scenes):
             rs = [r for r in rows if (r["scene"], r.get("view", "default")) == scene]
             for method in dict.fromkeys(r["method"] for r in rs):

@@ -124,6 +124,8 @@ class SSAOSettings:
     samples: int = option(16, "depth samples per pixel (gtao: slices x steps x 2 sides)", lo=1, hi=64)
     radius: float = option(0.0, "world-space radius R; 0 = automatic, a fraction of the scene's size", lo=0.0, hi=1e9)
     bias: float = option(0.02, "an occluder must rise this fraction of R above the tangent plane", lo=0.0, hi=0.5)
+    layers: int = option(1, "depth layers GTAO marches: 2 adds the nearest surface behind each pixel's (one more "
+                         "depth pass), which holds occluders the first layer hides", lo=1, hi=2)
     power: float = option(1.25, "the screen-space estimate raised to this power (XeGTAO's final value power): > 1 "
                           "darkens what screen space sees too little of; fitted by viewer bench ao --tune", lo=0.25, hi=4.0)
     intensity: float = option(1.0, "1 - intensity x occlusion; 0 turns AO off", lo=0.0, hi=4.0)

@@ -25,6 +25,7 @@ MODES = {
     "MODE_ROUGHNESS": (False, "black"), "MODE_EMISSIVE": (False, "black"), "MODE_LIGHTS": (False, "black"),
     "MODE_BLOOM": (True, "black"), "MODE_AA_MASK": (False, "black"), "MODE_VELOCITY": (False, "black"),
     "MODE_TILES": (False, "black"), "MODE_GREY": (True, "white"), "MODE_AO_ERROR": (True, "white"),
+    "MODE_LAYER_DEPTH": (False, "black"),
 }
 MODE_DEFINES = {m: i for i, m in enumerate(MODES)}
 

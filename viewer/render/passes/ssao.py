@@ -89,6 +89,11 @@ def geometry_mask(frame, full_resolution: bool) -> DepthMask:
     return DepthMask("ao_mask", "<", 0.5)
 
 
+def second_layer(settings) -> bool:
+    """Whether GTAO marches the second depth layer too (viewer/render/passes/second_layer.py)."""
+    return settings.ssao.layers >= 2 and settings.ssao.method == "gtao"
+
+
 def masked_draw(frame, shader, output: str, full_resolution: bool, **kw) -> None:
     """Clear `output` to 1 (no occlusion), then draw `shader` into it only where there is geometry."""
     mask = geometry_mask(frame, full_resolution)
@@ -121,7 +126,8 @@ class SSAOPass(Pass):
 
     def io(self, settings):
         # The mask is made at half resolution only; at full the G-buffer's depth serves.
-        return ("vdepth", "normal", "depth"), ("ao", "ao_mask")
+        second = ("vdepth2",) if second_layer(settings) else ()
+        return ("vdepth", "normal", "depth") + second, ("ao", "ao_mask")
 
     def optional_writes(self, settings):
         return ("ao_mask",) if settings.ssao.resolution == "full" else ()
@@ -157,7 +163,14 @@ class SSAOPass(Pass):
         full = _full(frame)
         if not full:
             draw_fullscreen(frame, "ssao_mask.frag", write_depth="ao_mask", uniforms=_ao_uniforms(frame))
-        masked_draw(frame, shader, "ao", full, inputs={"u_noise": self.noise}, uniforms={**extra, **_ao_uniforms(frame)})
+        inputs = {"u_noise": self.noise}
+        if second_layer(frame.settings):
+            shader_defines = {"SECOND_LAYER": 1}
+            inputs["u_vdepth2"] = "vdepth2"
+        else:
+            shader_defines = {}
+        masked_draw(frame, shader, "ao", full, inputs=inputs, uniforms={**extra, **_ao_uniforms(frame)},
+                    defines=shader_defines)
 
     def release(self) -> None:
         if self.noise is not None:

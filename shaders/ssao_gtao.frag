@@ -24,8 +24,34 @@ uniform sampler2D u_noise;  // 4x4, r: slice angle offset, g: step offset, both 
 #ifdef SECOND_LAYER
 uniform sampler2D u_vdepth2;  // the second depth layer (shaders/second_layer.frag), 0 = none
 #endif
+#ifdef GUARD_BAND
+uniform sampler2D u_vdepth_guard;  // depth over the frame plus margins (shaders/ao_guard.frag)
+uniform vec2 u_guard_margin;       // band pixel = frame pixel + margin
+
+// A sample anywhere in the band: the frame's camera rebuilds it, its coordinates may lie off screen.
+bool in_band(vec2 q) {
+    return all(greaterThanEqual(q, -u_guard_margin)) && all(lessThan(q, u_viewport + u_guard_margin));
+}
+
+vec4 band_surface_at(vec2 q) {
+    ivec2 b = ivec2(floor(q + u_guard_margin));
+    float vd = texelFetch(u_vdepth_guard, b, 0).r;
+    if (vd <= 0.0) return vec4(0.0);
+    vec2 xy = vec2(b) + 0.5 - u_guard_margin;  // the frame coordinates of that band pixel's centre
+    return vec4(reconstruct_position(xy, vd), vd);
+}
+#endif
 
 out float out_ao;
+
+// The nearest surface at a sample: from the guard band where there is one (on and off screen).
+vec4 first_surface_at(vec2 q) {
+#ifdef GUARD_BAND
+    return band_surface_at(q);
+#else
+    return surface_at(q);
+#endif
+}
 
 float fast_acos(float x) {
     return acos(clamp(x, -1.0, 1.0));
@@ -78,15 +104,20 @@ void main() {
             for (int j = 0; j < u_steps; ++j) {
                 float t = (float(j) + noise.g) / float(u_steps);
                 vec2 q = centre + sgn * omega * max(t * radius_px, 1.0);
+#ifdef GUARD_BAND
+                if (!in_band(q)) break;
+#else
                 if (!on_screen(q)) break;
+#endif
 #ifdef SECOND_LAYER
                 // Both layers at this step: the nearer first, then the surface it hides.
-                float d2 = texelFetch(u_vdepth2, ivec2(q), 0).r;
+                float d2 = on_screen(q) ? texelFetch(u_vdepth2, ivec2(q), 0).r : 0.0;
                 for (int layer = 0; layer < 2; ++layer) {
-                    vec4 sp = layer == 0 ? surface_at(q) : (d2 > 0.0 ? vec4(reconstruct_position(floor(q) + 0.5, d2), d2) : vec4(0.0));
+                    vec4 sp = layer == 0 ? first_surface_at(q)
+                                         : (d2 > 0.0 && on_screen(q) ? vec4(reconstruct_position(floor(q) + 0.5, d2), d2) : vec4(0.0));
 #else
                 {
-                    vec4 sp = surface_at(q);
+                    vec4 sp = first_surface_at(q);
 #endif
                     if (sp.w <= 0.0) continue;
                     vec3 delta = u_view_rot * sp.xyz - P;

@@ -31,6 +31,7 @@ def test_bench_reports_each_interior_view(gl):
                   ref_samples=16, log=lambda *_: None, baked=False)  # baked AO: tests/test_baked_ao.py
     assert [r["view"] for r in rows if r["method"] == "gtao"] == ["hall", "door"]
     assert [r["view"] for r in rows if r["method"] == "gtao, 2 layers"] == ["hall", "door"]
+    assert [r["view"] for r in rows if r["method"] == "gtao, guard band 15%"] == ["hall", "door"]
     for r in rows:
         assert r["interior"] and np.isfinite(r["mae"]) and np.isfinite(r["bias"])
         assert 0.0 < r["ratio"] < 1.0, r  # better than AO = 1, and worse than perfect
@@ -83,3 +84,38 @@ def test_a_second_depth_layer_holds_what_the_first_hides_and_helps_ao(make_rende
         assert ratios[1] < ratios[0], (name, ratios)
     plan = r.plan(sc, Settings())
     assert not plan.step("second_layer").runs and "ssao.layers = 1" in plan.step("second_layer").detail
+
+
+def test_the_guard_band_is_the_frame_extended_and_finds_occluders_off_screen(make_renderer):
+    """ssao.guard_band = 0.15: the band's centre is the G-buffer's depth (the same rays), and with
+    it GTAO is much closer to the ray-traced AO on the interior views (at 320x180: hall 0.42 ->
+    0.29, door 0.56 -> 0.21 of AO = 1), where the missing occluders were just off screen."""
+    from viewer.bench.ao import ao_errors, ssao_frame
+    from viewer.reference.ao import reference_ao
+    from viewer.render.ao_params import ssao_radius
+    from viewer.render.settings import Settings
+
+    sc = scene("demo:interior")
+    size = (192, 108)
+    r = make_renderer(size)
+    radius = ssao_radius(sc, Settings())
+    for name, cam, _ in ao_views(sc, size[0] / size[1]):
+        s = Settings()
+        s.ssao.guard_band = 0.15
+        frame = r.render(sc, cam, s)
+        band, depth = frame.target("vdepth_guard"), frame.target("vdepth")
+        my, mx = (band.shape[0] - size[1]) // 2, (band.shape[1] - size[0]) // 2
+        assert band.shape[1] - size[0] == 2 * mx and band.shape[0] - size[1] == 2 * my and mx > 20
+        centre = band[my:my + size[1], mx:mx + size[0]]
+        both = (centre > 0) & (depth > 0)
+        assert np.array_equal(centre > 0, depth > 0) and np.percentile(np.abs(centre[both] / depth[both] - 1), 99) < 1e-5
+        ref = reference_ao(sc, cam, size, radius, 128).ao
+        ratios = []
+        for guard in (0.0, 0.15):
+            s = Settings()
+            s.ssao.guard_band, s.ssao.resolution = guard, "full"
+            _, ao, covered = ssao_frame(r, sc, cam, s, 1)
+            ratios.append(ao_errors(ao, ref, covered)["ratio"])
+        assert ratios[1] < 0.85 * ratios[0], (name, ratios)
+    plan = r.plan(sc, Settings())
+    assert not plan.step("ao_guard").runs and "ssao.guard_band = 0" in plan.step("ao_guard").detail

@@ -100,19 +100,28 @@ def _view_rows(renderer, scene, view, camera, inside, size, methods, samples, bl
     return rows
 
 
+# Methods that see more than the first depth layer on screen: (label, ssao settings, extra passes).
+BEYOND_SCREEN = (("gtao, 2 layers", {"layers": 2}, ("second_layer",)),
+                 ("gtao, guard band 15%", {"guard_band": 0.15}, ("ao_guard",)),
+                 ("gtao, guard band + 2 layers", {"guard_band": 0.15, "layers": 2}, ("ao_guard", "second_layer")))
+
+
 def second_layer_rows(renderer, scene, view, camera, inside, size, radius, ref, samples, frames) -> list[dict]:
-    """ssao.layers = 2: GTAO (blur, full resolution) also marches the nearest surface behind each
-    pixel's; ms includes the extra depth pass."""
+    """GTAO (blur, full resolution) with a second depth layer (ssao.layers = 2), a guard band
+    (ssao.guard_band), or both; ms includes their extra depth passes."""
     from viewer.render.settings import Settings
 
     rows = []
-    for n in samples:
-        s = Settings()
-        s.ssao.method, s.ssao.samples, s.ssao.blur, s.ssao.resolution, s.ssao.layers = "gtao", int(n), True, "full", 2
-        ms, ao, covered = ssao_frame(renderer, scene, camera, s, frames, passes=("second_layer",) + AO_PASSES)
-        rows.append({"scene": scene.name, "view": view, "interior": inside, "method": "gtao, 2 layers", "samples": int(n),
-                     "blur": True, "ms": ms, "radius": radius, "size": f"{size[0]}x{size[1]}", "resolution": "full",
-                     **ao_errors(ao, ref.ao, covered)})
+    for label, changes, passes in BEYOND_SCREEN:
+        for n in samples:
+            s = Settings()
+            s.ssao.method, s.ssao.samples, s.ssao.blur, s.ssao.resolution = "gtao", int(n), True, "full"
+            for key, value in changes.items():
+                setattr(s.ssao, key, value)
+            ms, ao, covered = ssao_frame(renderer, scene, camera, s, frames, passes=passes + AO_PASSES)
+            rows.append({"scene": scene.name, "view": view, "interior": inside, "method": label, "samples": int(n),
+                         "blur": True, "ms": ms, "radius": radius, "size": f"{size[0]}x{size[1]}", "resolution": "full",
+                         **ao_errors(ao, ref.ao, covered)})
     return rows
 
 
@@ -145,8 +154,8 @@ def baked_rows(renderer, scene, view, camera, inside, size, radius, ref, frames,
 def interior_summary(rows: list[dict]) -> str:
     """Per view, the default method (GTAO, 16 samples, blur) and the baked lightmap (ssao.baked):
     MAE, bias and the ratio to AO = 1."""
-    picked = [r for r in rows if (r["method"] in ("gtao", "gtao, 2 layers") and r["samples"] == 16 and r["blur"])
-              or r["method"] == "baked lightmap"]
+    picked = [r for r in rows if (r["method"].startswith("gtao") and "half res" not in r["method"]
+                                  and r["samples"] == 16 and r["blur"]) or r["method"] == "baked lightmap"]
     return markdown_table(picked, [("scene", "scene", ""), ("view", "view", ""), ("interior", "interior", ""),
                                    ("method", "method", ""), ("mae", "MAE", ".4f"), ("bias", "bias", "+.4f"),
                                    ("trivial_mae", "MAE of AO = 1", ".4f"), ("ratio", "ratio to AO = 1", ".2f")])
@@ -160,7 +169,7 @@ def plot(rows: list[dict], path) -> None:
     scenes = list(dict.fromkeys((r["scene"], r.get("view", "default")) for r in rows))
     with figure(path, 1, len(scenes), figsize=(5.5 * len(scenes), 4.2), squeeze=False) as (fig, axes):
         markers = {"hemisphere": "o", "gtao": "s", "hemisphere (half res)": "v", "gtao (half res)": "D", "gtao, 2 layers": "P",
-                   "baked lightmap": "*"}
+                   "gtao, guard band 15%": "X", "gtao, guard band + 2 layers": "h", "baked lightmap": "*"}
         for ax, scene in zip(axes[0], scenes):
             rs = [r for r in rows if (r["scene"], r.get("view", "default")) == scene]
             for method in dict.fromkeys(r["method"] for r in rs):

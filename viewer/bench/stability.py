@@ -317,6 +317,26 @@ def _second_layer_far_and_scaled(session):
     return err, frames, "ssao.layers = 2: demo:cornell at 1e5, x 1e-3, x 1e4 against it at the origin"
 
 
+def _guard_band_far_and_scaled(session):
+    """ssao.guard_band = 0.15: the band's depth and the AO march follow the camera and R, so
+    demo:cornell 1e5 from the origin, x 1e-3 and x 1e4 looks the same; 1 x 1 and 37 x 13 run."""
+    from viewer.render.settings import Settings
+
+    s = Settings()
+    s.ssao.guard_band = 0.15
+    changes = {"ssao__guard_band": 0.15}
+    base = transformed(load_demo("demo:cornell"), 1.0)
+    at_origin = session.render(base, framed(base), s).image().astype(int)
+    err, frames = 0.0, []
+    for scale, offset in ((1.0, (1e5, -1e5, 1e5)), (1e-3, (0.0, 0.0, 0.0)), (1e4, (0.0, 0.0, 0.0))):
+        sc = transformed(load_demo("demo:cornell"), scale, offset)
+        cam = framed(transformed(load_demo("demo:cornell"), scale)).translated(offset)
+        err = max(err, float(np.abs(session.render(sc, cam, s).image().astype(int) - at_origin).max()))
+        frames.append((sc, cam, SIZE, changes))
+    frames += [(base, framed(base, (1, 1)), (1, 1), changes), (base, framed(base, (37, 13)), (37, 13), changes)]
+    return err, frames, "ssao.guard_band = 0.15: demo:cornell at 1e5, x 1e-3, x 1e4 against it at the origin; 1 x 1, 37 x 13"
+
+
 def _degenerate(session):
     from viewer.scene import load_scene
 
@@ -378,6 +398,8 @@ CASES: list[Case] = [
          0.02, _baked_far_and_scaled),
     Case("second_layer_far_and_scaled", "AO with a second depth layer: 1e5 from the origin, x 1e-3, x 1e4",
          "max |moved or scaled - at origin| /255", 2, _second_layer_far_and_scaled),
+    Case("guard_band_far_and_scaled", "AO with a guard band: 1e5 from the origin, x 1e-3, x 1e4, 1 x 1, 37 x 13",
+         "max |moved or scaled - at origin| /255", 2, _guard_band_far_and_scaled),
     Case("degenerate_input", "zero-area triangles, NaN, zero and missing normals", "max |deferred - forward| /255", 1, _degenerate),
     Case("hdr_dim", "lights at 1e-6", "p99 relative HDR error vs float64 CPU", 0.02, _hdr(1e-6)),
     Case("hdr_bright", "lights at 1e6, overlapping", "p99 relative HDR error vs float64 CPU", 0.02, _hdr(1e6)),

@@ -94,6 +94,11 @@ def second_layer(settings) -> bool:
     return settings.ssao.layers >= 2 and settings.ssao.method == "gtao"
 
 
+def guard_band(settings) -> bool:
+    """Whether GTAO reads the guard band's depth (viewer/render/passes/ao_guard.py)."""
+    return settings.ssao.guard_band > 0.0 and settings.ssao.method == "gtao"
+
+
 def masked_draw(frame, shader, output: str, full_resolution: bool, **kw) -> None:
     """Clear `output` to 1 (no occlusion), then draw `shader` into it only where there is geometry."""
     mask = geometry_mask(frame, full_resolution)
@@ -127,7 +132,8 @@ class SSAOPass(Pass):
     def io(self, settings):
         # The mask is made at half resolution only; at full the G-buffer's depth serves.
         second = ("vdepth2",) if second_layer(settings) else ()
-        return ("vdepth", "normal", "depth") + second, ("ao", "ao_mask")
+        guard = ("vdepth_guard",) if guard_band(settings) else ()
+        return ("vdepth", "normal", "depth") + second + guard, ("ao", "ao_mask")
 
     def optional_writes(self, settings):
         return ("ao_mask",) if settings.ssao.resolution == "full" else ()
@@ -164,11 +170,14 @@ class SSAOPass(Pass):
         if not full:
             draw_fullscreen(frame, "ssao_mask.frag", write_depth="ao_mask", uniforms=_ao_uniforms(frame))
         inputs = {"u_noise": self.noise}
+        shader_defines = {}
         if second_layer(frame.settings):
-            shader_defines = {"SECOND_LAYER": 1}
+            shader_defines["SECOND_LAYER"] = 1
             inputs["u_vdepth2"] = "vdepth2"
-        else:
-            shader_defines = {}
+        if guard_band(frame.settings) and "ao_guard" in frame.resources:
+            shader_defines["GUARD_BAND"] = 1
+            inputs["u_vdepth_guard"] = "vdepth_guard"
+            extra["u_guard_margin"] = frame.resources["ao_guard"]
         masked_draw(frame, shader, "ao", full, inputs=inputs, uniforms={**extra, **_ao_uniforms(frame)},
                     defines=shader_defines)
 

@@ -44,10 +44,11 @@ vec4 band_surface_at(vec2 q) {
 
 out float out_ao;
 
-// The nearest surface at a sample: from the guard band where there is one (on and off screen).
+// The nearest surface at a sample: the G-buffer's on screen (alpha-masked cut-outs included), the
+// guard band's off screen.
 vec4 first_surface_at(vec2 q) {
 #ifdef GUARD_BAND
-    return band_surface_at(q);
+    return on_screen(q) ? surface_at(q) : band_surface_at(q);
 #else
     return surface_at(q);
 #endif

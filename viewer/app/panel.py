@@ -75,7 +75,7 @@ class Panel:
         self.rects: dict[str, tuple[float, float, float, float]] = {}
         self.path_text = ""
         self.settings_error: str | None = None
-        self.covers = (8.0 + PANEL_WIDTH, True)  # (right edge in window pixels, whether it is open), as last drawn
+        self.covers = (8.0, 8.0 + PANEL_WIDTH, True)  # (left and right edge in window pixels, open), as last drawn
         self._light_count: int | None = None
         self._light_count_active = False
         # Controls that are state, not settings, shown inside a settings group's header.
@@ -96,7 +96,8 @@ class Panel:
         height = max(imgui.get_io().display_size.y - 16, 100)
         imgui.set_next_window_size(imgui.ImVec2(PANEL_WIDTH, height), imgui.Cond_.first_use_ever)
         expanded, _ = imgui.begin("Deferred viewer (H hides)")
-        self.covers = (imgui.get_window_pos().x + imgui.get_window_width(), expanded)
+        x = imgui.get_window_pos().x
+        self.covers = (x, x + imgui.get_window_width(), expanded)
         if not expanded:  # collapsed to its title bar
             imgui.end()
             return actions

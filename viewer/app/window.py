@@ -249,9 +249,10 @@ class ViewerApp:
     def _panel_share(self) -> float:
         """The share of the window's width, from the left, that the open panel covers (0 when it
         is hidden or collapsed, or would leave less than 40 % of the window)."""
-        right, expanded = self.panel.covers
+        left, right, expanded = self.panel.covers
         win_w = max(self.wnd.size[0], 1)
-        share = right / win_w if (self.show_panel and expanded) else 0.0
+        docked = left < 40.0  # a panel dragged away from the left edge leaves no strip to centre on
+        share = right / win_w if (self.show_panel and expanded and docked) else 0.0
         return share if 0.0 < share <= 0.6 else 0.0
 
     def _free_aspect(self) -> float:

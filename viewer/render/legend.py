@@ -79,7 +79,10 @@ def legend_for(frame) -> Legend | None:
                       f"{s.motion_blur.max_length:g} px", empty=empty)
     if view == "gbuffer":
         views = overlay_views()
-        tiles = overlay_tiles(frame.output_size, len(views))
+        # Laid out at the render size, as the overlay pass lays them out, then scaled to the output.
+        (rw, rh), (ow, oh) = frame.size, frame.output_size
+        tiles = [(int(x * ow / rw), int(y * oh / rh), int(w * ow / rw), int(h * oh / rh))
+                 for x, y, w, h in overlay_tiles((rw, rh), len(views))]
         return Legend("every target beside the final image", tiles=tuple((v.name, t) for v, t in zip(views, tiles)))
     return None
 

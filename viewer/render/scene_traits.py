@@ -30,6 +30,7 @@ class SceneTraits:
     roughness_min: float = 1.0
     animated: bool = False  # meshes move (animated nodes, skins, morph weights); moving lights alone do not count
     can_animate: bool = False  # some mesh of the scene ever moves (whether or not it does this frame)
+    bakeable: bool = False  # its AO can be baked into a lightmap (viewer/scene/baked_ao.py: still, not deformed)
     camera_moving: bool = False  # the camera moved since the previous frame (or a shutter was given)
     inputs: frozenset = frozenset()  # names of arrays handed to render(..., inputs=...)
     upscaled: bool = False  # the render size differs from the output size
@@ -72,6 +73,7 @@ class SceneTraits:
             triangles=scene.triangle_count,
             animated=scene.geometry_animated if animated is None else bool(animated),
             can_animate=bool(scene.geometry_animated),
+            bakeable=bakeable(scene),
             camera_moving=bool(camera_moving),
             inputs=frozenset(inputs),
             upscaled=bool(upscaled),
@@ -85,6 +87,12 @@ class SceneTraits:
 def scale_between(render_size, size) -> float:
     """The render scale that SceneTraits.render_scale holds: render size over output size."""
     return min(render_size[0] / max(size[0], 1), render_size[1] / max(size[1], 1))
+
+
+def bakeable(scene) -> bool:
+    from viewer.scene.baked_ao import bakeable as can_bake
+
+    return can_bake(scene)
 
 
 _MATERIAL_TRAITS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()

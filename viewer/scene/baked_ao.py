@@ -51,8 +51,10 @@ class BakedAO:
 
 
 def bakeable(scene: Scene) -> bool:
-    """Whether the scene can be baked: it has triangles and none of its meshes ever moves."""
-    return scene.triangle_count > 0 and not scene.geometry_animated
+    """Whether the scene can be baked: it has triangles, none of its meshes ever moves, and none is
+    skinned or morphed (the pass draws rest-pose vertices with the instance matrix)."""
+    deformed = any(inst.skin is not None or scene.meshes[inst.mesh].morph_targets for inst in scene.instances)
+    return scene.triangle_count > 0 and not scene.geometry_animated and not deformed
 
 
 def cache_dir():
@@ -88,10 +90,13 @@ def bake(scene: Scene, radius: float, samples: int = 64, seed: int = 0, use_cach
     `refresh` (bake again, to time it, and write the cache)."""
     path = cache_dir() / f"{_key(scene, float(radius), int(samples), float(texels_per_radius))}.npz"
     if use_cache and not refresh and path.exists():
-        data = np.load(path)
-        n = int(data["instances"])
-        return BakedAO(data["lightmap"], [data[f"vmap{k}"] for k in range(n)], [data[f"idx{k}"] for k in range(n)],
-                       [data[f"uv{k}"] for k in range(n)], float(radius), int(samples), 0.0, True, int(data["texels"]))
+        try:
+            data = np.load(path)
+            n = int(data["instances"])
+            return BakedAO(data["lightmap"], [data[f"vmap{k}"] for k in range(n)], [data[f"idx{k}"] for k in range(n)],
+                           [data[f"uv{k}"] for k in range(n)], float(radius), int(samples), 0.0, True, int(data["texels"]))
+        except (OSError, ValueError, KeyError, EOFError):
+            pass  # a cache file cut short (an interrupted bake): bake again and replace it
     t0 = time.perf_counter()
     world_positions, world_normals, faces = _world_instances(scene)
     vmaps, idxs, uvs, size = _atlas(world_positions, faces, radius, texels_per_radius)
@@ -104,11 +109,15 @@ def bake(scene: Scene, radius: float, samples: int = 64, seed: int = 0, use_cach
     result = BakedAO(lightmap, vmaps, idxs, uvs, float(radius), int(samples), time.perf_counter() - t0, False,
                      int(covered.sum()))
     if use_cache:
+        import os
+
         path.parent.mkdir(parents=True, exist_ok=True)
         arrays = {"lightmap": lightmap, "instances": len(vmaps), "texels": result.texels}
         for k in range(len(vmaps)):
             arrays.update({f"vmap{k}": vmaps[k], f"idx{k}": idxs[k], f"uv{k}": uvs[k]})
-        np.savez(path, **arrays)
+        partial = path.with_name(f"{path.stem}.{os.getpid()}.partial.npz")
+        np.savez(partial, **arrays)
+        os.replace(partial, path)  # whole or not at all, also with two processes baking at once
     return result
 
 

@@ -15,6 +15,7 @@ import moderngl
 import numpy as np
 
 from viewer.render.ao_params import ssao_radius
+from viewer.render.bindings import Sampled
 from viewer.render.framegraph import Pass, Stage
 from viewer.render.fullscreen import draw_fullscreen
 from viewer.render.registry import register_pass
@@ -64,8 +65,9 @@ class BakedAOPass(Pass):
             return "ssao.intensity = 0"
         if traits.triangles == 0:
             return "the scene has no triangles"
-        if traits.can_animate:
-            return "meshes of the scene move: only a still scene is baked (screen-space AO covers it)"
+        if not traits.bakeable:
+            return ("meshes of the scene move or deform: only a still scene is baked (screen-space AO covers it)"
+                    if traits.can_animate else "skinned or morphed meshes are not baked (screen-space AO covers them)")
         return None
 
     def why_runs(self, traits, settings):
@@ -125,8 +127,8 @@ class BakedAOPass(Pass):
         cam = frame.camera
         source = frame.alias("ao")  # screen-space AO, where it ran this frame
         size = {"u_size": tuple(float(v) for v in frame.size)}
-        draw_fullscreen(frame, "baked_ao.frag", defines={"COPY": 1}, inputs={"u_ao": source}, outputs=("ao_baked",),
-                        uniforms=size)
+        draw_fullscreen(frame, "baked_ao.frag", defines={"COPY": 1}, inputs={"u_ao": Sampled(source, fallback="white")},
+                        outputs=("ao_baked",), uniforms=size)
         program = frame.shaders.program("baked_ao.vert", "baked_ao.frag")
         fbo = frame.pool.framebuffer(("ao_baked",))
         fbo.use()
@@ -144,9 +146,20 @@ class BakedAOPass(Pass):
         for k, matrix in enumerate(frame.pose.matrices):
             if not len(self._baked.indices[k]):
                 continue
-            program["u_model"].write(transforms.gl_bytes(cam.relative(np.asarray(matrix, np.float64))))
+            model = np.asarray(matrix, np.float64)
+            # Cull as the G-buffer does, so that the back of a thin or two-faced surface never
+            # writes over the front's AO where both match the depth.
+            material = frame.scene.materials[frame.scene.meshes[frame.scene.instances[k].mesh].material]
+            if material.double_sided:
+                ctx.disable(moderngl.CULL_FACE)
+            else:
+                ctx.enable(moderngl.CULL_FACE)
+                ctx.front_face = "cw" if np.linalg.det(model[:3, :3]) < 0.0 else "ccw"
+            program["u_model"].write(transforms.gl_bytes(cam.relative(model)))
             self._vao(program, k).render(moderngl.TRIANGLES)
             draws += 1
+        ctx.disable(moderngl.CULL_FACE)
+        ctx.front_face = "ccw"
         frame.stats["baked_ao_draws"] = draws
 
 

@@ -130,7 +130,7 @@ class ShadowMapPass(Pass):
             anchor = 0.5 * (np.asarray(bounds[0], np.float64) + np.asarray(bounds[1], np.float64))
             fit = fit_scene(direction, bounds, size, cam.reversed_z, cam.position, anchor)
             kept = (id(frame.scene), tuple(np.round(np.asarray(direction, np.float64), 12)), tuple(anchor), size,
-                    cam.reversed_z)
+                    cam.reversed_z, frame.time if frame.scene.geometry_animated else 0.0)  # a paused pose may change
         else:
             fit = fit_cascades(cam, direction, bounds, count, size, cam.reversed_z)
         cascades = fit.cascades

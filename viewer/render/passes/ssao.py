@@ -151,7 +151,7 @@ class SSAOPass(Pass):
     def not_needed(self, traits, settings):
         if settings.ssao.intensity <= 0.0:
             return "ssao.intensity = 0"
-        if settings.ssao.baked and not traits.can_animate and traits.triangles:
+        if settings.ssao.baked and traits.bakeable:
             return "no mesh of the scene ever moves and ssao.baked is on: its AO is baked (baked_ao)"
         return "the scene has no triangles" if traits.triangles == 0 else None
 

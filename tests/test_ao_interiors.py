@@ -53,11 +53,23 @@ def test_tuning_fits_on_held_in_views_and_reports_held_out_ones(gl):
     assert "held out: demo:interior hall, demo:interior door" in text and "fitted on the held-in views" in text
 
 
+def ratio_with(renderer, sc, cam, ref, **ssao) -> float:
+    """GTAO 16 + blur at full resolution with the given ssao settings: its MAE / MAE of AO = 1."""
+    from viewer.bench.ao import ao_errors, ssao_frame
+    from viewer.render.settings import Settings
+
+    s = Settings()
+    s.ssao.resolution = "full"
+    for key, value in ssao.items():
+        setattr(s.ssao, key, value)
+    _, ao, covered = ssao_frame(renderer, sc, cam, s, 1)
+    return ao_errors(ao, ref, covered)["ratio"]
+
+
 def test_a_second_depth_layer_holds_what_the_first_hides_and_helps_ao(make_renderer):
     """ssao.layers = 2 on the interior's views: where the second layer has a surface it lies at
     least the separation behind the first; GTAO marching both layers is closer to the ray-traced
     reference than with one (hall 0.42 -> 0.38 and door 0.56 -> 0.54 at 320x180)."""
-    from viewer.bench.ao import ao_errors, ssao_frame
     from viewer.reference.ao import reference_ao
     from viewer.render.ao_params import ssao_radius
     from viewer.render.passes.second_layer import SEPARATION
@@ -75,12 +87,7 @@ def test_a_second_depth_layer_holds_what_the_first_hides_and_helps_ao(make_rende
         both = (d1 > 0) & (d2 > 0)
         assert both.mean() > 0.2 and np.all(d2[both] >= d1[both] + SEPARATION * radius * 0.999), name
         ref = reference_ao(sc, cam, size, radius, 128).ao
-        ratios = []
-        for layers in (1, 2):
-            s = Settings()
-            s.ssao.layers, s.ssao.resolution = layers, "full"
-            _, ao, covered = ssao_frame(r, sc, cam, s, 1)
-            ratios.append(ao_errors(ao, ref, covered)["ratio"])
+        ratios = [ratio_with(r, sc, cam, ref, layers=layers) for layers in (1, 2)]
         assert ratios[1] < ratios[0], (name, ratios)
     plan = r.plan(sc, Settings())
     assert not plan.step("second_layer").runs and "ssao.layers = 1" in plan.step("second_layer").detail
@@ -90,7 +97,6 @@ def test_the_guard_band_is_the_frame_extended_and_finds_occluders_off_screen(mak
     """ssao.guard_band = 0.15: the band's centre is the G-buffer's depth (the same rays), and with
     it GTAO is much closer to the ray-traced AO on the interior views (at 320x180: hall 0.42 ->
     0.29, door 0.56 -> 0.21 of AO = 1), where the missing occluders were just off screen."""
-    from viewer.bench.ao import ao_errors, ssao_frame
     from viewer.reference.ao import reference_ao
     from viewer.render.ao_params import ssao_radius
     from viewer.render.settings import Settings
@@ -110,12 +116,7 @@ def test_the_guard_band_is_the_frame_extended_and_finds_occluders_off_screen(mak
         both = (centre > 0) & (depth > 0)
         assert np.array_equal(centre > 0, depth > 0) and np.percentile(np.abs(centre[both] / depth[both] - 1), 99) < 1e-5
         ref = reference_ao(sc, cam, size, radius, 128).ao
-        ratios = []
-        for guard in (0.0, 0.15):
-            s = Settings()
-            s.ssao.guard_band, s.ssao.resolution = guard, "full"
-            _, ao, covered = ssao_frame(r, sc, cam, s, 1)
-            ratios.append(ao_errors(ao, ref, covered)["ratio"])
+        ratios = [ratio_with(r, sc, cam, ref, guard_band=guard) for guard in (0.0, 0.15)]
         assert ratios[1] < 0.85 * ratios[0], (name, ratios)
     plan = r.plan(sc, Settings())
     assert not plan.step("ao_guard").runs and "ssao.guard_band = 0" in plan.step("ao_guard").detail

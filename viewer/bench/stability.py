@@ -254,85 +254,65 @@ def _scaled(scale: float):
 
 
 
-def _smaa_invariance(session):
-    """SMAA sees only the finished image: moved 1e5 from the origin, or scaled by 1e-3 and 1e4,
-    the picture and its antialiasing stay the same; a grazing view and 1-pixel-wide images run."""
+MOVES = ((1.0, (1e5, -1e5, 1e5)), (1e-3, (0.0, 0.0, 0.0)), (1e4, (0.0, 0.0, 0.0)))  # (scale, offset)
+
+
+def _moved_and_scaled(session, changes: dict, picture=None, reduce=np.max):
+    """demo:cornell at the origin against it 1e5 from the origin, x 1e-3 and x 1e4, with settings
+    `changes` (group__key = value): the largest `reduce` of |picture - at the origin| (picture:
+    the image, 0-255, by default), and the frames, for the finiteness check."""
     from viewer.render.settings import Settings
 
     s = Settings()
-    s.aa.mode = "smaa"
+    for key, value in changes.items():
+        group, leaf = key.split("__")
+        setattr(getattr(s, group), leaf, value)
+    picture = picture or (lambda frame: frame.image().astype(int))
     base = transformed(load_demo("demo:cornell"), 1.0)
-    at_origin = session.render(base, framed(base), s).image().astype(int)
+    at_origin = picture(session.render(base, framed(base), s))
     err, frames = 0.0, []
-    for scale, offset in ((1.0, (1e5, -1e5, 1e5)), (1e-3, (0.0, 0.0, 0.0)), (1e4, (0.0, 0.0, 0.0))):
+    for scale, offset in MOVES:
         sc = transformed(load_demo("demo:cornell"), scale, offset)
         cam = framed(transformed(load_demo("demo:cornell"), scale)).translated(offset)
-        err = max(err, float(np.abs(session.render(sc, cam, s).image().astype(int) - at_origin).max()))
-        frames.append((sc, cam, SIZE, {"aa__mode": "smaa"}))
+        err = max(err, float(reduce(np.abs(picture(session.render(sc, cam, s)) - at_origin))))
+        frames.append((sc, cam, SIZE, changes))
+    return err, frames, base
+
+
+def _smaa_invariance(session):
+    """SMAA sees only the finished image: moved 1e5 from the origin, or scaled by 1e-3 and 1e4,
+    the picture and its antialiasing stay the same; a grazing view and 1-pixel-wide images run."""
+    changes = {"aa__mode": "smaa"}
+    err, frames, base = _moved_and_scaled(session, changes)
     grazing = Camera((0.0, 0.15, 4.0), (0.0, 0.0, -20.0), fov_y=50, near=0.01, far=200)
-    frames += [(base, grazing, SIZE, {"aa__mode": "smaa"}), (base, framed(base, (1, 64)), (1, 64), {"aa__mode": "smaa"}),
-               (base, framed(base, (64, 1)), (64, 1), {"aa__mode": "smaa"})]
+    frames += [(base, grazing, SIZE, changes), (base, framed(base, (1, 64)), (1, 64), changes),
+               (base, framed(base, (64, 1)), (64, 1), changes)]
     return err, frames, "aa.mode = smaa: demo:cornell at 1e5, x 1e-3, x 1e4 against it at the origin; grazing; 1 x 64, 64 x 1"
 
 
 def _baked_far_and_scaled(session):
     """ssao.baked: the lightmap is unwrapped in texel units about the scene's centre and the rays
     scale with R, so demo:cornell 1e5 from the origin, x 1e-3 and x 1e4 bakes the same AO."""
-    from viewer.render.settings import Settings
-
-    s = Settings()
-    s.ssao.baked, s.ssao.baked_texels = True, 4.0
-    changes = {"ssao__baked": True, "ssao__baked_texels": 4.0}
-
-    def ao(sc, cam):
-        frame = session.render(sc, cam, s)
+    def ao(frame):
         return np.where(frame.target("vdepth") > 0, frame.target(frame.plan.resolve("ao")).astype(np.float64), 0.0)
 
-    base = transformed(load_demo("demo:cornell"), 1.0)
-    at_origin = ao(base, framed(base))
-    err, frames = 0.0, []
-    for scale, offset in ((1.0, (1e5, -1e5, 1e5)), (1e-3, (0.0, 0.0, 0.0)), (1e4, (0.0, 0.0, 0.0))):
-        sc = transformed(load_demo("demo:cornell"), scale, offset)
-        cam = framed(transformed(load_demo("demo:cornell"), scale)).translated(offset)
-        err = max(err, float(np.percentile(np.abs(ao(sc, cam) - at_origin), 99)))
-        frames.append((sc, cam, SIZE, changes))
+    err, frames, _ = _moved_and_scaled(session, {"ssao__baked": True, "ssao__baked_texels": 4.0}, ao,
+                                       lambda d: np.percentile(d, 99))
     return err, frames, "ssao.baked, 4 texels per R: demo:cornell at 1e5, x 1e-3, x 1e4 against it at the origin"
 
 
 def _second_layer_far_and_scaled(session):
     """ssao.layers = 2: the second depth layer's separation and the AO march scale with R, so the
     final image of demo:cornell 1e5 from the origin, x 1e-3 and x 1e4 is the same."""
-    from viewer.render.settings import Settings
-
-    s = Settings()
-    s.ssao.layers = 2
-    base = transformed(load_demo("demo:cornell"), 1.0)
-    at_origin = session.render(base, framed(base), s).image().astype(int)
-    err, frames = 0.0, []
-    for scale, offset in ((1.0, (1e5, -1e5, 1e5)), (1e-3, (0.0, 0.0, 0.0)), (1e4, (0.0, 0.0, 0.0))):
-        sc = transformed(load_demo("demo:cornell"), scale, offset)
-        cam = framed(transformed(load_demo("demo:cornell"), scale)).translated(offset)
-        err = max(err, float(np.abs(session.render(sc, cam, s).image().astype(int) - at_origin).max()))
-        frames.append((sc, cam, SIZE, {"ssao__layers": 2}))
+    err, frames, _ = _moved_and_scaled(session, {"ssao__layers": 2})
     return err, frames, "ssao.layers = 2: demo:cornell at 1e5, x 1e-3, x 1e4 against it at the origin"
 
 
 def _guard_band_far_and_scaled(session):
     """ssao.guard_band = 0.15: the band's depth and the AO march follow the camera and R, so
     demo:cornell 1e5 from the origin, x 1e-3 and x 1e4 looks the same; 1 x 1 and 37 x 13 run."""
-    from viewer.render.settings import Settings
-
-    s = Settings()
-    s.ssao.guard_band = 0.15
     changes = {"ssao__guard_band": 0.15}
-    base = transformed(load_demo("demo:cornell"), 1.0)
-    at_origin = session.render(base, framed(base), s).image().astype(int)
-    err, frames = 0.0, []
-    for scale, offset in ((1.0, (1e5, -1e5, 1e5)), (1e-3, (0.0, 0.0, 0.0)), (1e4, (0.0, 0.0, 0.0))):
-        sc = transformed(load_demo("demo:cornell"), scale, offset)
-        cam = framed(transformed(load_demo("demo:cornell"), scale)).translated(offset)
-        err = max(err, float(np.abs(session.render(sc, cam, s).image().astype(int) - at_origin).max()))
-        frames.append((sc, cam, SIZE, changes))
+    err, frames, base = _moved_and_scaled(session, changes)
     frames += [(base, framed(base, (1, 1)), (1, 1), changes), (base, framed(base, (37, 13)), (37, 13), changes)]
     return err, frames, "ssao.guard_band = 0.15: demo:cornell at 1e5, x 1e-3, x 1e4 against it at the origin; 1 x 1, 37 x 13"
 

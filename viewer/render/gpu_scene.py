@@ -352,6 +352,15 @@ class GpuScene:
         self.ctx.front_face = "ccw"
         return draws
 
+    def draw_positions(self, fragment: str, camera: FrameCamera, settings, pose: Pose,
+                       prepare: Callable[[moderngl.Program], None] | None = None, cull: bool = True) -> int:
+        """The opaque and alpha-masked instances for their positions only (shadow maps, depth
+        layers): mesh.vert with `fragment`, a program decided by the vertex data alone (no material
+        is read, so masked meshes count as opaque)."""
+        return self.draw(lambda defines: self.shaders.program("mesh.vert", fragment, {
+            k: v for k, v in defines.items() if k == "DEFORMED"}), camera, settings, pose, ("OPAQUE", "MASK"),
+            prepare=prepare, cull=cull)
+
     def _single_row(self, row: np.ndarray) -> moderngl.Buffer:
         if self._single is None:
             self._single = self.ctx.buffer(reserve=INSTANCE_FLOATS * 4)

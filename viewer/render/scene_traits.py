@@ -73,7 +73,6 @@ class SceneTraits:
             triangles=scene.triangle_count,
             animated=scene.geometry_animated if animated is None else bool(animated),
             can_animate=bool(scene.geometry_animated),
-            bakeable=bakeable(scene),
             camera_moving=bool(camera_moving),
             inputs=frozenset(inputs),
             upscaled=bool(upscaled),
@@ -89,23 +88,21 @@ def scale_between(render_size, size) -> float:
     return min(render_size[0] / max(size[0], 1), render_size[1] / max(size[1], 1))
 
 
-def bakeable(scene) -> bool:
-    from viewer.scene.baked_ao import bakeable as can_bake
-
-    return can_bake(scene)
-
-
 _MATERIAL_TRAITS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
 
 
 def material_traits(scene) -> dict:
-    """The material part of the traits: emission, blending and the bloom bound's extremes."""
+    """The traits that follow from the scene's content alone, computed once per scene: emission,
+    blending, the bloom bound's extremes, the automatic cascade count, whether AO can be baked."""
     key = (len(scene.materials), len(scene.meshes), len(scene.instances))
     cached = _MATERIAL_TRAITS.get(scene)
     if cached is None or cached[0] != key:
         used = [scene.materials[m] for m in {scene.meshes[i.mesh].material for i in scene.instances}]
         albedo, rough = material_bounds(scene)
+        from viewer.scene.baked_ao import bakeable
+
         cached = (key, {"emissive": any(m.is_emissive for m in used), "blended": any(m.alpha_mode == "BLEND" for m in used),
-                        "albedo_max": albedo, "roughness_min": rough, "shadow_cascades": auto_cascades(scene)})
+                        "albedo_max": albedo, "roughness_min": rough, "shadow_cascades": auto_cascades(scene),
+                        "bakeable": bakeable(scene)})
         _MATERIAL_TRAITS[scene] = cached
     return cached[1]

@@ -66,10 +66,8 @@ class AOGuardPass(Pass):
         ctx.viewport = (0, 0, gw, gh)
         ctx.enable(moderngl.DEPTH_TEST)
         ctx.depth_func = cam.depth_nearer
-        frame.stats["ao_guard_draws"] = frame.gpu.draw(
-            lambda defines: frame.shaders.program("mesh.vert", "ao_guard.frag", {
-                k: v for k, v in defines.items() if k == "DEFORMED"}), band, frame.settings, frame.pose, ("OPAQUE", "MASK"),
-            prepare=lambda p: _forward(p, cam))
+        frame.stats["ao_guard_draws"] = frame.gpu.draw_positions("ao_guard.frag", band, frame.settings, frame.pose,
+                                                                 prepare=lambda p: _forward(p, cam))
         ctx.viewport = (0, 0, w, h)
         frame.resources["ao_guard"] = ((gw - w) / 2.0, (gh - h) / 2.0)  # the margins, maybe half a pixel
 

@@ -64,7 +64,5 @@ class SecondLayerPass(Pass):
             program["u_cam_forward"].value = tuple(float(v) for v in cam.forward)
             program["u_separation"].value = float(separation)
 
-        frame.stats["second_layer_draws"] = frame.gpu.draw(
-            lambda defines: frame.shaders.program("mesh.vert", "second_layer.frag", {
-                k: v for k, v in defines.items() if k == "DEFORMED"}), cam, frame.settings, frame.pose, ("OPAQUE", "MASK"),
-            prepare=prepare)
+        frame.stats["second_layer_draws"] = frame.gpu.draw_positions("second_layer.frag", cam, frame.settings, frame.pose,
+                                                                     prepare=prepare)

@@ -156,10 +156,7 @@ class ShadowMapPass(Pass):
             light_cam = copy.copy(cam)
             light_cam.view_proj_rel = c.cull
             light_cam.gl_view_proj_rel = c.clip
-            # Only the vertex data decides the program: a depth-only draw reads no material.
-            draws += frame.gpu.draw(lambda defines: frame.shaders.program("mesh.vert", "shadow_depth.frag", {
-                k: v for k, v in defines.items() if k == "DEFORMED"}), light_cam, frame.settings, frame.pose,
-                ("OPAQUE", "MASK"), cull=False)
+            draws += frame.gpu.draw_positions("shadow_depth.frag", light_cam, frame.settings, frame.pose, cull=False)
         ctx.viewport = (0, 0, *frame.size)
         frame.stats["shadow_draws"] = draws
 

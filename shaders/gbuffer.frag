@@ -10,7 +10,6 @@
 uniform vec3 u_cam_forward;  // world-space view direction
 uniform vec2 u_viewport;
 
-in vec4 v_clip;
 in vec4 v_prev_clip;
 
 void main() {
@@ -23,8 +22,9 @@ void main() {
     // Linear view depth, strictly positive for geometry (0 marks the background).
     gb_vdepth = max(dot(v_position, u_cam_forward), 1e-30);
 #ifdef GB_HAS_VELOCITY
-    // Where this point was on screen in the previous frame, as a pixel offset to now.
-    vec2 now = v_clip.xy / v_clip.w;
+    // Where this point was on screen in the previous frame, as a pixel offset to now. Now is the
+    // pixel centre, gl_FragCoord: the same point as an interpolated clip position, one varying less.
+    vec2 now = gl_FragCoord.xy / u_viewport * 2.0 - 1.0;
     vec2 before = v_prev_clip.w > 1e-30 ? v_prev_clip.xy / v_prev_clip.w : now;
     vec2 velocity = (now - before) * 0.5 * u_viewport;
     gb_velocity = all(lessThan(abs(velocity), vec2(65504.0))) ? velocity : vec2(0.0);

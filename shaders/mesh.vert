@@ -30,10 +30,11 @@ out vec3 v_position;
 out vec3 v_normal;
 out vec2 v_uv;
 out vec2 v_uv1;
-out vec4 v_color;
+#ifdef HAS_COLOR
+out vec4 v_color;  // without colours the fragment shaders use white: no interpolant to pay for
+#endif
 out vec4 v_tangent;
-out vec4 v_clip;
-out vec4 v_prev_clip;
+out vec4 v_prev_clip;  // velocity: where the vertex was; where it is now is gl_FragCoord
 
 // The normal matrix, inverse(transpose(m)) up to a positive scale (normals are renormalised):
 // the cofactor matrix, times the sign of the determinant so that a mirroring keeps them outward.
@@ -61,11 +62,8 @@ void main() {
 #endif
 #ifdef HAS_COLOR
     v_color = in_color;
-#else
-    v_color = vec4(1.0);
 #endif
     gl_Position = u_view_proj * world;
-    v_clip = gl_Position;
 #if defined(MOTION_VECTORS) && defined(DEFORMED)  // the G-buffer's velocity target: where it was one frame ago
     v_prev_clip = u_prev_view_proj * vec4(in_prev_position, 1.0);
 #elif defined(MOTION_VECTORS)

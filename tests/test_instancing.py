@@ -90,3 +90,39 @@ def test_the_instance_table_holds_what_the_shader_reads(make_renderer):
         model = frame.camera.relative(pose.matrices[k])
         assert np.allclose(t.rows[k, 0:16].reshape(4, 4).T, model, atol=1e-6)
         assert np.allclose(t.rows[k, 16:32].reshape(4, 4).T, frame.camera.relative(moved[k]), atol=1e-6)
+
+
+def test_a_still_view_reuses_its_instance_table_and_a_change_rebuilds_it(make_renderer):
+    """The table (culling, order, rows) is built once per camera and pose: drawing the same view
+    again reuses it, and moving the camera or an instance builds a new one whose picture is a
+    fresh renderer's."""
+    sc = scene("demo:instances?n=400")
+    a = Camera((3.0, 4.0, 9.0), (0.0, 0.0, 0.0), fov_y=45, near=0.1, far=60)
+    b = Camera((-9.0, 1.5, -9.0), (-9.0, 0.3, -6.0), fov_y=40, near=0.1, far=30)
+    r = make_renderer((96, 54))
+    r.render(sc, a, albedo_settings())
+    gpu = r._gpu
+    first = gpu.instance_table(r.render(sc, a, albedo_settings()).camera, sc.pose(0.0), None)
+    again = r.render(sc, a, albedo_settings())
+    assert gpu.instance_table(again.camera, sc.pose(0.0), None) is first  # same camera, same pose
+    still_depth = again.target("vdepth").copy()
+    for cam in (b, a):  # away and back: each picture as a renderer that never drew the other
+        got = r.render(sc, cam, albedo_settings())
+        fresh = make_renderer((96, 54)).render(sc, cam, albedo_settings())
+        assert np.array_equal(got.target("albedo"), fresh.target("albedo"))
+        assert np.array_equal(got.target("vdepth"), fresh.target("vdepth"))
+    lifted = Scene("lifted", sc.meshes, sc.materials,
+                   [Instance(i.mesh, transforms.translation((0, 0.5, 0)) @ i.matrix) for i in sc.instances], sc.lights)
+    moved = r.render(lifted, a, albedo_settings())
+    assert np.array_equal(moved.target("vdepth"), make_renderer((96, 54)).render(lifted, a, albedo_settings()).target("vdepth"))
+    assert not np.array_equal(moved.target("vdepth"), still_depth)
+
+
+def test_a_static_scene_poses_share_one_matrix_tuple():
+    """Static poses hand the renderer the same tuple every frame (recognised by identity, not by
+    comparing every matrix); a new instance list gives a new one."""
+    sc = scene("demo:instances?n=100")
+    assert sc.pose(0.0).matrices is sc.pose(1.0).matrices
+    before = sc.pose(0.0).matrices
+    sc.instances = sc.instances[:-1]
+    assert sc.pose(0.0).matrices is not before and len(sc.pose(0.0).matrices) == len(before) - 1

@@ -28,7 +28,12 @@ in vec3 v_position;   // camera-relative world position
 in vec3 v_normal;
 in vec2 v_uv;
 in vec2 v_uv1;        // TEXCOORD_1 (TEXCOORD_0 where the mesh has none)
-in vec4 v_color;      // COLOR_0, white where the mesh has none
+#ifdef HAS_COLOR
+in vec4 v_color;      // COLOR_0
+#define VERTEX_COLOR v_color
+#else
+#define VERTEX_COLOR vec4(1.0)  // white, and no interpolant (llvmpipe pays per varying per triangle)
+#endif
 in vec4 v_tangent;
 
 vec2 slot_uv(int slot) {
@@ -39,9 +44,9 @@ vec2 slot_uv(int slot) {
 Surface sample_material() {
     Surface s;
 #ifdef HAS_BASE_COLOR_TEX
-    vec4 base = u_base_color * v_color * texture(u_base_color_tex, slot_uv(0));
+    vec4 base = u_base_color * VERTEX_COLOR * texture(u_base_color_tex, slot_uv(0));
 #else
-    vec4 base = u_base_color * v_color;
+    vec4 base = u_base_color * VERTEX_COLOR;
 #endif
     s.base_color = base.rgb;
     s.alpha = base.a;

@@ -13,6 +13,7 @@ pass (viewer/render/deform_buffers.py) and drawn on its own from the vertices it
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Callable
 
 import moderngl
@@ -174,6 +175,31 @@ def buffer_layout(program: moderngl.Program, fmt: str, names: tuple[str, ...]) -
     return (layout + per, *kept)
 
 
+@dataclass(frozen=True)
+class Placements:
+    """A pose's (K, 4, 4) world matrices and what the draws derive from them alone: the matrices
+    as float32 rows in GLSL's column-major order (translations still absolute), the
+    translations apart (float64, for the camera-relative subtraction), determinants, and world
+    bounding spheres."""
+
+    world: np.ndarray
+    columns: np.ndarray  # (K, 16) float32
+    translation: np.ndarray  # (K, 3) float64
+    det: np.ndarray
+    centre: np.ndarray
+    radius: np.ndarray
+
+    @staticmethod
+    def of(world: np.ndarray, local_bounds) -> "Placements":
+        a = world[:, :3, :3]
+        lo, hi = local_bounds
+        translation = np.ascontiguousarray(world[:, :3, 3])
+        centre = np.einsum("kij,kj->ki", a, (lo + hi) * 0.5) + translation
+        radius = np.linalg.norm(hi - lo, axis=1) * 0.5 * np.sqrt((a * a).sum(axis=1).max(axis=1))  # longest column
+        columns = world.transpose(0, 2, 1).reshape(len(world), 16).astype(np.float32)
+        return Placements(world, columns, translation, np.linalg.det(a), centre, radius)
+
+
 class InstanceTable:
     """Every instance of a pose as the instanced draws read it, built with numpy in one go: per
     instance its model matrix (mesh -> camera-relative world, float64 until the cast) and
@@ -183,25 +209,35 @@ class InstanceTable:
 
     def __init__(self, gpu: "GpuScene", camera: FrameCamera, pose: Pose, previous: Pose | None):
         k = len(gpu.scene.instances)
-        world, det, centre, radius = gpu.placements(pose.matrices)
-        rel = world.copy()
-        rel[:, :3, 3] -= camera.position  # translation(-camera) @ M, exactly, for affine M
-        prev = rel
-        if previous is not None:
-            prev = np.asarray(previous.matrices, dtype=np.float64).reshape(k, 4, 4).copy()
-            prev[:, :3, 3] -= camera.position
+        placed = gpu.placements(pose.matrices)
+        self._world = placed.world
+        self._camera_position = np.asarray(camera.position, dtype=np.float64)
+        # Camera-relative: translation(-camera) @ M, exactly, for affine M; the subtraction is
+        # done in float64 on the translations alone, then cast once.
         rows = np.empty((k, INSTANCE_FLOATS), np.float32)
-        rows[:, 0:16] = rel.transpose(0, 2, 1).reshape(k, 16)
-        rows[:, 16:32] = prev.transpose(0, 2, 1).reshape(k, 16)
+        rows[:, 0:16] = placed.columns
+        rows[:, 12:15] = placed.translation - self._camera_position
+        if previous is None:
+            rows[:, 16:32] = rows[:, 0:16]
+        else:
+            prev = np.asarray(previous.matrices, dtype=np.float64).reshape(k, 4, 4)
+            rows[:, 16:32] = prev.transpose(0, 2, 1).reshape(k, 16)
+            rows[:, 28:31] = prev[:, :3, 3] - self._camera_position
         self.rows = rows
-        self.model_rel = rel
-        self.mirrored = det < 0.0
-        centre = centre - camera.position
+        self.mirrored = placed.det < 0.0
+        centre = placed.centre - self._camera_position
         self.centre = centre
-        self.distance = np.linalg.norm(centre, axis=1)  # the camera is at the origin
+        self.distance = np.sqrt(np.einsum("ki,ki->k", centre, centre))  # the camera is at the origin
         planes = frustum_planes(camera.view_proj_rel)
         # A deformed instance's vertices go where its joints and weights take them: not culled.
-        self.visible = ((centre @ planes[:, :3].T + planes[:, 3]) >= -radius[:, None]).all(axis=1) | gpu.instance_deforms
+        self.groups: dict = {}  # alpha modes -> the draw groups (GpuScene._groups), made once per table
+        self.visible = ((centre @ planes[:, :3].T + planes[:, 3]) >= -placed.radius[:, None]).all(axis=1) | gpu.instance_deforms
+
+    def model_rel(self, k: int) -> np.ndarray:
+        """Instance k's model matrix relative to the camera, float64."""
+        m = self._world[k].copy()
+        m[:3, 3] -= self._camera_position
+        return m
 
 
 class GpuScene:
@@ -219,9 +255,11 @@ class GpuScene:
         self.white = self._upload(Texture("white", white), False)
         self.flat_normal = self._upload(Texture("flat", flat), False)
         self._instances: dict[tuple[int, bool], moderngl.Buffer] = {}  # (mesh, mirrored) -> instance rows
+        self._held: dict[tuple[int, bool], tuple] = {}  # (mesh, mirrored) -> the (table, group) its buffer holds
         self._single: moderngl.Buffer | None = None  # one instance, for the blended draws
-        self._normals_key: tuple = ()
-        self._normals = None
+        self._placements_key: tuple = ()
+        self._tables: dict = {}  # camera -> (matrices, previous matrices, InstanceTable) last built for it
+        self._placements: Placements | None = None
         bounds = [scene.meshes[i.mesh].local_bounds() for i in scene.instances]
         self.local_bounds = (np.array([b[0] for b in bounds]).reshape(-1, 3), np.array([b[1] for b in bounds]).reshape(-1, 3))
         self.instance_mesh = np.array([i.mesh for i in scene.instances], dtype=np.int64)
@@ -295,28 +333,46 @@ class GpuScene:
                                                      for slot in Material.SLOTS[:n]))
 
     # ---- instances ----------------------------------------------------------------------
-    def placements(self, matrices) -> tuple[np.ndarray, ...]:
-        """(K, 4, 4) world matrices, (K,) determinants, and the world bounding spheres ((K, 3)
-        centres, (K,) radii) of a pose's instance matrices, made again only when a matrix
-        changes: a static scene stacks its matrices once."""
-        if len(matrices) != len(self._normals_key) or not all(a is b for a, b in zip(matrices, self._normals_key)):
-            world = np.asarray(matrices, dtype=np.float64).reshape(len(matrices), 4, 4)
-            a = world[:, :3, :3]
-            lo, hi = self.local_bounds
-            centre = np.einsum("kij,kj->ki", a, (lo + hi) * 0.5) + world[:, :3, 3]
-            radius = np.linalg.norm(hi - lo, axis=1) * 0.5 * np.sqrt((a * a).sum(axis=1).max(axis=1))  # longest column
-            self._normals_key = tuple(matrices)
-            self._normals = (world, np.linalg.det(a), centre, radius)
-        return self._normals
+    def placements(self, matrices) -> "Placements":
+        """The instance matrices of a pose stacked, with what is derived from them alone, made
+        again only when a matrix changes: a static scene stacks its matrices once."""
+        if matrices is not self._placements_key and (
+                len(matrices) != len(self._placements_key)
+                or not all(a is b for a, b in zip(matrices, self._placements_key))):
+            self._placements_key = matrices if isinstance(matrices, tuple) else tuple(matrices)
+            self._placements = Placements.of(np.asarray(matrices, dtype=np.float64).reshape(len(matrices), 4, 4),
+                                             self.local_bounds)
+        return self._placements
 
-    def _instance_buffer(self, key: tuple[int, bool], data: bytes) -> moderngl.Buffer:
+    def instance_table(self, camera: FrameCamera, pose: Pose, previous: Pose | None) -> InstanceTable:
+        """The table for this camera and pose, built again only when either changes: a still view
+        of a static scene (and its shadow camera) reuses the last one."""
+        key = (np.asarray(camera.position, np.float64).tobytes(), np.asarray(camera.view_proj_rel, np.float64).tobytes())
+        prev = previous.matrices if previous is not None else None
+        hit = self._tables.get(key)
+        if hit is not None and hit[0] is pose.matrices and hit[1] is prev:
+            return hit[2]
+        table = InstanceTable(self, camera, pose, previous)
+        if len(self._tables) >= 4:  # the view, the shadow camera, a guard band: a few cameras a frame
+            self._tables.pop(next(iter(self._tables)))
+        self._tables[key] = (pose.matrices, prev, table)
+        return table
+
+    def _instance_buffer(self, key: tuple[int, bool], table: InstanceTable, ks: np.ndarray) -> moderngl.Buffer:
+        """The buffer of one group's instance rows, written only when the table or the group
+        is not the one it holds (a still view draws the same rows every frame)."""
         buf = self._instances.get(key)
+        held = self._held.get(key)
+        if buf is not None and held is not None and held[0] is table and held[1] is ks:
+            return buf
+        data = table.rows[ks].tobytes()
         if buf is None or buf.size < len(data):
             if buf is not None:
                 self.meshes[key[0]].forget(buf)
                 buf.release()
             buf = self._instances[key] = self.ctx.buffer(reserve=max(len(data), INSTANCE_FLOATS * 4))
         buf.write(data)
+        self._held[key] = (table, ks)
         return buf
 
     # ---- drawing ------------------------------------------------------------------------
@@ -328,12 +384,15 @@ class GpuScene:
         texture defines; `prepare(program)` sets what a pass sets once per program; `previous` is
         the pose one frame ago, for the velocity target. `cull=False` draws back faces of
         single-sided materials too (a shadow caster blocks light from either side)."""
-        table = InstanceTable(self, camera, pose, previous)
+        table = self.instance_table(camera, pose, previous)
         if self.deform is not None:
             self.deform.run(self.shaders, pose, previous, camera.position)
         prepared = set()
         draws = 0
-        for (mesh, mirrored), ks in self._groups(table, alpha_modes):
+        groups = table.groups.get(alpha_modes)
+        if groups is None:
+            groups = table.groups[alpha_modes] = self._groups(table, alpha_modes)
+        for (mesh, mirrored), ks in groups:
             gmesh = self.meshes[mesh]
             mat = self.scene.materials[gmesh.material]
             program = self._program(programs, mat, gmesh, settings, camera, prepare, prepared)
@@ -342,7 +401,7 @@ class GpuScene:
                 self.ctx.disable(moderngl.CULL_FACE)
             self.bind_material(program, mat, settings)
             if not gmesh.deforms:
-                buf = self._instance_buffer((mesh, mirrored), table.rows[ks].tobytes())
+                buf = self._instance_buffer((mesh, mirrored), table, ks)
                 gmesh.vao(program, buf).render(moderngl.TRIANGLES, vertices=gmesh.count, instances=len(ks))
                 draws += 1
                 continue
@@ -388,7 +447,7 @@ class GpuScene:
                      prepare: Callable[[moderngl.Program], None] | None = None) -> dict:
         """Draw the alpha-BLEND instances of `pose` back to front, one by one, each small mesh's
         triangles too. Returns counts for the frame's stats."""
-        table = InstanceTable(self, camera, pose, None)
+        table = self.instance_table(camera, pose, None)
         if self.deform is not None:
             self.deform.run(self.shaders, pose, None, camera.position)
         picked = [k for k, inst in enumerate(self.scene.instances)
@@ -404,7 +463,7 @@ class GpuScene:
             mat = self.scene.materials[gmesh.material]
             program = self._program(programs, mat, gmesh, settings, camera, prepare, prepared)
             source = self.deform.outputs[k] if gmesh.deforms else self._single_row(table.rows[k])
-            vao = gmesh.sorted_vao(program, source, blend_order.local_eye(table.model_rel[k]), k,
+            vao = gmesh.sorted_vao(program, source, blend_order.local_eye(table.model_rel(k)), k,
                                    pose.local_positions(self.scene, k))
             stats["blended_sorted"] += vao is not None
             self._state(mat, bool(table.mirrored[k]))

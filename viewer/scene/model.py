@@ -352,7 +352,7 @@ class Scene:
         joint matrices of every skin and the morph weights of every morphed instance."""
         world = self._world(t)
         if world is None:
-            matrices = tuple(i.matrix for i in self.instances)
+            matrices = self._rest_matrices()
         else:
             matrices = tuple(world[i.gltf_node] @ i.offset if i.gltf_node is not None and i.offset is not None
                              else i.matrix for i in self.instances)
@@ -370,13 +370,30 @@ class Scene:
             return cache[1]
         return {s: np.stack([world[j] for j in skin.joints]) @ skin.inverse_binds for s, skin in enumerate(self.skins)}
 
+    def _rest_matrices(self) -> tuple:
+        """The instances' own matrices, one tuple object for as long as the instances are the same:
+        a static scene's poses share it, so that whatever is derived from it (the renderer's
+        placements) is recognised by identity instead of 20,000 comparisons a frame."""
+        key = tuple(self.instances)
+        cache = self.__dict__.get("_rest_matrices_of")
+        if cache is None or cache[0] != key:
+            cache = self.__dict__["_rest_matrices_of"] = (key, tuple(i.matrix for i in self.instances))
+        return cache[1]
+
+    def _morphed_instances(self) -> list[int]:
+        key = (tuple(self.instances), tuple(self.meshes))
+        cache = self.__dict__.get("_morphed_of")
+        if cache is None or cache[0] != key:
+            cache = self.__dict__["_morphed_of"] = (key, [k for k, i in enumerate(self.instances)
+                                                           if self.meshes[i.mesh].morph_targets])
+        return cache[1]
+
     def _weights(self, t: float) -> dict:
         g = self.node_graph
         out = {}
-        for k, inst in enumerate(self.instances):
+        for k in self._morphed_instances():
+            inst = self.instances[k]
             mesh = self.meshes[inst.mesh]
-            if not mesh.morph_targets:
-                continue
             animated = g.weights(inst.gltf_node, t) if g is not None and inst.gltf_node is not None and g.animated else None
             w = animated if animated is not None else (inst.morph_weights if inst.morph_weights is not None else mesh.morph_weights)
             out[k] = np.asarray(w, dtype=np.float64)[: mesh.morph_targets]

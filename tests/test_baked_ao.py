@@ -73,6 +73,9 @@ def test_the_plan_says_why_and_an_animated_scene_keeps_ssao(make_renderer, tmp_p
     still = r.plan(box_scene, baked_settings())
     assert still.step("baked_ao").runs and "baked once per scene" in still.step("baked_ao").detail
     assert not still.step("ssao").runs
+    # The chain's reasons say where it stops: the blur's reader gives way to the baked AO.
+    assert "ao_upsample would, but is not needed" in still.step("ssao_blur").detail
+    assert "ssao_blur would, but is not consumed" in still.step("ssao").detail
     assert "ssao.baked = false" in r.plan(box_scene, Settings()).step("baked_ao").detail
     path = tmp_path / "tube.gltf"
     path.write_text(json.dumps(gltf_builder.skinned_tube()))

@@ -237,7 +237,9 @@ def plan_frame(passes: list[Pass], traits: SceneTraits, settings, view: View, si
         if off:
             step = PlanStep(p.name, False, DISABLED, off, reads, writes)
         elif not consumed:
-            step = PlanStep(p.name, False, NOT_CONSUMED, _unconsumed_detail(writes, output), reads, writes)
+            readers = [(q.name, decided[q.name]) for q, q_reads, *_ in decisions
+                       if q.name in decided and set(q_reads) & set(writes)]
+            step = PlanStep(p.name, False, NOT_CONSUMED, _unconsumed_detail(writes, output, readers), reads, writes)
         elif unneeded:
             step = PlanStep(p.name, False, NOT_NEEDED, unneeded, reads, writes)
         else:
@@ -264,10 +266,15 @@ def plan_frame(passes: list[Pass], traits: SceneTraits, settings, view: View, si
     return Plan(view.name, output, size, steps, targets, dict(board), render_size, traits)
 
 
-def _unconsumed_detail(writes, output: str) -> str:
+def _unconsumed_detail(writes, output: str, readers=()) -> str:
+    """Why nothing reads a pass's targets; `readers`: the later (name, PlanStep) that would, which
+    do not run themselves: naming them and their reason says where the chain stops."""
     if not writes:
         return "it has no work for this view"
-    return f"nothing on the way to '{output}' reads {', '.join(writes)}"
+    detail = f"nothing on the way to '{output}' reads {', '.join(writes)}"
+    if readers:
+        detail += "; " + "; ".join(f"{name} would, but is {step.reason}" for name, step in readers)
+    return detail
 
 
 def format_plan(plan: Plan) -> str:

@@ -6,14 +6,16 @@
 // the image add nothing, so the chain never creates energy; every value is kept finite and
 // within the fp16 range.
 //
-// One file, three steps: PREFILTER (bright pass + first downsample), DOWNSAMPLE, UPSAMPLE.
+// One file, three steps: PREFILTER (bright pass + first downsample), DOWNSAMPLE, UPSAMPLE (the
+// tent of common/bloom_tent.glsl; the last one, onto the image, is the tone map's).
 
 #include "common/color.glsl"
+#include "common/bloom_tent.glsl"
 
 uniform sampler2D u_source;   // linear filtering
 uniform vec2 u_texel;         // 1 / source size
 uniform vec2 u_target_size;   // pixels of the target being written
-uniform float u_scale;        // multiplies the result (upsample: 1 / levels on the last step)
+uniform float u_scale;        // multiplies the result
 out vec4 out_color;
 
 float luma(vec3 c) {
@@ -78,11 +80,7 @@ void main() {
 #if defined(PREFILTER) || defined(DOWNSAMPLE)
     vec3 c = downsample(uv);
 #else
-    vec2 t = u_texel;
-    vec3 c = tap(uv) * 4.0
-           + (tap(uv + t * vec2(-1, 0)) + tap(uv + t * vec2(1, 0)) + tap(uv + t * vec2(0, -1)) + tap(uv + t * vec2(0, 1))) * 2.0
-           + tap(uv + t * vec2(-1, -1)) + tap(uv + t * vec2(1, -1)) + tap(uv + t * vec2(-1, 1)) + tap(uv + t * vec2(1, 1));
-    c *= 1.0 / 16.0;
+    vec3 c = bloom_tent(u_source, uv, u_texel);
 #endif
 #if defined(PREFILTER) || defined(DOWNSAMPLE)
     out_color = vec4(finite_clamp(c * u_scale, 65504.0), 1.0);

@@ -1,16 +1,28 @@
 #version 430 core
-// HDR -> display: exposure, tone mapping, sRGB encoding. Runs last on the lit image.
+// HDR -> display: the bloom composite, exposure, tone mapping, sRGB encoding. Runs last on the lit image.
 
 #include "common/color.glsl"
 
 uniform sampler2D u_hdr;
 uniform float u_exposure;
+#ifdef BLOOM
+// The glow: the bloom chain's top level, brought to the image by its last upsample here, scaled
+// by bloom.intensity / (levels * exposure) (viewer/render/passes/bloom.py).
+#include "common/bloom_tent.glsl"
+uniform sampler2D u_bloom;  // linear filtering
+uniform vec2 u_bloom_texel;
+uniform float u_bloom_scale;
+#endif
 uniform int u_tonemap;  // 0 aces, 1 reinhard, 2 none
 
 out vec4 out_color;
 
 void main() {
     vec3 hdr = texelFetch(u_hdr, ivec2(gl_FragCoord.xy), 0).rgb;
+#ifdef BLOOM
+    vec2 uv = gl_FragCoord.xy / vec2(textureSize(u_hdr, 0));
+    hdr += finite_clamp(bloom_tent(u_bloom, uv, u_bloom_texel) * u_bloom_scale, 65504.0);
+#endif
     // The HDR target is float32 and may hold sums of many clamped lights; 1e18 keeps the tone
     // curve's v * v inside float range, far beyond where every curve is white.
     out_color = vec4(srgb_encode(tonemap(finite_clamp(finite_clamp(hdr, 3.0e38) * u_exposure, 1.0e18), u_tonemap)), 1.0);

@@ -11,7 +11,7 @@ import pytest
 from conftest import scene
 from viewer.bench.filters import AA, edge_mask, errors
 from viewer.bench.references import supersampled
-from viewer.reference.bloom import bloom_reference
+from viewer.reference.bloom import bloom_added, bloom_reference, bloom_top_level
 from viewer.reference.tonemap import display
 from viewer.render.settings import Settings, without_filters
 from viewer.scene import shapes, transforms
@@ -50,18 +50,20 @@ def dark(s):
 
 
 def bloom_frames(make_renderer, sc, cam, size=(96, 64), **bloom):
+    """(hdr, the GPU's glow, emissive, settings, the frame with bloom): `hdr` holds the light before
+    the glow; the glow is the GPU chain's top level brought to the image by the float64 tent,
+    the same last step the tone map takes."""
     r = make_renderer(size)
     on = without_filters(keep=AA, aa__mode="none")
     on.bloom.enabled = True
     for k, v in bloom.items():
         setattr(on.bloom, k, v)
-    off = on.copy()
-    off.bloom.enabled = False
-    base = r.render(sc, cam, off)
-    hdr0 = base.target("hdr")[..., :3].astype(np.float64)
-    emissive = base.target("emissive")[..., :3].astype(np.float64)
-    hdr1 = r.render(sc, cam, on).target("hdr")[..., :3].astype(np.float64)
-    return hdr0, hdr1, emissive, on
+    frame = r.render(sc, cam, on)
+    hdr = frame.target("hdr")[..., :3].astype(np.float64)
+    emissive = frame.target("emissive")[..., :3].astype(np.float64)
+    top = frame.target("bloom_0")[..., :3].astype(np.float64)
+    glow = bloom_added(top, size, on.bloom, on.render.exposure)
+    return hdr, glow, emissive, on, frame
 
 
 def test_bloom_of_a_black_frame_is_black(make_renderer):
@@ -81,8 +83,7 @@ def test_bloom_adds_a_bounded_share_of_energy(make_renderer):
     glow = Material(base_color=(0.1, 0.1, 0.1, 1), emissive=(1.0, 0.8, 0.5), emissive_strength=20.0)
     sc = lit([(shapes.box((0.3, 0.3, 0.3)), glow), (shapes.quad((-3, -3, -1), (6, 0, 0), (0, 6, 0)), Material())])
     cam = Camera((0, 0, 3), (0, 0, 0), near=0.1, far=10)
-    hdr0, hdr1, emissive, s = bloom_frames(make_renderer, sc, cam)
-    added = hdr1 - hdr0
+    hdr0, added, emissive, s, frame = bloom_frames(make_renderer, sc, cam)
     ref = bloom_reference(hdr0, emissive, s.bloom, s.render.exposure)
     # The bright pass's energy: what the soft-knee threshold keeps, plus all emission.
     e = emissive
@@ -94,8 +95,15 @@ def test_bloom_adds_a_bounded_share_of_energy(make_renderer):
     assert added.min() >= -1e-3
     assert added.sum() <= s.bloom.intensity * bright.sum() * 1.001
     assert added.sum() > 0.3 * s.bloom.intensity * bright.sum()  # and it is not nothing
-    # Against the CPU chain, within the fp16 storage of the HDR target (2^-11 relative).
-    assert (np.abs(hdr1 - (hdr0 + ref)) <= 1e-3 * np.abs(hdr1) + 2e-3 * ref.max()).all()
+    # Against the CPU chain, within the fp16 storage of the levels (2^-11 relative).
+    top = frame.target("bloom_0")[..., :3].astype(np.float64)
+    top_ref = bloom_top_level(hdr0, emissive, s.bloom, s.render.exposure)
+    assert (np.abs(top - top_ref) <= 1e-3 * np.abs(top_ref) + 2e-3 * top_ref.max()).all()
+    assert (np.abs(added - ref) <= 1e-3 * np.abs(ref) + 2e-3 * ref.max()).all()
+    # The tone map's composite (the last upsample, fused there) gives the image of the unfused
+    # chain: the displayed picture of hdr + the glow, within 8-bit rounding.
+    want = display(hdr0 + ref, s.render.exposure, s.render.tonemap) * 255.0
+    assert np.abs(frame.image().astype(np.float64) - want).max() <= 1.0
 
 
 @pytest.mark.parametrize("what", ["emissive", "light"])

@@ -139,7 +139,10 @@ def motion_rows(make, scene, camera, size, frames, subframes: int = 32) -> list[
 
 
 def bloom_rows(make, scene, camera, size, frames) -> list[dict]:
-    from viewer.reference.bloom import bloom_reference
+    """Each chain against the float64 chain. The GPU's image is its light plus its glow: the
+    chain's top level (bloom_0) brought to the image by the last tent in float64, the step the
+    tone map takes (and the test suite checks the tone map's fused composite against)."""
+    from viewer.reference.bloom import bloom_added, bloom_reference
     from viewer.render.settings import Settings
 
     r = make(size)
@@ -157,7 +160,8 @@ def bloom_rows(make, scene, camera, size, frames) -> list[dict]:
         timed = timed_frames(r, scene, camera, s, frames)
         frame, ms = timed[-1], median_of(timed, ("bloom",))
         ref = display(hdr + bloom_reference(hdr, emissive, s.bloom, s.render.exposure), s.render.exposure, s.render.tonemap)
-        img = display(frame.target("hdr")[..., :3].astype(np.float64), s.render.exposure, s.render.tonemap)
+        glow = bloom_added(frame.target("bloom_0")[..., :3].astype(np.float64), size, s.bloom, s.render.exposure)
+        img = display(frame.target("hdr")[..., :3].astype(np.float64) + glow, s.render.exposure, s.render.tonemap)
         rows.append({"filter": "bloom", "mode": f"{levels} levels", "ms": ms, "frame_ms": median_of(timed),
                      **errors(img, ref, np.zeros(img.shape[:2], bool)), "note": "reference: the same chain in float64 on the CPU"})
     return rows

@@ -1,7 +1,7 @@
 """The bloom chain in float64 on the CPU, written from its description (shaders/bloom.frag):
 soft-knee bright pass plus emission, Karis-weighted 13-tap first downsample, 13-tap
 downsamples, 3x3 tent upsamples that add each level to the one above, and the average over the
-levels added to the image. Bilinear taps, clamped to the edge inside the image and zero
+levels added to the image (on the GPU by the tone map, as it reads the image). Bilinear taps, clamped to the edge inside the image and zero
 outside it, as the GPU samples them. Images are (H, W, 3), row 0 at the top."""
 
 from __future__ import annotations
@@ -61,8 +61,15 @@ def _tent(img_gl: np.ndarray, dst_size) -> np.ndarray:
 
 
 def bloom_reference(hdr: np.ndarray, emissive: np.ndarray, settings, exposure: float = 1.0) -> np.ndarray:
-    """What the bloom pass adds to `hdr` (row 0 at the top, float64). As on the GPU, the bright
+    """What the bloom chain adds to `hdr` (row 0 at the top, float64). As on the GPU, the bright
     pass is evaluated at each tap of the first downsample, on filtered samples."""
+    h, w = hdr.shape[:2]
+    return bloom_added(bloom_top_level(hdr, emissive, settings, exposure), (w, h), settings, exposure)
+
+
+def bloom_top_level(hdr: np.ndarray, emissive: np.ndarray, settings, exposure: float = 1.0) -> np.ndarray:
+    """The chain's top level (the GPU's `bloom_0`) once every level below is added back, row 0
+    at the top: what the tone map brings to the image."""
     h, w = hdr.shape[:2]
     hdr = np.clip(hdr, 0, 65504) * exposure
     emissive = np.clip(emissive, 0, 65504) * exposure
@@ -85,5 +92,10 @@ def bloom_reference(hdr: np.ndarray, emissive: np.ndarray, settings, exposure: f
         levels.append(_downsample(lambda uu, vv, p=prev: _bilinear(p[::-1], uu, vv), sizes[k - 1], sizes[k], False))
     for k in range(settings.levels - 2, -1, -1):
         levels[k] = levels[k] + _tent(levels[k + 1], sizes[k])
-    added = _tent(levels[0], (w, h)) * (settings.intensity / (settings.levels * exposure))
-    return added[::-1]
+    return levels[0][::-1]
+
+
+def bloom_added(top: np.ndarray, size, settings, exposure: float = 1.0) -> np.ndarray:
+    """The glow that the top level `top` (row 0 at the top) adds to an image of `size` (w, h):
+    the last tent upsample, times intensity / (levels x exposure)."""
+    return _tent(top[::-1], size)[::-1] * (settings.intensity / (settings.levels * exposure))

@@ -3,7 +3,8 @@
 The bright pass and first downsample write `bloom_0` at half resolution, each further level
 halves again, and the upsamples add every level back into the one above. The result, divided by
 the number of levels so that the chain adds at most the bright pass's own energy, is added to
-the HDR image times `bloom.intensity`.
+the HDR image times `bloom.intensity` by the tone map (passes/tonemap.py), which does the last
+upsample as it reads the image: the `hdr` target itself holds the light before the glow.
 """
 
 from __future__ import annotations
@@ -32,7 +33,10 @@ class BloomPass(Pass):
 
     def io(self, settings):
         emissive = () if settings.lighting.technique == "forward" else ("emissive",)
-        return ("hdr",) + emissive, ("hdr",) + LEVELS[: settings.bloom.levels]
+        return ("hdr",) + emissive, LEVELS[: settings.bloom.levels]
+
+    def publish(self, settings):
+        return {"bloom": LEVELS[0]}  # the chain's top level, which the tone map adds to the image
 
     def disabled(self, settings):
         if not settings.bloom.enabled:
@@ -71,5 +75,12 @@ class BloomPass(Pass):
             run("DOWNSAMPLE", levels[k - 1], levels[k])
         for k in range(len(levels) - 2, -1, -1):
             run("UPSAMPLE", levels[k + 1], levels[k], blend=ADDITIVE)
-        # Each level holds about the bright pass's mean; their sum over the levels is averaged.
-        run("UPSAMPLE", levels[0], "hdr", scale=b.intensity / (len(levels) * exposure), blend=ADDITIVE)
+
+
+def composite_uniforms(frame, level: str) -> dict:
+    """What the tone map needs to add the glow of `level` (the chain's top) to the image. Each
+    level holds about the bright pass's mean; their sum over the levels is averaged."""
+    b = frame.settings.bloom
+    w, h = frame.pool.texture(level).size
+    return {"u_bloom_texel": (1.0 / w, 1.0 / h),
+            "u_bloom_scale": float(b.intensity / (b.levels * float(frame.settings.render.exposure)))}

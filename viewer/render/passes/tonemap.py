@@ -1,8 +1,12 @@
-"""HDR to display: exposure, tone mapping and sRGB encoding, last in the lit chain."""
+"""HDR to display: the bloom composite (the chain's last upsample, fused here: one full-resolution
+pass and its blend into the float32 HDR target fewer), exposure, tone mapping and sRGB encoding,
+last in the lit chain."""
 
 from __future__ import annotations
 
+from viewer.render.bindings import linear
 from viewer.render.framegraph import Stage
+from viewer.render.passes.bloom import composite_uniforms
 from viewer.render.fullscreen import FullscreenPass
 from viewer.render.registry import register_pass
 from viewer.render.targets import TargetDesc
@@ -13,7 +17,7 @@ TONEMAPS = {"aces": 0, "reinhard": 1, "none": 2}
 @register_pass
 class TonemapPass(FullscreenPass):
     name = "tonemap"
-    summary = "exposure, tone mapping and sRGB encoding"
+    summary = "the bloom composite, exposure, tone mapping and sRGB encoding"
     order = Stage.TONEMAP
     shader = "tonemap.frag"
     output = "ldr"
@@ -22,14 +26,20 @@ class TonemapPass(FullscreenPass):
         return {"ldr": TargetDesc(4, "f1")}  # tone-mapped, sRGB-encoded
 
     def io(self, settings):
-        return ("hdr",), ("ldr",)
+        return ("hdr", "@bloom"), ("ldr",)
 
     def publish(self, settings):
         return {"final": "ldr"}
 
+    def defines(self, frame):
+        return {"BLOOM": 1} if frame.alias("bloom") else {}
+
     def inputs(self, frame):
-        return {"u_hdr": "hdr"}
+        glow = frame.alias("bloom")  # the bloom chain's top level, where bloom ran
+        return {"u_hdr": "hdr", **({"u_bloom": linear(glow)} if glow else {})}
 
     def uniforms(self, frame):
         r = frame.settings.render
-        return {"u_exposure": float(r.exposure), "u_tonemap": TONEMAPS[r.tonemap]}
+        glow = frame.alias("bloom")
+        return {"u_exposure": float(r.exposure), "u_tonemap": TONEMAPS[r.tonemap],
+                **(composite_uniforms(frame, glow) if glow else {})}

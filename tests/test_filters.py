@@ -76,6 +76,7 @@ def test_bloom_of_a_black_frame_is_black(make_renderer):
     assert f.plan.step("bloom").runs
     assert f.target("hdr")[..., :3].astype(np.float32).max() == 0.0
     assert f.target("bloom_0")[..., :3].astype(np.float32).max() == 0.0
+    assert f.image().max() == 0  # the tone map's composite adds nothing either
 
 
 def test_bloom_adds_a_bounded_share_of_energy(make_renderer):

@@ -126,3 +126,17 @@ def test_a_static_scene_poses_share_one_matrix_tuple():
     before = sc.pose(0.0).matrices
     sc.instances = sc.instances[:-1]
     assert sc.pose(0.0).matrices is not before and len(sc.pose(0.0).matrices) == len(before) - 1
+
+
+def test_a_matrix_assigned_anew_moves_the_instance(make_renderer):
+    """The shared rest tuple follows the instances' matrices by identity: assigning a new matrix
+    to an instance between frames moves it in the next one."""
+    sc = scene("demo:instances?n=100")
+    cam = Camera((3.0, 4.0, 9.0), (0.0, 0.0, 0.0), fov_y=45, near=0.1, far=60)
+    r = make_renderer((96, 54))
+    before = r.render(sc, cam, albedo_settings()).target("vdepth").copy()
+    for inst in sc.instances:
+        inst.matrix = transforms.translation((0, 0.5, 0)) @ inst.matrix
+    after = r.render(sc, cam, albedo_settings()).target("vdepth")
+    assert not np.array_equal(before, after)
+    assert np.array_equal(after, make_renderer((96, 54)).render(sc, cam, albedo_settings()).target("vdepth"))

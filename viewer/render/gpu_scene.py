@@ -175,6 +175,9 @@ def buffer_layout(program: moderngl.Program, fmt: str, names: tuple[str, ...]) -
     return (layout + per, *kept)
 
 
+TABLES_KEPT = 8  # cameras a frame draws instances for: the view, up to 4 cascades, a guard band, layers
+
+
 @dataclass(frozen=True)
 class Placements:
     """A pose's (K, 4, 4) world matrices and what the draws derive from them alone: the matrices
@@ -258,7 +261,7 @@ class GpuScene:
         self._held: dict[tuple[int, bool], tuple] = {}  # (mesh, mirrored) -> the (table, group) its buffer holds
         self._single: moderngl.Buffer | None = None  # one instance, for the blended draws
         self._placements_key: tuple = ()
-        self._tables: dict = {}  # camera -> (matrices, previous matrices, InstanceTable) last built for it
+        self._tables: dict = {}  # (camera, no previous pose) -> (matrices, previous matrices, InstanceTable)
         self._placements: Placements | None = None
         bounds = [scene.meshes[i.mesh].local_bounds() for i in scene.instances]
         self.local_bounds = (np.array([b[0] for b in bounds]).reshape(-1, 3), np.array([b[1] for b in bounds]).reshape(-1, 3))
@@ -346,15 +349,17 @@ class GpuScene:
 
     def instance_table(self, camera: FrameCamera, pose: Pose, previous: Pose | None) -> InstanceTable:
         """The table for this camera and pose, built again only when either changes: a still view
-        of a static scene (and its shadow camera) reuses the last one."""
-        key = (np.asarray(camera.position, np.float64).tobytes(), np.asarray(camera.view_proj_rel, np.float64).tobytes())
+        of a static scene (its cascades, guard band and layers too) reuses the last one."""
+        key = (np.asarray(camera.position, np.float64).tobytes(), np.asarray(camera.view_proj_rel, np.float64).tobytes(),
+               previous is None)
         prev = previous.matrices if previous is not None else None
-        hit = self._tables.get(key)
+        hit = self._tables.pop(key, None)
         if hit is not None and hit[0] is pose.matrices and hit[1] is prev:
+            self._tables[key] = hit  # most recently used last
             return hit[2]
         table = InstanceTable(self, camera, pose, previous)
-        if len(self._tables) >= 4:  # the view, the shadow camera, a guard band: a few cameras a frame
-            self._tables.pop(next(iter(self._tables)))
+        if len(self._tables) >= TABLES_KEPT:
+            self._tables.pop(next(iter(self._tables)))  # the least recently used
         self._tables[key] = (pose.matrices, prev, table)
         return table
 

@@ -7,6 +7,7 @@ M @ [x, y, z, 1] transforms a point. Textures keep row 0 as the top row of the i
 
 from __future__ import annotations
 
+import operator
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -14,6 +15,8 @@ import numpy as np
 
 from viewer.scene import transforms
 from viewer.scene.pose import Pose
+
+_matrix_of = operator.attrgetter("matrix")
 
 ALPHA_MODES = ("OPAQUE", "MASK", "BLEND")
 LIGHT_TYPES = ("point", "spot", "directional")
@@ -371,14 +374,15 @@ class Scene:
         return {s: np.stack([world[j] for j in skin.joints]) @ skin.inverse_binds for s, skin in enumerate(self.skins)}
 
     def _rest_matrices(self) -> tuple:
-        """The instances' own matrices, one tuple object for as long as the instances are the same:
-        a static scene's poses share it, so that whatever is derived from it (the renderer's
-        placements) is recognised by identity instead of 20,000 comparisons a frame."""
-        key = tuple(self.instances)
-        cache = self.__dict__.get("_rest_matrices_of")
-        if cache is None or cache[0] != key:
-            cache = self.__dict__["_rest_matrices_of"] = (key, tuple(i.matrix for i in self.instances))
-        return cache[1]
+        """The instances' own matrices, one tuple object for as long as they are the same arrays:
+        a static scene's poses share it, so that what is derived from it (the renderer's
+        placements and instance tables) is recognised by identity. Gathering and comparing the
+        matrices runs in C (about 0.5 ms for 20,000); a matrix assigned anew is a new tuple."""
+        current = tuple(map(_matrix_of, self.instances))
+        cached = self.__dict__.get("_rest_matrices_of")
+        if cached is None or len(cached) != len(current) or not all(map(operator.is_, cached, current)):
+            cached = self.__dict__["_rest_matrices_of"] = current
+        return cached
 
     def _morphed_instances(self) -> list[int]:
         key = (tuple(self.instances), tuple(self.meshes))

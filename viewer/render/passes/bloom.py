@@ -24,7 +24,7 @@ LEVELS = tuple(f"bloom_{k}" for k in range(MAX_LEVELS))
 @register_pass
 class BloomPass(Pass):
     name = "bloom"
-    summary = "bright pass, downsample and upsample chains, added to the HDR image"
+    summary = "bright pass, downsample and upsample chains to the glow's top level (bloom_0), which the tone map adds"
     order = Stage.HDR_EFFECTS + 10
     views = (View("bloom", "the glow added to the image (half resolution)", "bloom_0", "MODE_BLOOM"),)
 

@@ -17,7 +17,7 @@ TONEMAPS = {"aces": 0, "reinhard": 1, "none": 2}
 @register_pass
 class TonemapPass(FullscreenPass):
     name = "tonemap"
-    summary = "the bloom composite, exposure, tone mapping and sRGB encoding"
+    summary = "exposure, tone mapping and sRGB encoding, adding the glow where bloom runs"
     order = Stage.TONEMAP
     shader = "tonemap.frag"
     output = "ldr"

@@ -126,9 +126,15 @@ def instance_rows(size=(320, 180), counts=INSTANCE_COUNTS, frames: int = 3, log=
             timed = timed_frames(r, scene, None, Settings(), frames)
             ms = float(np.median([f.timings["gbuffer"] for f in timed]))
             log(f"demo:instances?n={n}: G-buffer {ms:.1f} ms")
+            # The pass's own cost (clears, the ground) is in every row: the marginal cost per
+            # instance, between this count and the one before, is what must stay flat.
+            last = rows[-1] if rows else None
+            marginal = (ms - last["ms"]) * 1e3 / (n - last["instances"]) if last and n > last["instances"] else None
             rows.append({"row": f"gbuffer, {n} instances", "ms": ms, "instances": n, "per_instance_us": ms * 1e3 / n,
+                         "marginal_us": marginal,
                          "note": f"{size[0]}x{size[1]}, {timed[-1].stats['gbuffer_draws']} draw calls, "
-                                 f"{ms * 1e3 / n:.2f} us per instance"})
+                                 f"{ms * 1e3 / n:.2f} us per instance"
+                                 + (f", {marginal:.2f} us each since {last['instances']}" if marginal is not None else "")})
     return rows
 
 
@@ -244,6 +250,10 @@ def plot(rows, path) -> None:
             bx.loglog([r["instances"] for r in inst], [r["ms"] for r in inst], marker="o", label="G-buffer ms")
             bx.loglog([r["instances"] for r in inst], [r["per_instance_us"] for r in inst], marker=".", linestyle=":",
                       label="us per instance")
+            steps = [r for r in inst if r.get("marginal_us") and r["marginal_us"] > 0]
+            if steps:
+                bx.loglog([r["instances"] for r in steps], [r["marginal_us"] for r in steps], marker="x", linestyle="--",
+                          label="us per added instance")
             bx.set_xlabel("instances of one mesh (demo:instances, 320x180)")
             bx.legend()
             bx.grid(True, which="both", alpha=0.3)

@@ -19,6 +19,7 @@ from viewer.render.settings import Settings, set_value, walk
 from viewer.render.views import view_names
 
 PANEL_WIDTH = 300  # a quarter of a 1280-px window; the scene is framed in the rest (window.py)
+VIEW_COLUMNS = 2
 ITEM_WIDTH = 140
 ERROR_COLOR = imgui.ImVec4(1.0, 0.35, 0.3, 1.0)
 DIM_COLOR = imgui.ImVec4(0.65, 0.65, 0.65, 1.0)
@@ -136,12 +137,14 @@ class Panel:
         imgui.set_next_item_open(True, imgui.Cond_.first_use_ever)
         if not imgui.collapsing_header("Scene"):
             return
+        imgui.push_text_wrap_pos(PANEL_WIDTH - 16)  # long names and counts wrap instead of running off the panel
         imgui.text(f"{sc.name}")
         imgui.text_colored(DIM_COLOR, f"{sc.triangle_count} triangles, {len(sc.meshes)} meshes, {len(sc.materials)} materials")
         kinds = {t: sum(1 for l in sc.lights if l.type == t) for t in ("point", "spot", "directional")}
         imgui.text_colored(DIM_COLOR, "lights: " + ", ".join(f"{n} {t}" for t, n in kinds.items() if n) if sc.lights else "no lights")
         lo, hi = sc.bounds()
         imgui.text_colored(DIM_COLOR, f"size {hi[0] - lo[0]:.3g} x {hi[1] - lo[1]:.3g} x {hi[2] - lo[2]:.3g}")
+        imgui.pop_text_wrap_pos()
         from viewer.scene.demos import takes_light_count
 
         if takes_light_count(sc):
@@ -166,7 +169,9 @@ class Panel:
             imgui.text_colored(ERROR_COLOR, state.error)
             imgui.pop_text_wrap_pos()
             self._record("error")
+        imgui.push_text_wrap_pos(PANEL_WIDTH - 16)
         imgui.text_colored(DIM_COLOR, "drop a .gltf/.glb/.obj on the window to open it")
+        imgui.pop_text_wrap_pos()
         if imgui.radio_button("orbit", state.camera_mode == "orbit"):
             actions.camera_mode = "orbit"
         self._record("camera.orbit")
@@ -193,8 +198,8 @@ class Panel:
             return
         current = state.settings.render.view
         for i, view in enumerate(view_names()):
-            if i % 3:
-                imgui.same_line(8 + (i % 3) * (PANEL_WIDTH - 16) / 3)
+            if i % VIEW_COLUMNS:  # two columns: the longest names ("ao_reference", the overlay) fit
+                imgui.same_line(8 + (i % VIEW_COLUMNS) * (PANEL_WIDTH - 16) / VIEW_COLUMNS)
             label = "G-buffer overlay" if view == "gbuffer" else view
             if imgui.radio_button(f"{label}##view", current == view):
                 self._set(state, "render.view", view, actions)

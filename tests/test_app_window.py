@@ -13,6 +13,7 @@ import subprocess
 import sys
 
 import numpy as np
+from imgui_bundle import imgui
 import pytest
 
 from conftest import imgui_click
@@ -69,6 +70,16 @@ def isolated(tmp_path, request):
 
 
 def click(app, key):
+    """Click a panel item, scrolling the panel first (the mouse wheel over it) while the item
+    lies beyond the window's top or bottom edge."""
+    io = imgui.get_io()
+    for _ in range(40):
+        x, y = app.panel.center(key)
+        if 24 < y < app.wnd.size[1] - 12:
+            break
+        io.add_mouse_pos_event(60.0, app.wnd.size[1] / 2.0)
+        io.add_mouse_wheel_event(0.0, -1.0 if y >= app.wnd.size[1] - 12 else 1.0)
+        app.step()
     imgui_click(app.panel.center(key), app.step)
 
 

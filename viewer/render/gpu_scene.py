@@ -394,9 +394,10 @@ class GpuScene:
             self.deform.run(self.shaders, pose, previous, camera.position)
         prepared = set()
         draws = 0
-        groups = table.groups.get(alpha_modes)
+        modes = tuple(alpha_modes)
+        groups = table.groups.get(modes)
         if groups is None:
-            groups = table.groups[alpha_modes] = self._groups(table, alpha_modes)
+            groups = table.groups[modes] = self._groups(table, modes)
         for (mesh, mirrored), ks in groups:
             gmesh = self.meshes[mesh]
             mat = self.scene.materials[gmesh.material]

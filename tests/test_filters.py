@@ -13,6 +13,7 @@ from viewer.bench.filters import AA, edge_mask, errors
 from viewer.bench.references import supersampled
 from viewer.reference.bloom import bloom_added, bloom_reference, bloom_top_level
 from viewer.reference.tonemap import display
+from viewer.render.renderer import refine_limit
 from viewer.render.settings import Settings, without_filters
 from viewer.scene import shapes, transforms
 from viewer.scene.animation import Channel, NodeGraph, Sampler
@@ -306,10 +307,23 @@ def test_refinement_converges_to_the_supersampled_image(make_renderer, deg):
     errors_by_count = {}
     for n in range(1, 17):
         frame = r.render(sc, BOX_CAMERA, s, refine=True)
-        assert frame.refined == min(n, s.render.refine_frames)
+        assert frame.refined == min(n, refine_limit(s))
         errors_by_count[n] = rms(frame.image())
     assert errors_by_count[4] <= 0.35 * none, (none, errors_by_count)
     assert errors_by_count[16] <= 0.35 * none
+
+
+def test_a_complete_refinement_stays_as_it_is(make_renderer):
+    """Past the grid's four offsets a still frame adds nothing: the image after 12 frames is the
+    one after 4 (it once kept adding to the sum and grew brighter with every frame)."""
+    sc = tilted_box(7)
+    r = make_renderer((64, 48))
+    s = without_filters(keep=AA)
+    s.render.refine_frames = 32  # asked for more than the grid holds
+    images = [r.render(sc, BOX_CAMERA, s, refine=True).image().astype(int) for _ in range(12)]
+    assert refine_limit(s) == 4
+    assert np.abs(images[11] - images[3]).max() == 0
+    assert np.abs(images[3] - images[0]).max() > 0  # and refinement did change the first frame
 
 
 def test_any_change_starts_the_refinement_over(make_renderer):

@@ -22,7 +22,7 @@ import numpy as np
 
 from viewer.errors import SceneError, ViewerError
 from viewer.render.views import views_needing
-from viewer.render.renderer import Renderer
+from viewer.render.renderer import Renderer, refine_limit
 from viewer.render.settings import Settings
 from viewer.scene import load_scene
 
@@ -369,7 +369,7 @@ class ViewerApp:
         self._last_view_key = key
         scale = self.resolution.update(interval * 1e3, self.moving)
         refined_enough = (self.frame is not None and not self.moving
-                          and self.frame.refined >= max(self.settings.render.refine_frames, 1))
+                          and self.frame.refined >= max(refine_limit(self.settings), 1))
         if not refined_enough:  # a still, fully refined picture needs no new frame
             r.resize((fb_w, fb_h), self.resolution.render_size((fb_w, fb_h)))
             inputs = self.reference.inputs(self.settings.render.view, self.scene, camera, (fb_w, fb_h),

@@ -108,7 +108,8 @@ def accumulate_rows(renderer, scene, camera, ref, edges, counts=(4, 16)) -> list
             frame.image()  # waits for the frame
             rows.append({"filter": "aa", "mode": f"accumulate {n}", "ms": (perf_counter() - t0) * 1e3,
                          "frame_ms": float("nan"), **errors(frame.image() / 255.0, ref, edges),
-                         "note": f"{n} still frames, jittered on the 2 x 2 grid; ms: all {n} frames"})
+                         "note": f"{n} still frames, jittered on the 2 x 2 grid (complete after 4: later frames add nothing); "
+                                 f"ms: all {n} frames"})
     return rows
 
 

@@ -49,6 +49,7 @@ class FrameContext:
     output_size: tuple[int, int] | None = None
     current_step: object = None  # the framegraph.PlanStep being executed
     refine_index: int = 0  # refinement: how many jittered frames came before this one (0: a new image)
+    refine_complete: bool = False  # refinement: every frame is in the sum already; this one adds nothing
     present_into: moderngl.Framebuffer | None = None  # where the present pass draws, if not its target
     environment: object = None  # viewer.scene.environment.Environment: the distant light
 

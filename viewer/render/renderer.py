@@ -55,6 +55,12 @@ def refine_jitter(index: int) -> tuple[float, float]:
     return REFINE_GRID[index % len(REFINE_GRID)]
 
 
+def refine_limit(settings) -> int:
+    """How many jittered frames a still image takes: render.refine_frames, at most one per grid
+    offset (a frame past the grid repeats one already in the average and would change nothing)."""
+    return max(0, min(int(settings.render.refine_frames), len(REFINE_GRID)))
+
+
 def check_size(size) -> tuple[int, int]:
     w, h = (int(v) for v in size)
     if not (1 <= w <= MAX_SIZE and 1 <= h <= MAX_SIZE):
@@ -87,6 +93,7 @@ class Renderer:
         self.frame_index = 0
         self._refine_key = None  # what the accumulated image was made of
         self.refine_index = 0  # jittered frames in the accumulated image, minus one
+        self.refine_complete = False  # the still image has all its frames: later ones add nothing
 
     # ---- planning ---------------------------------------------------------------------
     def plan(self, scene: Scene, settings: Settings, inputs=(), camera_moving: bool = False, refining: bool = False,
@@ -130,7 +137,8 @@ class Renderer:
         `refine`: still-frame refinement. While a frame is made of exactly what the previous one
         was (scene, time, camera, settings, sizes), each new frame is drawn with the next sub-pixel
         jitter (REFINE_GRID) and averaged in linear light with those before it, up to
-        render.refine_frames; any change starts a new image. `Frame.refined` says how many are in.
+        refine_limit(settings) (render.refine_frames, at most one per grid offset); frames after
+        that show the same image. Any change starts a new image. `Frame.refined` says how many are in.
 
         `present_into`: a framebuffer of the output size (a window's) that the present pass draws
         into directly, where it runs, instead of its own target: one full-size copy less.
@@ -167,7 +175,8 @@ class Renderer:
         frame = FrameContext(self.ctx, self.shaders, self.pool, gpu, fcam, settings, records, pose, float(time),
                              self.render_size, self.screen, self.lighting, inputs, directional=scene.directional_at(time),
                              motion=motion, live=plan.live, plan=plan, output_size=self.size,
-                             refine_index=self.refine_index, present_into=present_into,
+                             refine_index=self.refine_index, refine_complete=self.refine_complete,
+                             present_into=present_into,
                              environment=environment)
         frame.stats["light_cpu_ms"] = light_ms
         self.timer.begin_frame(settings.profile.fence)
@@ -204,16 +213,18 @@ class Renderer:
 
     def _refinement(self, refine, scene, camera, settings, time, inputs, shutter, aspect) -> bool:
         """Whether this frame refines, and which jittered frame it is (self.refine_index)."""
-        limit = settings.render.refine_frames
+        limit = refine_limit(settings)
         if not (refine and limit > 0 and shutter is None):
-            self._refine_key, self.refine_index = None, 0
+            self._refine_key, self.refine_index, self.refine_complete = None, 0, False
             return False
         key = (id(scene), time, repr(camera), json.dumps(settings.to_dict(), sort_keys=True), self.size, self.render_size,
                tuple(sorted((k, id(v)) for k, v in inputs.items())), aspect)
         if key == self._refine_key:
+            # Once every frame is in, a further one must not be added to the sum again.
+            self.refine_complete = self.refine_index + 1 >= limit
             self.refine_index = min(self.refine_index + 1, limit - 1)
         else:
-            self._refine_key, self.refine_index = key, 0
+            self._refine_key, self.refine_index, self.refine_complete = key, 0, False
         return True
 
     def _default_state(self, camera: FrameCamera) -> None:

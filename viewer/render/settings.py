@@ -60,8 +60,9 @@ class RenderSettings:
     exposure: float = option(1.0, "linear exposure multiplier before tone mapping", lo=1e-6, hi=1e6, log=True)
     tonemap: str = option("aces", "tone-mapping operator", choices=("aces", "reinhard", "none"))
     background: tuple = option((0.55, 0.70, 0.90), "linear HDR colour where no geometry is")
-    refine_frames: int = option(32, "still-frame refinement: while nothing changes, this many frames with sub-pixel "
-                                "jitter are averaged towards a supersampled image (0: off)", lo=0, hi=4096)
+    refine_frames: int = option(4, "still-frame refinement: while nothing changes, up to this many frames with "
+                                "sub-pixel jitter on the 2 x 2 grid of 4x supersampling are averaged (0: off; at "
+                                "most 4 count: a fifth would repeat an offset already in)", lo=0, hi=4096)
 
 
 BUILT_IN_ENVIRONMENTS = ("auto", "studio", "uniform")

@@ -43,7 +43,8 @@ class AccumulatePass(Pass):
         k = frame.refine_index
         if k == 0:
             frame.pool.framebuffer(("refine_sum",)).clear(0.0, 0.0, 0.0, 0.0)
-        draw_fullscreen(frame, "accumulate.frag", defines={"ADD": 1}, inputs={"u_source": frame.alias("final")},
-                        outputs=("refine_sum",), blend=ADDITIVE)
+        if not frame.refine_complete:  # a complete sum takes no more frames: it would count one twice
+            draw_fullscreen(frame, "accumulate.frag", defines={"ADD": 1}, inputs={"u_source": frame.alias("final")},
+                            outputs=("refine_sum",), blend=ADDITIVE)
         draw_fullscreen(frame, "accumulate.frag", defines={"RESOLVE": 1}, inputs={"u_source": "refine_sum"},
                         outputs=("refined",), uniforms={"u_weight": 1.0 / (k + 1)})

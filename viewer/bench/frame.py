@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from viewer.bench.common import Rows, figure, markdown_table, progress, report, timed_frames
+from viewer.bench.common import Rows, figure, markdown_table, plain_log_axis, progress, report, timed_frames
 
 CALIBRATION = """#version 430 core
 uniform sampler2D u_source;
@@ -254,6 +254,11 @@ def plot(rows, path) -> None:
             if steps:
                 bx.loglog([r["instances"] for r in steps], [r["marginal_us"] for r in steps], marker="x", linestyle="--",
                           label="us per added instance")
+            plain_log_axis(bx, "y")
+            from matplotlib.ticker import FuncFormatter, NullFormatter  # counts: 100 ... 100,000, no minor labels
+
+            bx.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{int(round(v)):,}"))
+            bx.xaxis.set_minor_formatter(NullFormatter())
             bx.set_xlabel("instances of one mesh (demo:instances, 320x180)")
             bx.legend()
             bx.grid(True, which="both", alpha=0.3)

@@ -324,6 +324,11 @@ def test_a_complete_refinement_stays_as_it_is(make_renderer):
     assert refine_limit(s) == 4
     assert np.abs(images[11] - images[3]).max() == 0
     assert np.abs(images[3] - images[0]).max() > 0  # and refinement did change the first frame
+    s.render.refine_frames = 1  # one frame is the whole image: the next ones show it as it is
+    first = r.render(sc, BOX_CAMERA, s, refine=True).image().astype(int)
+    for _ in range(3):
+        assert np.abs(r.render(sc, BOX_CAMERA, s, refine=True).image().astype(int) - first).max() == 0
+    assert first.max() > 0
 
 
 def test_any_change_starts_the_refinement_over(make_renderer):

@@ -41,9 +41,9 @@ class AccumulatePass(Pass):
 
     def execute(self, frame) -> None:
         k = frame.refine_index
-        if k == 0:
-            frame.pool.framebuffer(("refine_sum",)).clear(0.0, 0.0, 0.0, 0.0)
         if not frame.refine_complete:  # a complete sum takes no more frames: it would count one twice
+            if k == 0:  # a new image
+                frame.pool.framebuffer(("refine_sum",)).clear(0.0, 0.0, 0.0, 0.0)
             draw_fullscreen(frame, "accumulate.frag", defines={"ADD": 1}, inputs={"u_source": frame.alias("final")},
                             outputs=("refine_sum",), blend=ADDITIVE)
         draw_fullscreen(frame, "accumulate.frag", defines={"RESOLVE": 1}, inputs={"u_source": "refine_sum"},

@@ -15,7 +15,6 @@
 uniform sampler2D u_source;   // linear filtering
 uniform vec2 u_texel;         // 1 / source size
 uniform vec2 u_target_size;   // pixels of the target being written
-uniform float u_scale;        // multiplies the result
 out vec4 out_color;
 
 float luma(vec3 c) {
@@ -83,8 +82,8 @@ void main() {
     vec3 c = bloom_tent(u_source, uv, u_texel);
 #endif
 #if defined(PREFILTER) || defined(DOWNSAMPLE)
-    out_color = vec4(finite_clamp(c * u_scale, 65504.0), 1.0);
+    out_color = vec4(finite_clamp(c, 65504.0), 1.0);
 #else
-    out_color = vec4(finite_clamp(c * u_scale, 65504.0), 0.0);  // added by blending: leave alpha alone
+    out_color = vec4(finite_clamp(c, 65504.0), 0.0);  // added by blending: leave alpha alone
 #endif
 }

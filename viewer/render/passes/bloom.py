@@ -60,13 +60,13 @@ class BloomPass(Pass):
         levels = LEVELS[: b.levels]
         exposure = float(frame.settings.render.exposure)
 
-        def run(variant, source, target, scale=1.0, blend=None, inputs=None, uniforms=None):
+        def run(variant, source, target, blend=None, inputs=None, uniforms=None):
             src = frame.pool.texture(source)
             draw_fullscreen(frame, "bloom.frag", defines={variant: 1}, inputs={"u_source": linear(source), **(inputs or {})},
                             outputs=(target,), blend=blend,
                             uniforms={"u_texel": (1.0 / src.size[0], 1.0 / src.size[1]),
                                       "u_target_size": tuple(float(v) for v in frame.pool.texture(target).size),
-                                      "u_scale": float(scale), **(uniforms or {})})
+                                      **(uniforms or {})})
 
         # Emission is sampled where the HDR image is (bilinear), and always glows.
         run("PREFILTER", "hdr", levels[0], inputs={"u_emissive": linear("emissive")},

@@ -66,27 +66,38 @@ def ratio_with(renderer, sc, cam, ref, **ssao) -> float:
     return ao_errors(ao, ref, covered)["ratio"]
 
 
+def interior_at(make_renderer, size=(192, 108)):
+    """demo:interior, the size, a renderer of that size and the default AO radius."""
+    from viewer.render.ao_params import ssao_radius
+    from viewer.render.settings import Settings
+
+    sc = scene("demo:interior")
+    return sc, size, make_renderer(size), ssao_radius(sc, Settings())
+
+
+def interior_views_with_reference(sc, size, radius):
+    """(name, camera, 128-ray reference AO) for each view of demo:interior."""
+    from viewer.reference.ao import reference_ao
+
+    for name, cam, _ in ao_views(sc, size[0] / size[1]):
+        yield name, cam, reference_ao(sc, cam, size, radius, 128).ao
+
+
 def test_a_second_depth_layer_holds_what_the_first_hides_and_helps_ao(make_renderer):
     """ssao.layers = 2 on the interior's views: where the second layer has a surface it lies at
     least the separation behind the first; GTAO marching both layers is closer to the ray-traced
     reference than with one (hall 0.42 -> 0.38 and door 0.56 -> 0.54 at 320x180)."""
-    from viewer.reference.ao import reference_ao
-    from viewer.render.ao_params import ssao_radius
     from viewer.render.passes.second_layer import SEPARATION
     from viewer.render.settings import Settings
 
-    sc = scene("demo:interior")
-    size = (192, 108)
-    r = make_renderer(size)
-    radius = ssao_radius(sc, Settings())
-    for name, cam, _ in ao_views(sc, size[0] / size[1]):
+    sc, size, r, radius = interior_at(make_renderer)
+    for name, cam, ref in interior_views_with_reference(sc, size, radius):
         s = Settings()
         s.ssao.layers, s.ssao.resolution, s.render.view = 2, "full", "depth2"
         frame = r.render(sc, cam, s)
         d1, d2 = frame.target("vdepth"), frame.target("vdepth2")
         both = (d1 > 0) & (d2 > 0)
         assert both.mean() > 0.2 and np.all(d2[both] >= d1[both] + SEPARATION * radius * 0.999), name
-        ref = reference_ao(sc, cam, size, radius, 128).ao
         ratios = [ratio_with(r, sc, cam, ref, layers=layers) for layers in (1, 2)]
         assert ratios[1] < ratios[0], (name, ratios)
     plan = r.plan(sc, Settings())
@@ -97,15 +108,10 @@ def test_the_guard_band_is_the_frame_extended_and_finds_occluders_off_screen(mak
     """ssao.guard_band = 0.15: the band's centre is the G-buffer's depth (the same rays), and with
     it GTAO is much closer to the ray-traced AO on the interior views (at 320x180: hall 0.42 ->
     0.29, door 0.56 -> 0.21 of AO = 1), where the missing occluders were just off screen."""
-    from viewer.reference.ao import reference_ao
-    from viewer.render.ao_params import ssao_radius
     from viewer.render.settings import Settings
 
-    sc = scene("demo:interior")
-    size = (192, 108)
-    r = make_renderer(size)
-    radius = ssao_radius(sc, Settings())
-    for name, cam, _ in ao_views(sc, size[0] / size[1]):
+    sc, size, r, radius = interior_at(make_renderer)
+    for name, cam, ref in interior_views_with_reference(sc, size, radius):
         s = Settings()
         s.ssao.guard_band = 0.15
         frame = r.render(sc, cam, s)
@@ -115,7 +121,6 @@ def test_the_guard_band_is_the_frame_extended_and_finds_occluders_off_screen(mak
         centre = band[my:my + size[1], mx:mx + size[0]]
         both = (centre > 0) & (depth > 0)
         assert np.array_equal(centre > 0, depth > 0) and np.percentile(np.abs(centre[both] / depth[both] - 1), 99) < 1e-5
-        ref = reference_ao(sc, cam, size, radius, 128).ao
         ratios = [ratio_with(r, sc, cam, ref, guard_band=guard) for guard in (0.0, 0.15)]
         assert ratios[1] < 0.85 * ratios[0], (name, ratios)
     plan = r.plan(sc, Settings())

@@ -132,13 +132,15 @@ def test_process_exit_code_and_stderr(tmp_path):
 
 
 def test_closed_pipe_exits_quietly():
-    """`viewer plan | head -1` and friends: no BrokenPipeError traceback, whichever run."""
-    for argv in (["plan", "demo:cornell"], ["info", "demo:atrium"]):
-        for _ in range(3):
-            p = subprocess.run(f"{sys.executable} -m viewer {' '.join(argv)} | head -1", shell=True,
-                               capture_output=True, text=True, timeout=60)
-            assert "Traceback" not in p.stderr and "BrokenPipe" not in p.stderr, p.stderr
-            assert p.stdout.strip()
+    """`viewer plan | head -1` and friends: no BrokenPipeError traceback, whichever run. The six
+    runs go at once (the race is the point, and it halves the wait)."""
+    runs = [subprocess.Popen(f"{sys.executable} -m viewer {' '.join(argv)} | head -1", shell=True, text=True,
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+            for argv in (["plan", "demo:cornell"], ["info", "demo:atrium"]) for _ in range(3)]
+    for p in runs:
+        out, err = p.communicate(timeout=60)
+        assert "Traceback" not in err and "BrokenPipe" not in err, err
+        assert out.strip()
 
 
 def test_negative_vector_values_as_people_type_them(capsys, tmp_path):

@@ -88,10 +88,18 @@ def frame_rows(scene_spec: str, size, frames: int, log=progress) -> tuple[list[d
     return rows, unit
 
 
-def window_rows(scene_spec: str, size, unit: float, seconds: float = 6.0, log=progress) -> list[dict]:
-    """The window's frame interval while orbiting, from a scripted `viewer view` run."""
+# The window's floor: the same orbit with every optional effect off (G-buffer, lighting, tone
+# map and present remain), so that the default's interval reads against what no effect costs.
+EFFECTS_OFF = ("ssao.enabled=false", "bloom.enabled=false", "aa.mode=none", "motion_blur.enabled=false",
+               "shadows.enabled=false")
+
+
+def window_rows(scene_spec: str, size, unit: float, seconds: float = 6.0, log=progress, overrides=(),
+                label: str = "") -> list[dict]:
+    """The window's frame interval while orbiting, from a scripted `viewer view` run with the
+    settings `overrides` (KEY=VALUE); `label` goes after the row names."""
     if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
-        return [{"row": "window orbit p50", "ms": float("nan"), "units": float("nan"),
+        return [{"row": f"window orbit p50{label}", "ms": float("nan"), "units": float("nan"),
                  "note": "no display: run under Xvfb (xvfb-run viewer bench frame) for the window rows"}]
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "log.json"
@@ -99,6 +107,7 @@ def window_rows(scene_spec: str, size, unit: float, seconds: float = 6.0, log=pr
         frames = int(seconds * 40) + 60  # the orbit, then still frames (refined, then nothing to render)
         cmd = [sys.executable, "-m", "viewer", "view", scene_spec, "--size", f"{size[0]}x{size[1]}", "--frames", str(frames),
                "--orbit-seconds", str(seconds), "--log", str(path)]
+        cmd += [arg for kv in overrides for arg in ("--set", kv)]
         log("window: " + " ".join(cmd[2:]))
         subprocess.run(cmd, check=True, capture_output=True, timeout=600, env=env)
         frames = json.loads(path.read_text())["frames"]
@@ -108,9 +117,11 @@ def window_rows(scene_spec: str, size, unit: float, seconds: float = 6.0, log=pr
     full = next((f["t"] for f in frames if f["full_quality"]), float("nan"))
     scales = [f["scale"] for f in moving]
     note = f"orbit at 45 deg/s; render scale {min(scales, default=1):.2f}-{max(scales, default=1):.2f}"
-    return [{"row": "window orbit p50", "ms": float(np.percentile(intervals, 50)), "note": note},
-            {"row": "window orbit p95", "ms": float(np.percentile(intervals, 95)), "note": note},
-            {"row": "window full quality after stop", "ms": (full - stop) * 1e3, "note": "from the last moving frame"}]
+    if overrides:
+        note += "; " + ", ".join(overrides)
+    return [{"row": f"window orbit p50{label}", "ms": float(np.percentile(intervals, 50)), "note": note},
+            {"row": f"window orbit p95{label}", "ms": float(np.percentile(intervals, 95)), "note": note},
+            {"row": f"window full quality after stop{label}", "ms": (full - stop) * 1e3, "note": "from the last moving frame"}]
 
 
 def instance_rows(size=(320, 180), counts=INSTANCE_COUNTS, frames: int = 3, log=progress) -> list[dict]:
@@ -223,7 +234,8 @@ def run(scene_spec="demo:atrium", size=(1280, 720), frames: int = 5, window_seco
         instances=INSTANCE_COUNTS, log=progress) -> list[dict]:
     rows, unit = frame_rows(scene_spec, size, frames, log)
     if window_seconds > 0:
-        for row in window_rows(scene_spec, size, unit, window_seconds, log):
+        for row in (window_rows(scene_spec, size, unit, window_seconds, log)
+                    + window_rows(scene_spec, size, unit, window_seconds, log, EFFECTS_OFF, ", effects off")[:2]):
             row["units"] = row["ms"] / unit
             rows.append(row)
     for row in instance_rows(counts=instances, log=log) + skinning_rows(log=log):

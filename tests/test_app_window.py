@@ -104,6 +104,10 @@ def _test_window_shows_scene_and_panel(make_app, tmp_path):
     panel = (slice(0, 300), slice(0, 380))
     assert np.abs(shot[panel].astype(int) - scene_only[panel].astype(int)).mean() > 20
     assert app.ctx.error == "GL_NO_ERROR"
+    # The panel's fps counts the frames on screen: each interval spans the previous frame's
+    # render and its swap, so it is never shorter than that render.
+    assert len(app.frame_intervals) == len(app.frame_ms) == 3
+    assert all(i >= m for i, m in zip(app.frame_intervals[1:], app.frame_ms[:-1]))
 
 
 def test_toggle_in_window_changes_rendering(isolated):

@@ -98,7 +98,8 @@ class ViewerApp:
         self.playing = True
         self.error: str | None = None
         self.frame = None
-        self.frame_ms: list[float] = []
+        self.frame_ms: list[float] = []  # render time of each rendered frame
+        self.frame_intervals: list[float] = []  # time between rendered frames on screen: what fps counts
         self._held: set[str] = set()
         from viewer.app.reference_worker import ReferenceWorker
 
@@ -352,7 +353,8 @@ class ViewerApp:
         r = self.renderer
         state = PanelState(self.settings, self.scene, self.frame.plan if self.frame else r.plan(self.scene, self.settings),
                            self.frame.timings if self.frame else {}, r.timer.label, self.frame_ms, self.controller.mode,
-                           self.time, self.playing, self.error, 1000.0 / np.mean(self.frame_ms[-30:]) if self.frame_ms else 0.0,
+                           self.time, self.playing, self.error,
+                           1000.0 / np.median(self.frame_intervals[-30:]) if self.frame_intervals else 0.0,
                            self.reference.status if self.settings.render.view in views_needing("ao_reference") else "",
                            scale=self.resolution.scale, refined=self.frame.refined if self.frame else 0,
                            file_camera=self.file_camera, legend=legend_for(self.frame) if self.frame else None)
@@ -379,6 +381,8 @@ class ViewerApp:
                                   present_into=self.wnd.fbo)
             self.frame_ms.append((_time.perf_counter() - t0) * 1e3)
             del self.frame_ms[:-240]
+            self.frame_intervals.append(interval * 1e3)  # the render plus the panel and the swap
+            del self.frame_intervals[:-240]
         if not (self.frame.presented and not refined_enough):  # else the present pass drew into the window
             self.ctx.copy_framebuffer(self.wnd.fbo, r.pool.framebuffer((self.frame.plan.output,)))
         self.gui.render(imgui.get_draw_data(), self.wnd.fbo)

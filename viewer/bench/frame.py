@@ -7,7 +7,8 @@ cost in calibration units is comparable across runs and machines of one kind.
 
 Rows: every pass of the default frame (fenced medians); the whole frame; the window's frame
 interval while orbiting (p50, p95, from `viewer view --orbit-seconds --log`, where a display is
-available); the G-buffer pass against the number of instances of one mesh (demo:instances);
+available), with the default settings and with every optional effect off (the window's floor);
+the G-buffer pass against the number of instances of one mesh (demo:instances);
 and the G-buffer pass of skinned meshes against the same triangles baked into the pose.
 """
 

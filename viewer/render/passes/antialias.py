@@ -37,11 +37,23 @@ class EdgeMaskPass(FullscreenPass):
         return {"aa_edges": TargetDesc(1, "f1")}
 
     def io(self, settings):
-        return ("vdepth", "normal"), ("aa_edges",)
+        return ("vdepth", "normal", "depth"), ("aa_edges",)
 
     def uniforms(self, frame):
         a = frame.settings.aa
         return {"u_depth_edge": float(a.depth_edge), "u_normal_edge": float(a.normal_edge)}
+
+    def execute(self, frame) -> None:
+        """Geometry pixels only, depth-tested to the G-buffer (software GL skips the sky's pixels
+        only so): the sky side of a silhouette stays 0 here, and the AA pass's grown mask takes it
+        in from the geometry side."""
+        out = frame.pool.framebuffer((self.output,))
+        out.clear(0.0, 0.0, 0.0, 0.0)
+        if not frame.pool.has("depth"):
+            return super().execute(frame)
+        draw_fullscreen(frame, self.shader, inputs=self.inputs(frame), uniforms=self.uniforms(frame),
+                        fbo=frame.pool.framebuffer((self.output,), "depth"),
+                        mask=DepthMask("depth", frame.camera.depth_farther, frame.camera.depth_clear))
 
 
 @register_pass

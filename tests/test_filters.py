@@ -185,15 +185,26 @@ def test_mask_mode_keeps_textures_sharp_away_from_edges(make_renderer):
     assert np.abs(fxaa - none)[away].max() > 50  # while plain FXAA smears it
 
 
-def test_edge_mask_runs_on_geometry_and_the_grown_mask_still_takes_the_sky_side(make_renderer):
+@pytest.mark.parametrize("depth,technique", [("reversed", "volumes"), ("standard", "volumes"), ("reversed", "forward"),
+                                             ("standard", "forward")])
+def test_edge_mask_runs_on_geometry_and_the_grown_mask_still_takes_the_sky_side(make_renderer, depth, technique):
     """The edge mask is depth-tested to the G-buffer's geometry (llvmpipe skips sky pixels only
-    so): it marks a silhouette on the geometry side and nothing in the sky, and the AA pass's
-    grown mask still smooths the sky side of that silhouette."""
+    so), in either depth convention and with the forward technique's depth: it marks a silhouette
+    on the geometry side and nothing in the sky, and the AA pass's grown mask still takes in the
+    sky side. Over a uniform sky and a uniform quad, FXAA changes only pixels by the silhouette,
+    so the masked image must equal FXAA on every pixel."""
     sc = lit([(shapes.quad((-1, -1, 0), (2, 0, 0), (0, 2, 0)), Material(base_color=(1, 1, 1, 1)))], lights=[], ambient=1.0)
     cam = Camera((0.3, 0.2, 2.6), (0, 0, 0), fov_y=50, near=0.1, far=10, up=(0.2, 1.0, 0.0))  # rolled: slanted borders
     r = make_renderer((160, 120))
-    none = r.render(sc, cam, dark(without_filters(keep=AA, aa__mode="none"))).image().astype(int)
-    frame = r.render(sc, cam, dark(without_filters(keep=AA, aa__mode="mask")))
+
+    def settings(mode):
+        s = dark(without_filters(keep=AA, aa__mode=mode))
+        s.gbuffer.depth, s.lighting.technique = depth, technique
+        return s
+
+    none = r.render(sc, cam, settings("none")).image().astype(int)
+    fxaa = r.render(sc, cam, settings("fxaa")).image().astype(int)
+    frame = r.render(sc, cam, settings("mask"))
     masked = frame.image().astype(int)
     sky = frame.target("vdepth") <= 0
     edges = frame.target("aa_edges") > 127
@@ -202,8 +213,8 @@ def test_edge_mask_runs_on_geometry_and_the_grown_mask_still_takes_the_sky_side(
     assert edges.sum() > 50 and sky.sum() > 1000
     assert not edges[sky].any()
     beside = sky & ndimage.binary_dilation(edges)  # sky pixels next to a silhouette
-    changed = np.abs(masked - none).max(axis=-1) > 0
-    assert changed[beside].sum() > 20, changed[beside].sum()
+    assert (np.abs(masked - none).max(axis=-1) > 0)[beside].sum() > 20  # FXAA did reach them
+    assert np.array_equal(masked, fxaa)
 
 
 # ---- motion blur ----------------------------------------------------------------------------

@@ -1,7 +1,8 @@
 // Geometric edges from the G-buffer: where depth or normals are discontinuous. Depth is tested
 // on 1/z, which is linear across a plane in screen space, so a floor seen at a grazing angle is
-// not an edge; a change from geometry to sky always is. The AA mask computes it; the aa_mask view
-// shows that mask.
+// not an edge; a change from geometry to sky always is. The AA mask computes it on geometry
+// pixels only (depth-tested: a silhouette is marked on its geometry side, and the AA pass's
+// one-pixel growth takes in the sky side); the aa_mask view shows that mask.
 
 uniform float u_depth_edge;   // relative jump of the second difference of 1/z
 uniform float u_normal_edge;  // a neighbour whose normal's cosine falls below this makes an edge

@@ -29,7 +29,8 @@ class EdgeMaskPass(FullscreenPass):
     name = "edge_mask"
     summary = "geometric edges of the G-buffer (depth and normal discontinuities)"
     order = Stage.LDR_EFFECTS
-    views = (View("aa_mask", "the geometric edges that aa.mode = mask smooths", "aa_edges", "MODE_AA_MASK"),)
+    views = (View("aa_mask", "the geometric edges that aa.mode = mask smooths (on their geometry side; the AA pass "
+                             "grows them by a pixel)", "aa_edges", "MODE_AA_MASK"),)
     shader = "edge_mask.frag"
     output = "aa_edges"
 

@@ -46,8 +46,8 @@ def render_sheet(root: Path, out: Path) -> Path:
     finally:
         renderer.release()
         release_context(ctx)
-    while len(tiles) % COLUMNS:
-        tiles.append(np.full_like(tiles[0], 255))
+    while len(tiles) % COLUMNS:  # the last row filled with the background (a tile's corner pixel)
+        tiles.append(np.broadcast_to(tiles[0][:1, :1], tiles[0].shape).copy())
     rows = [np.concatenate(tiles[i:i + COLUMNS], axis=1) for i in range(0, len(tiles), COLUMNS)]
     out.parent.mkdir(parents=True, exist_ok=True)
     Image.fromarray(np.concatenate(rows, axis=0)).save(out)

@@ -257,8 +257,8 @@ class GpuScene:
         self.white_srgb = self._upload(Texture("white", white), True)
         self.white = self._upload(Texture("white", white), False)
         self.flat_normal = self._upload(Texture("flat", flat), False)
-        self._instances: dict[tuple[int, bool], moderngl.Buffer] = {}  # (mesh, mirrored) -> instance rows
-        self._held: dict[tuple[int, bool], tuple] = {}  # (mesh, mirrored) -> the (table, group) its buffer holds
+        # (mesh, mirrored) -> (instance-row buffer, the table and group whose rows it holds)
+        self._instances: dict[tuple[int, bool], tuple[moderngl.Buffer, InstanceTable, np.ndarray]] = {}
         self._single: moderngl.Buffer | None = None  # one instance, for the blended draws
         self._placements_key: tuple = ()
         self._tables: dict = {}  # (camera, no previous pose) -> (matrices, previous matrices, InstanceTable)
@@ -366,18 +366,18 @@ class GpuScene:
     def _instance_buffer(self, key: tuple[int, bool], table: InstanceTable, ks: np.ndarray) -> moderngl.Buffer:
         """The buffer of one group's instance rows, written only when the table or the group
         is not the one it holds (a still view draws the same rows every frame)."""
-        buf = self._instances.get(key)
-        held = self._held.get(key)
-        if buf is not None and held is not None and held[0] is table and held[1] is ks:
-            return buf
+        held = self._instances.get(key)
+        if held is not None and held[1] is table and held[2] is ks:
+            return held[0]
+        buf = held[0] if held is not None else None
         data = table.rows[ks].tobytes()
         if buf is None or buf.size < len(data):
             if buf is not None:
                 self.meshes[key[0]].forget(buf)
                 buf.release()
-            buf = self._instances[key] = self.ctx.buffer(reserve=max(len(data), INSTANCE_FLOATS * 4))
+            buf = self.ctx.buffer(reserve=max(len(data), INSTANCE_FLOATS * 4))
         buf.write(data)
-        self._held[key] = (table, ks)
+        self._instances[key] = (buf, table, ks)
         return buf
 
     # ---- drawing ------------------------------------------------------------------------
@@ -499,7 +499,7 @@ class GpuScene:
     def release(self) -> None:
         for m in self.meshes:
             m.release()
-        for b in list(self._instances.values()) + ([self._single] if self._single is not None else []):
+        for b in [held[0] for held in self._instances.values()] + ([self._single] if self._single is not None else []):
             b.release()
         if self.deform is not None:
             self.deform.release()

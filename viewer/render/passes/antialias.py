@@ -48,10 +48,9 @@ class EdgeMaskPass(FullscreenPass):
         """Geometry pixels only, depth-tested to the G-buffer (software GL skips the sky's pixels
         only so): the sky side of a silhouette stays 0 here, and the AA pass's grown mask takes it
         in from the geometry side."""
-        out = frame.pool.framebuffer((self.output,))
-        out.clear(0.0, 0.0, 0.0, 0.0)
         if not frame.pool.has("depth"):
             return super().execute(frame)
+        frame.pool.framebuffer((self.output,)).clear(0.0, 0.0, 0.0, 0.0)  # colour only: the sky stays 0
         draw_fullscreen(frame, self.shader, inputs=self.inputs(frame), uniforms=self.uniforms(frame),
                         fbo=frame.pool.framebuffer((self.output,), "depth"),
                         mask=DepthMask("depth", frame.camera.depth_farther, frame.camera.depth_clear))

@@ -73,7 +73,7 @@ def test_damaged_helmet_against_the_monte_carlo_reference(make_renderer):
     integration of the same environment and BRDF. Measured: p50 about 1 %, p99 12-20 % (by the
     pixels drawn): the split sum's own error on glossy metals near the studio's softbox edges,
     and the blend between two prefiltered levels at low roughness. The issue's target is 5 %,
-    met in a smooth sky below; see the README."""
+    met in a smooth sky below; see docs/environment-and-shadows.md."""
     sc = scene(str(shared_asset("DamagedHelmet/glTF-Binary/DamagedHelmet.glb")))
     r = ibl.monte_carlo_error(make_renderer((192, 192)), sc, "studio", pixels=64, samples=16384)
     assert r["p50"] <= 0.02, r

@@ -1,4 +1,4 @@
-"""The G-buffer precision study's findings, which the default layout rests on (README, G-buffer)."""
+"""The G-buffer precision study's findings, which the default layout rests on (docs/gbuffer-precision.md)."""
 
 from __future__ import annotations
 

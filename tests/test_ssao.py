@@ -106,7 +106,7 @@ def test_gtao_matches_the_reference(make_renderer, references, spec):
 @pytest.mark.parametrize("spec", ["demo:atrium", "demo:cornell"])
 def test_half_resolution_with_the_upsample_stays_near_full_resolution(make_renderer, references, spec):
     """Software GL's default: a quarter of the pixels, upsampled by depth. At this small size
-    (320x180) it loses most; the bench reports 1280x720 (README)."""
+    (320x180) it loses most; the bench reports 1280x720 (docs/ambient-occlusion.md)."""
     sc, cam, ref = ref_for(references, spec)
     r = make_renderer(SIZE)
     err = {}

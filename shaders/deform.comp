@@ -63,6 +63,11 @@ mat3 normal_matrix(Rows m) {
     return dot(a[0], c[0]) < 0.0 ? -c : c;
 }
 
+// v / |v|, and 0 (not NaN) for a zero vector.
+vec3 unit_or_zero(vec3 v) {
+    return v * inversesqrt(max(dot(v, v), 1e-30));
+}
+
 void main() {
     int v = int(gl_GlobalInvocationID.x);
     if (v >= u_vertices) return;
@@ -83,8 +88,10 @@ void main() {
     vec4 position = vec4(apply(m, p), 1.0);
     int out_at = v * 4;
     deformed[out_at] = position;
-    deformed[out_at + 1] = vec4(normal_matrix(m) * n, 0.0);
-    deformed[out_at + 2] = vec4(vec3(dot(m.r0.xyz, t.xyz), dot(m.r1.xyz, t.xyz), dot(m.r2.xyz, t.xyz)), t.w);
+    // Unit length before the rasteriser interpolates them: a blended joint matrix that shrinks
+    // (linear blend skinning at a bend) would otherwise give its vertex less pull on the pixel.
+    deformed[out_at + 1] = vec4(unit_or_zero(normal_matrix(m) * n), 0.0);
+    deformed[out_at + 2] = vec4(unit_or_zero(vec3(dot(m.r0.xyz, t.xyz), dot(m.r1.xyz, t.xyz), dot(m.r2.xyz, t.xyz))), t.w);
 #ifdef MOTION_VECTORS
     Rows before = u_skin_sets > 0 ? skin_rows(v, u_joint_count) : model_rows(u_prev_model);
     deformed[out_at + 3] = vec4(apply(before, p_prev), 1.0);

@@ -43,6 +43,11 @@ mat3 normal_matrix(mat3 m) {
     return dot(m[0], c[0]) < 0.0 ? -c : c;
 }
 
+// v / |v|, and 0 (not NaN) for a zero vector.
+vec3 unit_or_zero(vec3 v) {
+    return v * inversesqrt(max(dot(v, v), 1e-30));
+}
+
 void main() {
 #ifdef DEFORMED
     vec4 world = vec4(in_position, 1.0);
@@ -50,8 +55,10 @@ void main() {
     v_tangent = in_tangent;
 #else
     vec4 world = in_model * vec4(in_position, 1.0);
-    v_normal = normal_matrix(mat3(in_model)) * in_normal;
-    v_tangent = vec4(mat3(in_model) * in_tangent.xyz, in_tangent.w);
+    // Unit length per vertex, as the float64 references have them: under a non-uniform scale the
+    // normal matrix stretches each vertex's normal by another amount, which would bias the blend.
+    v_normal = unit_or_zero(normal_matrix(mat3(in_model)) * in_normal);
+    v_tangent = vec4(unit_or_zero(mat3(in_model) * in_tangent.xyz), in_tangent.w);
 #endif
     v_position = world.xyz;
     v_uv = in_uv;

@@ -238,6 +238,27 @@ def test_empty_scene_renders_the_background_and_says_so(capfd, tmp_path):
     assert (pixels == pixels[0]).all()  # one colour: the background
 
 
+
+def test_lights_without_geometry_render_the_background(capfd, tmp_path):
+    """glTF-Validator's KHR_lights_punctual/data/node/valid.gltf: one node with a point light and
+    no mesh. The light passes read the G-buffer's depth, which the G-buffer pass clears to sky
+    (it once skipped itself and the light pass failed on the missing target)."""
+    tree = {"asset": {"version": "2.0"}, "extensionsUsed": ["KHR_lights_punctual"],
+            "extensions": {"KHR_lights_punctual": {"lights": [{"type": "point", "intensity": 5.0},
+                                                              {"type": "spot", "intensity": 5.0},
+                                                              {"type": "directional"}]}},
+            "nodes": [{"extensions": {"KHR_lights_punctual": {"light": k}}} for k in range(3)],
+            "scenes": [{"nodes": [0, 1, 2]}]}
+    out = tmp_path / "lights.png"
+    for technique in ("volumes", "tiled"):
+        assert main(["render", str(write_gltf(tmp_path, tree, "lights.gltf")), "--size", "32x18", "-o", str(out),
+                     "--set", f"lighting.technique={technique}"]) == 0
+        assert "only the background is rendered" in capfd.readouterr().err
+        from PIL import Image
+
+        pixels = np.asarray(Image.open(out))[..., :3].reshape(-1, 3)
+        assert (pixels == pixels[0]).all(), technique
+
 # ---- the GL layer ----------------------------------------------------------------------------
 
 

@@ -1,7 +1,8 @@
 """Skins, morph targets and node animation against a float64 CPU evaluation of the glTF spec
 (viewer/reference/gltf_eval.py), ray-cast like the other G-buffer oracles: at times inside each
 clip, position p99 <= 1e-3 x depth, coverage disagreeing on <= 1 % of covered pixels, normal
-p99 <= 2 degrees. The project's own files run everywhere; the Khronos samples where
+p99 <= 0.25 degrees (0.015 measured: the octahedral encoding's step; normals left unnormalised after
+deformation were 0.7-2 degrees off). The project's own files run everywhere; the Khronos samples where
 ../shared is. Deferred shading equals the forward renderer within 1/255 on them, and the
 velocity target follows skinned and morphed motion."""
 
@@ -22,10 +23,13 @@ from viewer.scene import gltf_builder, load_scene
 from viewer.scene.model import Camera
 
 SIZE = (200, 150)
+NORMAL_P99_DEG = 0.25
 OWN = {
     "skinned_tube": lambda: gltf_builder.skinned_tube(),
     "skinned_tube_two_sets": lambda: gltf_builder.skinned_tube(two_sets=True),
     "skinned_tube_no_inverse_binds": lambda: gltf_builder.skinned_tube(inverse_binds=False),
+    # Joint matrices with scale: normals left unnormalised after skinning were 5-7 degrees off at p99.
+    "skinned_tube_scaled_joints": lambda: gltf_builder.skinned_tube(scaled_joints=True),
     "morphed_grid": lambda: gltf_builder.morphed_grid(),
     "morphed_grid_flat": lambda: gltf_builder.morphed_grid(normals=False),
 }
@@ -72,14 +76,14 @@ def test_deformed_gbuffer_matches_the_spec(make_renderer, tmp_path, name):
     assert duration > 0
     for t in (0.31 * duration, 0.77 * duration):
         e = oracle(make_renderer, path, t)
-        if e["pos_p99"] > 1e-3 or e["angle_p99"] > 2.0 or e["coverage"] > 0.01:
+        if e["pos_p99"] > 1e-3 or e["angle_p99"] > NORMAL_P99_DEG or e["coverage"] > 0.01:
             cov = np.zeros(SIZE[::-1] + (3,), np.uint8)
             cov[..., 0] = np.isfinite(e["raster"]["depth"]) * 255
             cov[..., 1] = e["ref"]["hit"] * 255
             save_failure(f"deform_{name}_{t:.2f}", coverage=cov)
         assert e["covered"] > 300, "the model must fill part of the picture"
         assert e["pos_p99"] <= 1e-3, (name, t, e["pos_p99"])
-        assert e["angle_p99"] <= 2.0, (name, t, e["angle_p99"])
+        assert e["angle_p99"] <= NORMAL_P99_DEG, (name, t, e["angle_p99"])
         assert e["coverage"] <= 0.01, (name, t, e["coverage"])
 
 

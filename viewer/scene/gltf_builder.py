@@ -149,10 +149,12 @@ def _tube(segments: int = 12, rings: int = 16, radius: float = 0.15, length: flo
 
 
 def skinned_tube(two_sets: bool = False, inverse_binds: bool = True, joints: int = 3, segments: int = 12,
-                 rings: int = 16) -> dict:
+                 rings: int = 16, scaled_joints: bool = False) -> dict:
     """A tube 2 long skinned to a chain of `joints` joints up its axis that bends over 2 s; each
     vertex is weighted between the two joints nearest its height. With `two_sets` (3 joints)
-    the weights are spread over JOINTS_0/WEIGHTS_0 and JOINTS_1/WEIGHTS_1."""
+    the weights are spread over JOINTS_0/WEIGHTS_0 and JOINTS_1/WEIGHTS_1. With `scaled_joints`
+    the inner joints also swell and thin unevenly as they bend (joint matrices with scale, as
+    rigs exported with stretch have), so that blended matrices differ in size from vertex to vertex."""
     b = GltfBuilder()
     pos, nrm, faces, h = _tube(segments, rings)
     heights = np.linspace(0.0, 1.0, joints)  # joint k sits at height heights[k] (fraction of the length)
@@ -191,6 +193,8 @@ def skinned_tube(two_sets: bool = False, inverse_binds: bool = True, joints: int
     for k in range(1, joints - 1):
         quats = [[0.0, 0.0, np.sin(a / 2), np.cos(a / 2)] for a in (0.0, bend, -0.6 * bend)]
         b.animate(chain[k], "rotation", [0.0, 1.0, 2.0], quats)
+        if scaled_joints:
+            b.animate(chain[k], "scale", [0.0, 1.0, 2.0], [[1.0, 1.0, 1.0], [2.2, 0.5, 0.7], [0.5, 1.6, 1.8]])
     b.animate(chain[0], "rotation", [0.0, 2.0], [[0, 0, 0, 1], [np.sin(0.2), 0, 0, np.cos(0.2)]])
     return b.tree()
 

@@ -38,8 +38,10 @@ class GBufferPass(Pass):
     def optional_writes(self, settings):
         return ("velocity",)
 
-    def not_needed(self, traits, settings):
-        return "the scene has no triangles" if traits.triangles == 0 else None
+    def why_runs(self, traits, settings):
+        # Not skipped without triangles: lighting, light volumes and the edge mask read (and
+        # depth-test against) the G-buffer, so it is cleared to sky, which costs only the clear.
+        return "the scene has no triangles: the targets are only cleared, to sky" if traits.triangles == 0 else None
 
     def execute(self, frame) -> None:
         names = tuple(t.name for t in gbuffer.active_targets(frame.settings, frame.live))
@@ -48,6 +50,9 @@ class GBufferPass(Pass):
         fbo = frame.pool.framebuffer(names, "depth")
         fbo.use()
         fbo.clear(0.0, 0.0, 0.0, 0.0, depth=frame.camera.depth_clear)
+        if not frame.scene.instances:
+            frame.stats["gbuffer_draws"] = 0
+            return
         ctx = frame.ctx
         ctx.enable(moderngl.DEPTH_TEST)
         ctx.depth_func = frame.camera.depth_nearer

@@ -45,29 +45,37 @@ def with_external_buffer(folder, tree, declared=None, actual=None):
 
 
 # ---- refused, with the reason -----------------------------------------------------------------
+# A file is refused only when it cannot be drawn at all: its container, its JSON, a URI outside its
+# folder, or geometry of which nothing can be read (the textured quad has one primitive, so a broken
+# POSITION, index buffer or buffer leaves nothing). Everything else skips one object (below).
+
+def _edit(fn):
+    t = copy.deepcopy(seeds.textured_gltf())
+    fn(t)
+    return t
+
 
 def _cases():
-    base = seeds.textured_gltf()
-
-    def edit(fn):
-        t = copy.deepcopy(base)
-        fn(t)
-        return t
-
     return {
-        "index out of range": (edit(lambda t: t["meshes"][0]["primitives"][0]["attributes"].update(NORMAL=9)),
-                               "meshes[0].primitives[0].attributes.NORMAL: 9 is not an index into accessors"),
-        "accessor beyond its view": (edit(lambda t: t["accessors"][0].update(count=400)), "accessors[0]: needs 4800 bytes, bufferView 0 has 48"),
-        "huge declared count": (edit(lambda t: t["accessors"][3].update(count=2**40)), "more than the 134217728 elements"),
-        "huge declared buffer": (edit(lambda t: t["buffers"][0].update(byteLength=2**40)), "buffers[0].byteLength"),
-        "view outside buffer": (edit(lambda t: t["bufferViews"][1].update(byteOffset=10**6)), "bufferViews[1]: bytes 1000000..1000048 lie outside"),
-        "wrong type": (edit(lambda t: t["materials"][0].update(alphaMode=7)), "materials[0].alphaMode: 7 is not one of OPAQUE, MASK, BLEND"),
-        "null value": (edit(lambda t: t["nodes"][0].update(mesh=None)), "nodes[0].mesh: is null"),
-        "cycle": (edit(lambda t: t.update(nodes=[{"children": [1]}, {"children": [0]}])), "nodes[0]: is part of a cycle of children"),
-        "parent path URI": (edit(lambda t: t["buffers"][0].update(uri="../scene.bin")), "refuses the path '../scene.bin' outside the scene's folder"),
-        "absolute URI": (edit(lambda t: t["buffers"][0].update(uri="/etc/passwd")), "refuses the path '/etc/passwd'"),
-        "http URI": (edit(lambda t: t["images"][0].update(uri="http://example.com/a.png")), "refuses the external URI 'http://example.com/a.png'"),
-        "file URI": (edit(lambda t: t["buffers"][0].update(uri="file:///etc/passwd")), "refuses the external URI"),
+        "accessor beyond its view": (_edit(lambda t: t["accessors"][0].update(count=400)),
+                                     "no readable geometry", "/accessors/0: needs 4800 bytes, bufferView 0 has 48"),
+        "huge declared count": (_edit(lambda t: t["accessors"][3].update(count=2**40)),
+                                "no readable geometry", "/accessors/3/count: 1099511627776 is more than the 134217728 elements"),
+        "huge declared buffer": (_edit(lambda t: t["buffers"][0].update(byteLength=2**40)),
+                                 "no readable geometry", "/buffers/0/byteLength: 1099511627776 is outside"),
+        "view outside buffer": (_edit(lambda t: t["bufferViews"][0].update(byteOffset=10**6)),
+                                "no readable geometry", "/bufferViews/0: bytes 1000000..1000048 lie outside buffer 0"),
+        "position index out of range": (_edit(lambda t: t["meshes"][0]["primitives"][0]["attributes"].update(POSITION=9)),
+                                        "no readable geometry", "/meshes/0/primitives/0/attributes/POSITION: 9 is not an index"),
+        "not a list": (_edit(lambda t: t.update(meshes={"0": {}})), "/meshes: is not a list", ""),
+        "no asset": (_edit(lambda t: t.pop("asset")), "is not glTF", ""),
+        "version 3": (_edit(lambda t: t["asset"].update(version="3.0")), "/asset/version: '3.0' is not a glTF 2.x version", ""),
+        "required extension": (_edit(lambda t: t.update(extensionsRequired=["KHR_made_up"])),
+                               "requires the extension KHR_made_up", ""),
+        "parent path URI": (_edit(lambda t: t["buffers"][0].update(uri="../scene.bin")), "refuses the path '../scene.bin' outside the scene's folder", ""),
+        "absolute URI": (_edit(lambda t: t["buffers"][0].update(uri="/etc/passwd")), "refuses the path '/etc/passwd'", ""),
+        "http URI": (_edit(lambda t: t["images"][0].update(uri="http://example.com/a.png")), "refuses the external URI 'http://example.com/a.png'", ""),
+        "file URI": (_edit(lambda t: t["buffers"][0].update(uri="file:///etc/passwd")), "refuses the external URI", ""),
     }
 
 
@@ -76,10 +84,51 @@ CASES = _cases()
 
 @pytest.mark.parametrize("name", list(CASES))
 def test_bad_gltf_is_refused_with_its_reason(capsys, tmp_path, name):
-    tree, needle = CASES[name]
+    tree, needle, detail = CASES[name]
     path = write_gltf(tmp_path, tree)
     line = one_line_error(capsys, "info", str(path))
-    assert str(path) in line and needle in line, line
+    assert str(path) in line and needle in line and detail in line, line
+
+
+# ---- one object skipped, the rest drawn ----------------------------------------------------------
+
+def _skips():
+    return {
+        "normal index out of range": (_edit(lambda t: t["meshes"][0]["primitives"][0]["attributes"].update(NORMAL=9)),
+                                      "/meshes/0/primitives/0/attributes/NORMAL skipped: /meshes/0/primitives/0/attributes/NORMAL: "
+                                      "9 is not an index into accessors", 2),
+        "uv beyond its view": (_edit(lambda t: t["accessors"][2].update(byteOffset=40)),
+                               "/meshes/0/primitives/0/attributes/TEXCOORD_0 skipped: /accessors/2: needs 72 bytes, bufferView 2 has 32", 2),
+        "wrong type": (_edit(lambda t: t["materials"][0].update(alphaMode=7)),
+                       "/materials/0 skipped: /materials/0/alphaMode: 7 is not one of OPAQUE, MASK, BLEND: the default material is drawn", 2),
+        "texture index out of range": (_edit(lambda t: t["materials"][0]["pbrMetallicRoughness"]["baseColorTexture"].update(index=5)),
+                                       "/materials/0/pbrMetallicRoughness/baseColorTexture skipped: "
+                                       "/materials/0/pbrMetallicRoughness/baseColorTexture/index: 5 is not an index into textures", 2),
+        "null value": (_edit(lambda t: t["nodes"][0].update(translation=None)), "1 null value ignored, as if absent (first at /nodes/0/translation)", 2),
+        "bad node transform": (_edit(lambda t: t.update(nodes=[{"mesh": 0, "scale": [1, "2", 1]}, {"mesh": 0}],
+                                                         scenes=[{"nodes": [0, 1]}])),
+                               "/nodes/0 and its children are skipped: /nodes/0/scale/1: '2' is not a finite number", 2),
+        "cycle": (_edit(lambda t: t.update(nodes=[{"children": [1]}, {"children": [0], "mesh": 0}])),
+                  "/nodes/1/children/0: node 0 is reached a second time (a second parent, or a cycle): ignored there", 2),
+        "unused broken accessor": (_edit(lambda t: t["accessors"].append({"componentType": 1, "type": "NotaVEC3", "count": -1})), None, 2),
+        "unused buffer without data": (_edit(lambda t: t["buffers"].append({"byteLength": 10})), None, 2),
+    }
+
+
+SKIPS = _skips()
+
+
+@pytest.mark.parametrize("name", list(SKIPS))
+def test_a_broken_object_is_skipped_and_the_rest_drawn(capsys, tmp_path, name):
+    """One warning naming the object by its JSON pointer (None: an object nothing uses is not read,
+    and says nothing), and the file's triangles are still there."""
+    tree, needle, triangles = SKIPS[name]
+    scene = load_scene(str(write_gltf(tmp_path, tree)))
+    assert scene.triangle_count == triangles, (name, scene.warnings)
+    if needle is None:
+        assert scene.warnings == [], scene.warnings
+    else:
+        assert sum(needle in w for w in scene.warnings) == 1, scene.warnings
 
 
 def chain_of_nodes(levels: int) -> dict:
@@ -90,28 +139,30 @@ def chain_of_nodes(levels: int) -> dict:
     return tree
 
 
-def test_a_deep_chain_of_nodes_is_refused_quickly_and_the_limit_loads(capsys, tmp_path):
+def test_a_deep_chain_of_nodes_is_cut_quickly_and_the_limit_loads(capsys, tmp_path):
     """A 100,000-node chain (2.3 MB) ran for more than a minute (the cycle check was quadratic);
-    now it is refused at once, while a chain at the stated limit loads."""
-    from viewer.scene.gltf_validate import MAX_NODE_DEPTH
+    now it is walked at once and cut below MAX_NODE_DEPTH, with one warning, while a chain at
+    the stated limit loads with its mesh."""
+    from viewer.scene.gltf_checks import MAX_NODE_DEPTH
 
     t0 = time.perf_counter()
-    line = one_line_error(capsys, "info", str(write_gltf(tmp_path, chain_of_nodes(100_000))))
-    assert f"levels deep in the node hierarchy (at most {MAX_NODE_DEPTH})" in line, line
+    scene = load_scene(str(write_gltf(tmp_path, chain_of_nodes(100_000))))
     assert time.perf_counter() - t0 < 20.0  # not a timing test: a hang guard (was > 60 s)
+    assert scene.triangle_count == 0
+    assert sum(f"levels deep in the node hierarchy (at most {MAX_NODE_DEPTH})" in w for w in scene.warnings) == 1
     scene = load_scene(str(write_gltf(tmp_path, chain_of_nodes(MAX_NODE_DEPTH), "limit.gltf")))
     assert len(scene.instances) == 1
 
 
 def test_truncated_external_buffer(capsys, tmp_path):
     path = write_gltf(tmp_path, with_external_buffer(tmp_path, seeds.textured_gltf(), actual=100))
-    assert "buffers[0]: declares 140 bytes but has 100" in one_line_error(capsys, "info", str(path))
+    assert "/buffers/0: declares 140 bytes but has 100" in one_line_error(capsys, "info", str(path))
 
 
 def test_missing_external_buffer(capsys, tmp_path):
     tree = with_external_buffer(tmp_path, seeds.textured_gltf())
     (tmp_path / "scene.bin").unlink()
-    assert "buffers[0].uri: 'scene.bin' does not exist" in one_line_error(capsys, "info", str(write_gltf(tmp_path, tree)))
+    assert "/buffers/0/uri: 'scene.bin' does not exist" in one_line_error(capsys, "info", str(write_gltf(tmp_path, tree)))
 
 
 def test_glb_with_wrong_chunk_length(capsys, tmp_path):
@@ -125,7 +176,15 @@ def test_glb_with_wrong_chunk_length(capsys, tmp_path):
 def test_glb_truncated(capsys, tmp_path):
     path = tmp_path / "cut.glb"
     path.write_bytes(seeds.glb_bytes()[:-40])
-    assert "is truncated or padded" in one_line_error(capsys, "info", str(path))
+    assert "is truncated: the header says" in one_line_error(capsys, "info", str(path))
+
+
+def test_bytes_after_a_glb_are_ignored_with_a_warning(tmp_path):
+    """glTF-Validator calls a GLB with bytes after its declared length valid (GLB_EXTRA_DATA)."""
+    path = tmp_path / "padded.glb"
+    path.write_bytes(seeds.glb_bytes() + b"\0")
+    scene = load_scene(str(path))
+    assert scene.triangle_count == 2 and any("1 byte after the GLB's declared" in w for w in scene.warnings)
 
 
 def test_non_utf8_gltf(capsys, tmp_path):
@@ -134,14 +193,14 @@ def test_non_utf8_gltf(capsys, tmp_path):
     assert "is not UTF-8 text" in one_line_error(capsys, "info", str(path))
 
 
-def test_huge_declared_sizes_are_refused_before_allocating(tmp_path):
+def test_huge_declared_sizes_are_skipped_before_allocating(tmp_path):
     tree = seeds.textured_gltf()
     tree["accessors"].append({"componentType": 5126, "count": 2**40, "type": "MAT4"})  # no bufferView: zeros
     tree["meshes"][0]["primitives"][0]["attributes"]["TEXCOORD_1"] = len(tree["accessors"]) - 1
     path = write_gltf(tmp_path, tree)
     tracemalloc.start()
-    with pytest.raises(SceneError, match="more than the 134217728 elements"):
-        load_scene(str(path))
+    scene = load_scene(str(path))  # the attribute is skipped, with its reason
+    assert any("more than the 134217728 elements" in w for w in scene.warnings), scene.warnings
     _, peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
     assert peak < 32 << 20, f"{peak / 2**20:.0f} MiB allocated before refusing"
@@ -331,17 +390,19 @@ def test_bad_skin_weights_are_repaired_with_one_line(capsys, tmp_path, joints, w
 
 def test_a_skin_without_inverse_bind_matrices_uses_identities_and_says_so(capsys, tmp_path):
     lines = render_warnings(capsys, tmp_path, skinned_quad(GOOD_JOINTS, GOOD_WEIGHTS, inverse_binds=False))
-    assert len(lines) == 1 and "skins[0] has no inverseBindMatrices: identity matrices are used" in lines[0], lines
+    assert len(lines) == 1 and "/skins/0 has no inverseBindMatrices: identity matrices are used" in lines[0], lines
 
 
-def test_morph_targets_whose_count_differs_from_the_base_are_refused(capsys, tmp_path):
+def test_morph_targets_whose_count_differs_from_the_base_are_skipped(capsys, tmp_path):
     from viewer.scene.gltf_builder import morphed_grid
 
     tree = morphed_grid()
     target = tree["meshes"][0]["primitives"][0]["targets"][1]
     tree["accessors"][target["POSITION"]]["count"] = 40  # 81 vertices in the base
-    line = one_line_error(capsys, "info", str(write_gltf(tmp_path, tree)))
-    assert "meshes[0].primitives[0].targets[1].POSITION has 40 values, POSITION has 81" in line, line
+    scene = load_scene(str(write_gltf(tmp_path, tree)))
+    assert scene.meshes[0].morph_targets == 0 and scene.triangle_count == 128  # drawn, unmorphed
+    assert any("/meshes/0/primitives/0/targets skipped (drawn unmorphed): /meshes/0/primitives/0/targets/1/POSITION"
+               ": has 40 values, POSITION has 81" in w for w in scene.warnings), scene.warnings
 
 
 def test_morph_weights_of_the_wrong_length_are_repaired_with_one_line(capsys, tmp_path):
@@ -350,15 +411,15 @@ def test_morph_weights_of_the_wrong_length_are_repaired_with_one_line(capsys, tm
     tree = morphed_grid(animated=False)
     tree["meshes"][0]["weights"] = [0.5]
     lines = render_warnings(capsys, tmp_path, tree)
-    assert len(lines) == 1 and "meshes[0] has 1 morph weights for 2 targets: the rest are 0" in lines[0], lines
+    assert len(lines) == 1 and "/meshes/0 has 1 morph weights for 2 targets: the rest are 0" in lines[0], lines
 
 
 @pytest.mark.parametrize("camera,needle", [
     ({"type": "perspective", "perspective": {"yfov": 0.8, "znear": 0.0, "zfar": 40.0}},
-     "cameras[0].perspective.znear is 0.0, not above 0: 0.04 is used"),
-    ({"type": "perspective", "perspective": {"yfov": 0.8, "znear": -1.0}}, "cameras[0].perspective.znear is -1.0, not above 0: 1 is used"),
+     "/cameras/0/perspective/znear is 0.0, not above 0: 0.04 is used"),
+    ({"type": "perspective", "perspective": {"yfov": 0.8, "znear": -1.0}}, "/cameras/0/perspective/znear is -1.0, not above 0: 1 is used"),
     ({"type": "perspective", "perspective": {"yfov": 0.8, "znear": 0.1, "aspectRatio": 0.0}},
-     "cameras[0].perspective.aspectRatio is 0: ignored (the image's aspect ratio is used)"),
+     "/cameras/0/perspective/aspectRatio is 0: ignored (the image's aspect ratio is used)"),
 ])
 def test_camera_repairs_take_one_line(capsys, tmp_path, camera, needle):
     from viewer.scene.gltf_builder import camera_scene
@@ -369,14 +430,15 @@ def test_camera_repairs_take_one_line(capsys, tmp_path, camera, needle):
 
 @pytest.mark.parametrize("camera,needle", [
     ({"type": "orthographic", "orthographic": {"xmag": 0.0, "ymag": 1.0, "znear": 0.1, "zfar": 10.0}},
-     "cameras[0].orthographic: xmag 0.0 and ymag 1.0 must both be non-zero"),
+     "/cameras/0/orthographic: xmag 0.0 and ymag 1.0 must both be non-zero"),
     ({"type": "orthographic", "orthographic": {"xmag": 1.0, "ymag": 1.0, "znear": 5.0, "zfar": 1.0}},
      "must satisfy 0 <= znear < zfar"),
-    ({"type": "perspective", "perspective": {"yfov": 0.0, "znear": 0.1}}, "cameras[0].perspective.yfov: 0.0 is not between 0 and pi"),
-    ({"type": "fisheye"}, "cameras[0].type: 'fisheye' is not perspective or orthographic"),
+    ({"type": "perspective", "perspective": {"yfov": 0.0, "znear": 0.1}}, "/cameras/0/perspective/yfov: 0.0 is not between 0 and pi"),
+    ({"type": "fisheye"}, "/cameras/0/type: 'fisheye' is not perspective or orthographic"),
 ])
-def test_degenerate_cameras_are_refused(capsys, tmp_path, camera, needle):
+def test_degenerate_cameras_are_skipped(capsys, tmp_path, camera, needle):
     from viewer.scene.gltf_builder import camera_scene
 
-    line = one_line_error(capsys, "info", str(write_gltf(tmp_path, camera_scene(camera))))
-    assert needle in line, line
+    lines = render_warnings(capsys, tmp_path, camera_scene(camera))
+    assert len(lines) == 1 and "/nodes/" in lines[0] and "/camera skipped: " in lines[0] and needle in lines[0], lines
+    assert load_scene(str(tmp_path / "scene.gltf")).cameras == []

@@ -290,11 +290,11 @@ def test_an_unknown_required_extension_is_refused_and_a_used_one_warned(tmp_path
     captured = capsys.readouterr()
     assert "extensions used: KHR_materials_unlit (ignored), KHR_texture_transform (supported)" in captured.out
     assert sum("KHR_materials_unlit" in line for line in captured.out.splitlines() if line.startswith("warning")) == 1
-    tree["extensionsRequired"] = ["KHR_draco_mesh_compression"]
+    tree["extensionsRequired"] = ["KHR_materials_made_up"]
     required = write(tmp_path, tree, "required.gltf")
     assert main(["info", str(required)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "KHR_draco_mesh_compression" in err[0] and "required.gltf" in err[0]
+    assert len(err) == 1 and "KHR_materials_made_up" in err[0] and "required.gltf" in err[0]
 
 
 def test_framing_keeps_the_whole_clip_in_the_picture(tmp_path):

@@ -1,10 +1,13 @@
-"""The glTF node tree with its animations, and KHR_lights_punctual lights.
+"""A glTF file's animations and KHR_lights_punctual lights.
 
 Light units: KHR_lights_punctual gives point and spot intensity in candela (lm/sr) and
 directional intensity in lux (lm/m^2). The renderer works in radiometric units, so both are
 divided by 683 lm/W, the luminous efficacy of 555 nm light at which the lumen is defined.
 A light without `range` is unbounded in the spec; the renderer bounds its volume where the
 inverse-square falloff drops below a cut-off (viewer.render.lights.RANGE_CUTOFF).
+
+A broken animation channel or light is skipped with one warning naming it by its JSON pointer;
+the others are read. A channel whose target has no node is ignored, as the spec says.
 """
 
 from __future__ import annotations
@@ -12,139 +15,143 @@ from __future__ import annotations
 import numpy as np
 
 from viewer.scene import transforms
-from viewer.scene.animation import INTERPOLATIONS, PATHS, WEIGHTS, AnimationInfo, Channel, NodeGraph, Sampler
+from viewer.scene.animation import PATHS, WEIGHTS, AnimationInfo, Channel, Sampler
+from viewer.scene.gltf_checks import Broken, items, obj, string
 from viewer.scene.gltf_json import GltfDocument
 from viewer.scene.model import Light
 
 LUMENS_PER_WATT = 683.0
 EXTENSION = "KHR_lights_punctual"
-
-
-def node_graph(doc: GltfDocument, warnings: list[str]) -> NodeGraph:
-    nodes = doc.list("nodes")
-    parents = [-1] * len(nodes)
-    rest = []
-    for i, n in enumerate(nodes):
-        if not isinstance(n, dict):
-            doc.fail(f"node {i} is not an object")
-        for c in n.get("children", []):
-            if not (isinstance(c, int) and 0 <= c < len(nodes)) or c == i:
-                doc.fail(f"node {i} has a bad child {c!r}")
-            if parents[c] != -1:
-                doc.fail(f"node {c} has two parents")
-            parents[c] = i
-        if "matrix" in n:
-            m = np.asarray(n["matrix"], dtype=np.float64)
-            if m.shape != (16,) or not np.all(np.isfinite(m)):
-                doc.fail(f"node {i} has a bad matrix")
-            rest.append(("matrix", m.reshape(4, 4).T))
-        else:
-            rest.append((_vec(doc, n, "translation", (0, 0, 0), i), _vec(doc, n, "rotation", (0, 0, 0, 1), i),
-                         _vec(doc, n, "scale", (1, 1, 1), i)))
-    graph = NodeGraph(parents, rest)
-    animations = doc.list("animations")
-    if animations:
-        graph.channels = _channels(doc, animations[0], len(nodes), warnings)
-    return graph
-
-
-def _vec(doc, node: dict, key: str, default, i: int) -> np.ndarray:
-    v = np.asarray(node.get(key, default), dtype=np.float64)
-    if v.shape != (len(default),) or not np.all(np.isfinite(v)):
-        doc.fail(f"node {i} has a bad {key}")
-    return v
+POINTER = "KHR_animation_pointer"
 
 
 def morph_target_count(doc: GltfDocument, node: int) -> int:
-    """How many morph targets the mesh of a node has (0 without a mesh)."""
-    n = doc.list("nodes")[node]
-    if "mesh" not in n:
+    """How many morph targets the mesh of a node has (0 without a mesh, or where it is broken)."""
+    try:
+        mi = doc.checks.node_reference(node, "mesh", "meshes")
+        if mi is None:
+            return 0
+        return max((len(p.get("targets", [])) for p in doc.checks.mesh(mi)["primitives"] if isinstance(p, dict)),
+                   default=0)
+    except Broken:
         return 0
-    prims = doc.list("meshes")[n["mesh"]].get("primitives", [])
-    return max((len(p.get("targets", [])) for p in prims), default=0)
 
 
-def _channels(doc: GltfDocument, anim: dict, node_count: int, warnings: list[str] | None = None) -> list[Channel]:
-    samplers = anim.get("samplers", [])
+def channel_target(doc: GltfDocument, a: int, k: int, c: dict) -> tuple[int, str] | None:
+    """(node, path) a channel drives, or None where the spec says to ignore it (no node)."""
+    where = f"/animations/{a}/channels/{k}/target"
+    target = obj(where, c.get("target"), False)
+    path = target.get("path")
+    if path == "pointer":  # KHR_animation_pointer: the target is a JSON pointer into the file
+        ext = obj(f"{where}/extensions/{POINTER}", obj(f"{where}/extensions", target.get("extensions")).get(POINTER), False)
+        pointer = string(f"{where}/extensions/{POINTER}/pointer", ext.get("pointer"))
+        parts = pointer.split("/")
+        if len(parts) == 4 and parts[0] == "" and parts[1] == "nodes" and parts[3] in PATHS + (WEIGHTS,) \
+                and parts[2].isdigit():
+            return doc.checks.index(f"{where}/extensions/{POINTER}/pointer", int(parts[2]), "nodes"), parts[3]
+        raise Broken(f"{where}/extensions/{POINTER}/pointer", f"'{pointer[:60]}' is not a property the viewer animates")
+    if path not in PATHS + (WEIGHTS,):
+        raise Broken(f"{where}/path", f"{path!r} is not translation, rotation, scale, weights or pointer")
+    if "node" not in target:
+        return None
+    return doc.checks.index(f"{where}/node", target["node"], "nodes"), path
+
+
+def read_channel(doc: GltfDocument, a: int, k: int, c, node_count: int) -> Channel | None:
+    """One channel of animations[a], checked; None where it drives nothing (Broken if broken)."""
+    c = obj(f"/animations/{a}/channels/{k}", c, False)
+    target = channel_target(doc, a, k, c)
+    if target is None:
+        return None
+    node, path = target
+    si = c.get("sampler")
+    s = doc.checks.animation_sampler(a, si)
+    where = f"/animations/{a}/samplers/{si}"
+    interp = s.get("interpolation", "LINEAR")
+    times = doc.accessor(s["input"])[:, 0]
+    values = doc.accessor(s["output"])
+    per_key = 3 if interp == "CUBICSPLINE" else 1
+    if path == WEIGHTS:
+        width = morph_target_count(doc, node)
+        if width == 0:
+            raise Broken(f"/animations/{a}/channels/{k}", f"drives the morph weights of node {node}, which has no morph targets")
+        if values.size == len(times) * per_key * width:
+            values = values.reshape(len(times) * per_key, width)
+    else:
+        width = 4 if path == "rotation" else 3
+    if values.shape != (len(times) * per_key, width):
+        raise Broken(where, f"has {len(times)} key times but {values.shape[0]} values of {values.shape[1]}"
+                     + (f" (node {node} has {width} morph targets)" if path == WEIGHTS else f" ({path} has {width})"))
+    if not (np.all(np.isfinite(times)) and np.all(np.isfinite(values))):
+        raise Broken(where, "has non-finite key times or values")
+    if np.any(np.diff(times) < 0):
+        raise Broken(f"{where}/input", "key times are not increasing")
+    return Channel(node, path, Sampler(times, values, interp))
+
+
+def channels(doc: GltfDocument, a: int, warnings: list[str] | None) -> list[Channel]:
+    """The readable channels of animations[a]; each broken one skipped with a warning."""
     out = []
-    for c in anim.get("channels", []):
-        target = c.get("target", {})
-        node, path = target.get("node"), target.get("path")
-        if path not in PATHS + (WEIGHTS,) or node is None:
-            continue  # no node: the spec says to ignore the channel
-        if not (isinstance(node, int) and 0 <= node < node_count):
-            doc.fail(f"an animation channel targets node {node!r}, which does not exist")
-        si = c.get("sampler")
-        if not (isinstance(si, int) and 0 <= si < len(samplers)):
-            doc.fail(f"an animation channel uses sampler {si!r}, which does not exist")
-        s = samplers[si]
-        interp = s.get("interpolation", "LINEAR")
-        if interp not in INTERPOLATIONS:
-            doc.fail(f"animation sampler {si} has unknown interpolation {interp!r}")
-        times = doc.accessor(s.get("input"))[:, 0]
-        values = doc.accessor(s.get("output"))
-        per_key = 3 if interp == "CUBICSPLINE" else 1
-        if path == WEIGHTS:
-            width = morph_target_count(doc, node)
-            if width == 0:
-                if warnings is not None:
-                    warnings.append(f"an animation drives the morph weights of node {node}, which has no morph targets: ignored")
-                continue
-            if values.size == len(times) * per_key * width:
-                values = values.reshape(len(times) * per_key, width)
-        else:
-            width = 4 if path == "rotation" else 3
-        if len(times) == 0 or values.shape != (len(times) * per_key, width) or not np.all(np.diff(times) >= 0) \
-                or not (np.all(np.isfinite(times)) and np.all(np.isfinite(values))):
-            doc.fail(f"animation sampler {si} has {len(times)} key times but {values.shape[0]} values of {values.shape[1]}"
-                     + (f" (node {node} has {width} morph targets)" if path == WEIGHTS else ""))
-        out.append(Channel(node, path, Sampler(times, values, interp)))
+    try:
+        anim = doc.checks.item("animations", a)
+        raw = items(f"/animations/{a}/channels", anim.get("channels", []))
+    except Broken as exc:
+        if warnings is not None:
+            warnings.append(f"/animations/{a} skipped: {exc}")
+        return out
+    for k, c in enumerate(raw):
+        try:
+            ch = read_channel(doc, a, k, c, len(doc.list("nodes")))
+        except Broken as exc:
+            if warnings is not None:
+                warnings.append(f"/animations/{a}/channels/{k} skipped: {exc}")
+            continue
+        if ch is not None:
+            out.append(ch)
     return out
 
 
-def animation_infos(doc: GltfDocument, joints: set[int]) -> list[AnimationInfo]:
-    """Name, duration and what each animation drives, for `viewer info`."""
+def animation_infos(doc: GltfDocument, joints: set[int], played: list[Channel], warnings: list[str]) -> list[AnimationInfo]:
+    """Name, duration and what each animation drives, for `viewer info` (the first, `played`, is
+    the one the viewer plays)."""
     out = []
     for i, anim in enumerate(doc.list("animations")):
-        channels = _channels(doc, anim, len(doc.list("nodes")))
-        moved = {c.node for c in channels if c.path != WEIGHTS}
-        out.append(AnimationInfo(str(anim.get("name", f"animation {i}")), max((float(c.sampler.times[-1]) for c in channels), default=0.0),
-                                 len(channels), len(moved), len(moved & joints), len({c.node for c in channels if c.path == WEIGHTS}),
+        chans = played if i == 0 else channels(doc, i, warnings)
+        moved = {c.node for c in chans if c.path != WEIGHTS}
+        name = anim.get("name", f"animation {i}") if isinstance(anim, dict) else f"animation {i}"
+        out.append(AnimationInfo(str(name), max((float(c.sampler.times[-1]) for c in chans), default=0.0),
+                                 len(chans), len(moved), len(moved & joints), len({c.node for c in chans if c.path == WEIGHTS}),
                                  i == 0))
     return out
 
 
-def lights(doc: GltfDocument, world: list[np.ndarray]) -> list[Light]:
-    ext = doc.tree.get("extensions", {}).get(EXTENSION, {})
-    defs = ext.get("lights", []) if isinstance(ext, dict) else []
+def lights(doc: GltfDocument, nodes: list[int], world: list[np.ndarray], warnings: list[str]) -> list[Light]:
+    """The lights of the scene's nodes; a broken light, or a node's reference to one that does not
+    exist, is skipped with a warning."""
     out = []
-    for i, n in enumerate(doc.list("nodes")):
-        ref = n.get("extensions", {}).get(EXTENSION, {}) if isinstance(n.get("extensions"), dict) else {}
-        if "light" not in ref:
+    for i in nodes:
+        n = doc.list("nodes")[i]
+        ext = n.get("extensions")
+        ref = ext.get(EXTENSION) if isinstance(ext, dict) else None
+        if not isinstance(ref, dict) or "light" not in ref:
             continue
-        li = ref["light"]
-        if not (isinstance(li, int) and 0 <= li < len(defs)):
-            doc.fail(f"node {i} uses light {li!r}, which does not exist")
-        out.append(light_from(doc, defs[li], world[i], i))
+        try:
+            d = doc.checks.light(ref["light"])
+        except Broken as exc:
+            warnings.append(f"/nodes/{i}/extensions/{EXTENSION}/light skipped: {exc}")
+            continue
+        out.append(light_from(d, world[i], i))
     return out
 
 
-def light_from(doc, d: dict, matrix: np.ndarray, node: int) -> Light:
-    kind = d.get("type")
-    if kind not in ("point", "spot", "directional"):
-        doc.fail(f"light has unknown type {kind!r}")
+def light_from(d: dict, matrix: np.ndarray, node: int) -> Light:
+    kind = d["type"]
     color = tuple(float(c) for c in d.get("color", (1.0, 1.0, 1.0)))
     intensity = float(d.get("intensity", 1.0))
     rng = d.get("range")
     spot = d.get("spot", {}) if kind == "spot" else {}
     outer = float(spot.get("outerConeAngle", np.pi / 4))
     inner = float(spot.get("innerConeAngle", 0.0))
-    if len(color) != 3 or not np.all(np.isfinite(color)) or not np.isfinite(intensity) or intensity < 0:
-        doc.fail("light has a bad color or intensity")
-    if rng is not None and not (isinstance(rng, (int, float)) and rng >= 0):
-        doc.fail(f"light has a bad range {rng!r}")
-    if kind == "spot" and not (0 <= inner < outer <= np.pi / 2):
-        doc.fail(f"spot light cone angles inner {inner} and outer {outer} are not 0 <= inner < outer <= pi/2")
     pos, direction = transforms.placement(matrix)
     return Light(kind, color, intensity / LUMENS_PER_WATT, tuple(pos), tuple(direction),
-                 float(rng) if rng is not None else float("inf"), inner, outer, d.get("name", f"light{node}"), node=node)
+                 float(rng) if rng is not None else float("inf"), inner, outer, str(d.get("name", f"light{node}")), node=node)

@@ -1,6 +1,5 @@
-"""The parts of a glTF file that trimesh does not read: the node tree, animations and
-KHR_lights_punctual. Reads the JSON and buffers of .gltf and .glb, and accessors as numpy arrays,
-checking every offset and count against the bytes that are really there.
+"""A glTF file's JSON and bytes: reads the JSON and buffers of .gltf and .glb, and accessors as
+numpy arrays, checking every offset and count against the bytes that are really there.
 """
 
 from __future__ import annotations
@@ -8,23 +7,26 @@ from __future__ import annotations
 import base64
 import json
 import struct
+import time
 from pathlib import Path
 
 import numpy as np
 
 from viewer.errors import SceneError
+from viewer.scene.gltf_checks import COMPONENTS, MAX_FILE_BYTES, MESHOPT, Absent, Broken, ObjectChecks
 from viewer.scene.uris import check_uri
 
-COMPONENTS = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT2": 4, "MAT3": 9, "MAT4": 16}
 DTYPES = {5120: np.int8, 5121: np.uint8, 5122: np.int16, 5123: np.uint16, 5125: np.uint32, 5126: np.float32}
-# Where a material names a texture: (group or None for the material itself, slot).
-TEXTURE_SLOTS = (("pbrMetallicRoughness", "baseColorTexture"), ("pbrMetallicRoughness", "metallicRoughnessTexture"),
-                 (None, "normalTexture"), (None, "occlusionTexture"), (None, "emissiveTexture"))
 NORMALIZE = {5120: 127.0, 5121: 255.0, 5122: 32767.0, 5123: 65535.0, 5125: 4294967295.0}
 
 
 class GltfDocument:
-    """JSON and binary buffers of one glTF 2.0 file; only URIs inside its folder are read."""
+    """JSON and binary buffers of one glTF 2.0 file; only URIs inside its folder are read.
+
+    Objects are checked when first read (viewer/scene/gltf_checks.py): a broken one raises
+    Broken naming it by its JSON pointer; nothing unused is read. A bufferView compressed with
+    EXT_meshopt_compression or KHR_meshopt_compression is decoded once, the first time an
+    accessor reads it (its own buffer is the extension's fallback, which is never read)."""
 
     def __init__(self, path: Path, tree: dict | None = None, binary: bytes | None = None):
         """Reads the file, unless its JSON tree (and a GLB's binary chunk) are given already parsed."""
@@ -36,26 +38,30 @@ class GltfDocument:
             self.tree, self.bin = _split_glb(self.path.read_bytes(), self.path)
         else:
             self.tree = json.loads(self.path.read_bytes().decode("utf-8"))
+        self.checks = ObjectChecks(self)
         self._buffers: dict[int, bytes] = {}
+        self._views: dict[int, bytes] = {}
+        self.decode_seconds: dict[str, float] = {}  # codec -> time spent decoding at load (viewer info)
 
-    def fail(self, message: str):
+    def refuse(self, message: str):
+        """The whole file cannot be read."""
         raise SceneError(message, str(self.path))
 
     def list(self, key: str) -> list:
         value = self.tree.get(key, [])
-        if not isinstance(value, list):
-            self.fail(f"'{key}' must be a list")
-        return value
+        return value if isinstance(value, list) else []  # check_document refused other types
+
+    def timed(self, codec: str, seconds: float) -> None:
+        self.decode_seconds[codec] = self.decode_seconds.get(codec, 0.0) + seconds
 
     # ---- images -----------------------------------------------------------------------------
     def image_bytes(self, index: int) -> bytes | None:
-        """An image's encoded bytes, or None where its file is missing (validated first)."""
-        im = self.list("images")[index]
+        """An image's encoded bytes, or None where its file is missing (Broken where the image
+        object or its bufferView is)."""
+        im = self.checks.image(index)
         uri = im.get("uri")
         if uri is None:
-            v = self.list("bufferViews")[im["bufferView"]]
-            data = self.buffer(v["buffer"])
-            return data[v.get("byteOffset", 0): v.get("byteOffset", 0) + v["byteLength"]]
+            return self.view_bytes(im["bufferView"])
         if uri.startswith("data:"):
             try:
                 return base64.b64decode(uri.split(",", 1)[1], validate=False)
@@ -64,63 +70,81 @@ class GltfDocument:
         from urllib.parse import unquote
 
         try:
-            return (self.path.parent / unquote(uri)).read_bytes()
+            target = self.path.parent / unquote(uri)
+            if target.stat().st_size > MAX_FILE_BYTES:
+                raise Broken(f"/images/{index}/uri", f"'{uri[:60]}' is more than the {MAX_FILE_BYTES} bytes a file may have")
+            return target.read_bytes()
         except OSError:
             return None
-
-    def image_slots(self) -> dict[int, str]:
-        """Image index -> the first material slot that uses it (baseColor, normal, ...)."""
-        textures = self.list("textures")
-        slots: dict[int, str] = {}
-        for m in self.list("materials"):
-            for group, slot in TEXTURE_SLOTS:
-                holder = m.get(group, {}) if group else m
-                info = holder.get(slot)
-                if info is not None:
-                    source = textures[info["index"]].get("source")
-                    if source is not None:
-                        slots.setdefault(source, slot.removesuffix("Texture"))
-        return slots
 
     # ---- buffers and accessors ----------------------------------------------------------
     def buffer(self, index: int) -> bytes:
         if index in self._buffers:
             return self._buffers[index]
-        buffers = self.list("buffers")
-        if not (isinstance(index, int) and 0 <= index < len(buffers)):
-            self.fail(f"buffer {index!r} does not exist")
-        b = buffers[index]
+        b = self.checks.buffer(index)
+        where = f"/buffers/{index}"
         uri = b.get("uri")
         if uri is None:
-            if self.bin is None:
-                self.fail(f"buffer {index} has no uri and the file has no BIN chunk")
+            if any(isinstance(e, dict) and e.get("fallback") for e in (b.get("extensions") or {}).values()):
+                raise Absent(where, "is a meshopt fallback buffer, which holds no data")
+            if self.bin is None or index != 0:
+                raise Absent(where, "has no uri and is not the GLB's BIN chunk: its bytes are not in the file")
             data = self.bin
         elif uri.startswith("data:"):
             try:
                 data = base64.b64decode(uri.split(",", 1)[1], validate=False)
             except (IndexError, ValueError):
-                self.fail(f"buffer {index} has a malformed data: URI")
+                raise Broken(f"{where}/uri", "is a malformed data: URI") from None
         else:
             check_uri(uri, self.path)
+            from urllib.parse import unquote
+
+            target = self.path.parent / unquote(uri)
             try:
-                data = (self.path.parent / uri).read_bytes()
+                size = target.stat().st_size
+                if size > MAX_FILE_BYTES:
+                    raise Broken(f"{where}/uri", f"'{uri[:60]}' is {size} bytes, more than the {MAX_FILE_BYTES} allowed")
+                data = target.read_bytes()
             except OSError:
-                self.fail(f"buffer {index} refers to '{uri[:60]}', which cannot be read")
-        declared = b.get("byteLength")
-        if not isinstance(declared, int) or declared < 0 or declared > len(data):
-            self.fail(f"buffer {index} declares {declared!r} bytes but has {len(data)}")
+                raise Broken(f"{where}/uri", f"'{uri[:60]}' does not exist in the scene's folder") from None
+        declared = b["byteLength"]
+        if declared > len(data):
+            raise Broken(where, f"declares {declared} bytes but has {len(data)}")
         self._buffers[index] = data[:declared]
         return self._buffers[index]
 
+    def view_bytes(self, index: int) -> bytes:
+        """The bytes of bufferViews[index], decoded where they are meshopt-compressed."""
+        if index in self._views:
+            return self._views[index]
+        v = self.checks.buffer_view(index)
+        ext = v.get("extensions") or {}
+        compressed = next((ext[name] for name in MESHOPT if name in ext), None)
+        if compressed is not None:
+            from viewer.scene.meshopt_codec import decode_view
+
+            source = self.buffer(compressed["buffer"])
+            off, length = compressed.get("byteOffset", 0), compressed["byteLength"]
+            if off + length > len(source):
+                raise Broken(f"/bufferViews/{index}", f"its compressed bytes {off}..{off + length} lie outside buffer "
+                             f"{compressed['buffer']} ({len(source)} bytes)")
+            t0 = time.perf_counter()
+            data = decode_view(source[off: off + length], compressed, f"/bufferViews/{index}")
+            self.timed("meshopt", time.perf_counter() - t0)
+        else:
+            source = self.buffer(v["buffer"])
+            off, length = v.get("byteOffset", 0), v["byteLength"]
+            if off + length > len(source):
+                raise Broken(f"/bufferViews/{index}", f"bytes {off}..{off + length} lie outside buffer {v['buffer']} "
+                             f"({len(source)} bytes)")
+            data = source[off: off + length]
+        self._views[index] = data[: v["byteLength"]]
+        return self._views[index]
+
     def accessor(self, index: int) -> np.ndarray:
         """(count, components) float64 (normalised integers scaled to [0, 1] or [-1, 1])."""
-        accessors = self.list("accessors")
-        if not (isinstance(index, int) and 0 <= index < len(accessors)):
-            self.fail(f"accessor {index!r} does not exist")
-        a = accessors[index]
-        ctype, kind, count = a.get("componentType"), a.get("type"), a.get("count")
-        if ctype not in DTYPES or kind not in COMPONENTS or not isinstance(count, int) or count < 0:
-            self.fail(f"accessor {index} has a bad componentType, type or count")
+        a = self.checks.accessor(index)
+        ctype, kind, count = a["componentType"], a["type"], a["count"]
         comps = COMPONENTS[kind]
         dtype = np.dtype(DTYPES[ctype]).newbyteorder("<")
         if "bufferView" in a:
@@ -136,38 +160,26 @@ class GltfDocument:
         return out
 
     def _sparse(self, s: dict, index: int, dtype: np.dtype, comps: int, count: int) -> tuple[np.ndarray, np.ndarray]:
-        n = s.get("count")
-        ind, val = s.get("indices", {}), s.get("values", {})
-        itype = DTYPES.get(ind.get("componentType"))
-        if not isinstance(n, int) or n < 1 or itype not in (np.uint8, np.uint16, np.uint32):
-            self.fail(f"accessor {index} has a bad sparse count or index type")
-        rows = self._view_array({"bufferView": ind.get("bufferView"), "byteOffset": ind.get("byteOffset", 0)}, index,
-                                np.dtype(itype).newbyteorder("<"), 1, n)[:, 0].astype(np.int64)
+        n = s["count"]
+        ind, val = s["indices"], s["values"]
+        itype = DTYPES[ind["componentType"]]
+        rows = self._view_array({"bufferView": ind["bufferView"], "byteOffset": ind.get("byteOffset", 0)}, index,
+                                np.dtype(itype).newbyteorder("<"), 1, n, packed=True)[:, 0].astype(np.int64)
         if np.any(rows >= count) or np.any(np.diff(rows) <= 0):
-            self.fail(f"accessor {index} has sparse indices that are out of range or not increasing")
-        values = self._view_array({"bufferView": val.get("bufferView"), "byteOffset": val.get("byteOffset", 0)}, index,
-                                  dtype, comps, n)
+            raise Broken(f"/accessors/{index}/sparse/indices", "are out of range or not increasing")
+        values = self._view_array({"bufferView": val["bufferView"], "byteOffset": val.get("byteOffset", 0)}, index,
+                                  dtype, comps, n, packed=True)
         return rows, values.astype(np.float64)
 
-    def _view_array(self, a: dict, index: int, dtype: np.dtype, comps: int, count: int) -> np.ndarray:
-        views = self.list("bufferViews")
+    def _view_array(self, a: dict, index: int, dtype: np.dtype, comps: int, count: int, packed: bool = False) -> np.ndarray:
         vi = a["bufferView"]
-        if not (isinstance(vi, int) and 0 <= vi < len(views)):
-            self.fail(f"accessor {index} refers to bufferView {vi!r}, which does not exist")
-        v = views[vi]
-        data = self.buffer(v.get("buffer", -1))
-        view_offset, view_length = v.get("byteOffset", 0), v.get("byteLength")
-        if not (isinstance(view_offset, int) and isinstance(view_length, int)) or view_offset < 0 or view_length < 0 \
-                or view_offset + view_length > len(data):
-            self.fail(f"bufferView {vi} lies outside its buffer")
+        v = self.checks.buffer_view(vi)
+        raw = np.frombuffer(self.view_bytes(vi), dtype=np.uint8)
         elem = dtype.itemsize * comps
-        stride = v.get("byteStride") or elem
+        stride = elem if packed else (v.get("byteStride") or elem)
         offset = a.get("byteOffset", 0)
-        if not isinstance(offset, int) or not isinstance(stride, int) or offset < 0 or stride < elem:
-            self.fail(f"accessor {index} has a bad byteOffset or byteStride")
-        if count and offset + stride * (count - 1) + elem > view_length:
-            self.fail(f"accessor {index} needs {offset + stride * (count - 1) + elem} bytes, its bufferView has {view_length}")
-        raw = np.frombuffer(data, dtype=np.uint8, count=view_length, offset=view_offset)
+        if count and offset + stride * (count - 1) + elem > len(raw):
+            raise Broken(f"/accessors/{index}", f"needs {offset + stride * (count - 1) + elem} bytes, bufferView {vi} has {len(raw)}")
         if count == 0:
             return np.zeros((0, comps), dtype=dtype)
         rows = np.lib.stride_tricks.as_strided(raw[offset:], shape=(count, elem), strides=(stride, 1))

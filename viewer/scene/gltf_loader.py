@@ -4,9 +4,19 @@ Everything the spec puts in a file that changes what is drawn is read here: ever
 mode that makes triangles (lists, strips, fans; indexed or not), sparse and normalised
 accessors, TEXCOORD_0/1, COLOR_0, TANGENT, skins (JOINTS_n/WEIGHTS_n and inverse bind matrices),
 morph targets (POSITION, NORMAL and TANGENT deltas, default weights), materials with per-texture
-samplers, UV sets and KHR_texture_transform, cameras, and the node tree of the file's scene.
+samplers, UV sets and KHR_texture_transform, cameras, and the node tree of the file's scene;
+compressed geometry (KHR_draco_mesh_compression, EXT/KHR_meshopt_compression) and textures
+(KHR_texture_basisu, EXT_texture_webp, EXT_texture_avif), and EXT_mesh_gpu_instancing.
 Extensions in `extensionsRequired` that are not implemented refuse the file; unknown entries
 of `extensionsUsed` are named in one warning each.
+
+Only what the file's scene uses is read: the nodes under its roots, their meshes, the materials
+of those primitives and their textures. A broken object is skipped with one warning naming it
+by its JSON pointer (viewer/scene/gltf_checks.py): an attribute (normals are then made, UVs
+dropped), a primitive, a texture (the material is drawn without it), a material (the default
+material), a skin (the mesh is drawn in its bind pose), a camera, a light, an animation channel.
+A file whose scene has geometry of which not one primitive can be read is refused (unless the
+file only lacks the bytes, see gltf_checks.Absent: it is drawn empty).
 
 Conventions on the way in: UVs are flipped to v = 0 at the bottom (textures are uploaded
 flipped to match), and a texture transform is conjugated into that convention. A mesh that
@@ -17,19 +27,20 @@ coordinates, because its joints place it.
 
 from __future__ import annotations
 
-import io
 from collections import Counter
 
 import numpy as np
-from PIL import Image
 
 from viewer.scene import gltf_extras, transforms
 from viewer.scene.cameras import file_cameras
+from viewer.scene.draco_codec import EXTENSION as DRACO, DracoPrimitive
 from viewer.scene.geometry import build_mesh
+from viewer.scene.gltf_checks import Absent, Broken, items, obj
 from viewer.scene.gltf_json import GltfDocument
-from viewer.scene.model import (MAG_FILTERS, MIN_FILTERS, WRAP_MODES, Instance, Material, Sampler, Scene, Skin,
-                                Texture)
-from viewer.scene.placeholders import PLACEHOLDERS, image_problem
+from viewer.scene.gltf_nodes import node_tree
+from viewer.scene.image_codecs import ImageProblem, decode_image
+from viewer.scene.model import Instance, Material, Sampler, Scene, Skin, Texture
+from viewer.scene.placeholders import PLACEHOLDERS
 
 # What the loader implements; anything else in extensionsRequired refuses the file.
 SUPPORTED_EXTENSIONS = {
@@ -37,7 +48,18 @@ SUPPORTED_EXTENSIONS = {
     "KHR_materials_emissive_strength": "emission above 1",
     "KHR_texture_transform": "UV offset, rotation, scale and texCoord per texture",
     "KHR_mesh_quantization": "integer and normalised vertex attributes",
+    DRACO: "Draco-compressed geometry (DracoPy)",
+    "EXT_meshopt_compression": "meshopt-compressed buffer views (meshopt)",
+    "KHR_meshopt_compression": "meshopt-compressed buffer views, colour filter included (meshopt)",
+    "KHR_texture_basisu": "KTX2 textures with Basis Universal data (opengl_basisu)",
+    "EXT_texture_webp": "WebP textures (Pillow)",
+    "EXT_texture_avif": "AVIF textures (Pillow)",
+    "EXT_mesh_gpu_instancing": "instances of a mesh from per-instance TRS accessors",
+    "KHR_animation_pointer": "animation of node transforms and morph weights by JSON pointer",
 }
+# A texture's image sources in the order they are tried: compressed first, the core `source`
+# last (the spec's fallback for a viewer that cannot read the extension's image).
+IMAGE_SOURCES = ("KHR_texture_basisu", "EXT_texture_webp", "EXT_texture_avif")
 TRIANGLES, TRIANGLE_STRIP, TRIANGLE_FAN = 4, 5, 6
 MODE_NAMES = {0: "points", 1: "lines", 2: "line loops", 3: "line strips"}
 # glTF's texture slots -> the Material field that holds the texture and the slot's name there.
@@ -48,18 +70,17 @@ SLOTS = ((("pbrMetallicRoughness", "baseColorTexture"), "base_color"),
 PLACEHOLDER_SLOT = {"base_color": "baseColor", "metallic_roughness": "metallicRoughness", "normal": "normal",
                     "occlusion": "occlusion", "emissive": "emissive"}
 WEIGHT_SUM_TOLERANCE = 1e-3  # rows further from 1 are counted as repaired (all are renormalised)
+INSTANCING = "EXT_mesh_gpu_instancing"
 
 
 def check_extensions(doc: GltfDocument, warnings: list[str]) -> dict[str, str]:
     """extensionsUsed -> "supported" or "ignored"; a required one that is not implemented fails."""
     required = doc.tree.get("extensionsRequired", [])
     used = doc.tree.get("extensionsUsed", [])
-    if not isinstance(required, list) or not isinstance(used, list):
-        doc.fail("extensionsRequired and extensionsUsed must be lists")
-    missing = [str(e) for e in required if e not in SUPPORTED_EXTENSIONS]
+    missing = list(dict.fromkeys(str(e) for e in required if e not in SUPPORTED_EXTENSIONS))
     if missing:
-        doc.fail(f"requires the extension{'s' if len(missing) > 1 else ''} {', '.join(missing)}, which the viewer "
-                 f"does not implement (it implements {', '.join(sorted(SUPPORTED_EXTENSIONS))})")
+        doc.refuse(f"requires the extension{'s' if len(missing) > 1 else ''} {', '.join(missing)}, which the viewer "
+                   f"does not implement (it implements {', '.join(sorted(SUPPORTED_EXTENSIONS))})")
     out = {}
     for e in used:
         out[str(e)] = "supported" if e in SUPPORTED_EXTENSIONS else "ignored"
@@ -69,55 +90,57 @@ def check_extensions(doc: GltfDocument, warnings: list[str]) -> dict[str, str]:
 
 
 class Images:
-    """Decoded images by index; a missing or unreadable one becomes its slot's placeholder."""
+    """Decoded images by index; a missing or unreadable one is None (the caller falls back)."""
 
     def __init__(self, doc: GltfDocument, warnings: list[str]):
         self.doc, self.warnings = doc, warnings
-        self._pixels: dict[int, np.ndarray] = {}
+        self._pixels: dict[int, np.ndarray | ImageProblem] = {}
 
-    def pixels(self, index: int, slot: str) -> np.ndarray:
+    def pixels(self, index: int) -> np.ndarray:
+        """The image's pixels, or ImageProblem (raised) saying why there are none."""
         if index not in self._pixels:
-            data = self.doc.image_bytes(index)
-            problem = image_problem(data)
-            if problem:
-                name = PLACEHOLDER_SLOT[slot]
-                im = self.doc.list("images")[index]
-                label = im.get("uri", f"bufferView {im.get('bufferView')}")
-                self.warnings.append(f"image {index} ('{str(label)[:40]}') {problem}: a {name} placeholder is used")
-                data = PLACEHOLDERS[name]
-            with Image.open(io.BytesIO(data)) as image:
-                self._pixels[index] = np.ascontiguousarray(np.asarray(image.convert("RGBA"), dtype=np.uint8))
-        return self._pixels[index]
+            try:
+                self._pixels[index] = decode_image(self.doc.image_bytes(index))
+            except Broken as exc:
+                self._pixels[index] = ImageProblem(f"cannot be read ({exc})")
+            except ImageProblem as exc:
+                self._pixels[index] = exc
+        found = self._pixels[index]
+        if isinstance(found, ImageProblem):
+            raise found
+        return found
+
+    def label(self, index: int) -> str:
+        im = self.doc.list("images")[index] if 0 <= index < len(self.doc.list("images")) else {}
+        label = im.get("uri", f"bufferView {im.get('bufferView')}") if isinstance(im, dict) else "?"
+        return f"image {index} ('{str(label)[:40]}')"
 
 
-def _sampler(doc: GltfDocument, index: int | None) -> Sampler:
+def _sampler(doc: GltfDocument, index: int | None, warnings: list[str]) -> Sampler:
     if index is None:
         return Sampler()
-    s = doc.list("samplers")[index]
+    try:
+        s = doc.checks.sampler(index)
+    except Broken as exc:
+        warnings.append(f"{exc}: the default sampler is used")
+        return Sampler()
     values = {}
-    for key, field_name, allowed in (("wrapS", "wrap_s", WRAP_MODES), ("wrapT", "wrap_t", WRAP_MODES),
-                                     ("minFilter", "min_filter", MIN_FILTERS), ("magFilter", "mag_filter", MAG_FILTERS)):
+    for key, field_name in (("wrapS", "wrap_s"), ("wrapT", "wrap_t"), ("minFilter", "min_filter"),
+                            ("magFilter", "mag_filter")):
         if key in s:
-            if s[key] not in allowed:
-                doc.fail(f"samplers[{index}].{key}: {s[key]!r} is not one of {', '.join(map(str, allowed))}")
             values[field_name] = int(s[key])
     return Sampler(**values)
 
 
-def _uv_transform(doc: GltfDocument, info: dict, where: str) -> tuple[int, np.ndarray | None]:
-    """(UV set, 3x3 matrix in the mesh's v-up convention or None) of a textureInfo."""
+def _uv_transform(info: dict) -> tuple[int, np.ndarray | None]:
+    """(UV set, 3x3 matrix in the mesh's v-up convention or None) of a checked textureInfo."""
     uv_set = int(info.get("texCoord", 0))
-    ext = info.get("extensions", {}).get("KHR_texture_transform") if isinstance(info.get("extensions"), dict) else None
-    if not isinstance(ext, dict):
+    ext = (info.get("extensions") or {}).get("KHR_texture_transform")
+    if ext is None:
         return uv_set, None
-    try:
-        offset = np.asarray(ext.get("offset", (0.0, 0.0)), dtype=np.float64).reshape(2)
-        scale = np.asarray(ext.get("scale", (1.0, 1.0)), dtype=np.float64).reshape(2)
-        rotation = float(ext.get("rotation", 0.0))
-    except (TypeError, ValueError):
-        doc.fail(f"{where}.extensions.KHR_texture_transform has a bad offset, scale or rotation")
-    if not (np.all(np.isfinite(offset)) and np.all(np.isfinite(scale)) and np.isfinite(rotation)):
-        doc.fail(f"{where}.extensions.KHR_texture_transform has a non-finite value")
+    offset = np.asarray(ext.get("offset", (0.0, 0.0)), dtype=np.float64).reshape(2)
+    scale = np.asarray(ext.get("scale", (1.0, 1.0)), dtype=np.float64).reshape(2)
+    rotation = float(ext.get("rotation", 0.0))
     if "texCoord" in ext:
         uv_set = int(ext["texCoord"])
     c, s = np.cos(rotation), np.sin(rotation)
@@ -128,46 +151,105 @@ def _uv_transform(doc: GltfDocument, info: dict, where: str) -> tuple[int, np.nd
     return uv_set, flip @ m @ flip  # ... and is conjugated into v up
 
 
-def _material(doc: GltfDocument, index: int, m: dict, images: Images, textures: dict[int, Texture]) -> Material:
-    pbr = m.get("pbrMetallicRoughness", {})
-    ext = m.get("extensions", {}) if isinstance(m.get("extensions"), dict) else {}
-    mat = Material(
-        name=str(m.get("name", f"material {index}")),
-        base_color=tuple(float(c) for c in pbr.get("baseColorFactor", (1.0, 1.0, 1.0, 1.0))),
-        metallic=float(pbr.get("metallicFactor", 1.0)),
-        roughness=float(pbr.get("roughnessFactor", 1.0)),
-        emissive=tuple(float(c) for c in m.get("emissiveFactor", (0.0, 0.0, 0.0))),
-        emissive_strength=float(ext.get("KHR_materials_emissive_strength", {}).get("emissiveStrength", 1.0)),
-        alpha_mode=str(m.get("alphaMode", "OPAQUE")),
-        alpha_cutoff=float(m.get("alphaCutoff", 0.5)),
-        double_sided=bool(m.get("doubleSided", False)),
-    )
-    for (group, key), slot in SLOTS:
-        info = (pbr if group else m).get(key)
-        if info is None:
-            continue
-        where = f"materials[{index}].{key}"
-        t = info["index"]
-        if t not in textures:
-            tex = doc.list("textures")[t]
-            source = tex.get("source")
-            if source is None:  # an extension's image (e.g. KHR_texture_basisu) that we cannot read
+class Materials:
+    """The file's materials, read the first time a drawn primitive uses one, with their textures."""
+
+    def __init__(self, doc: GltfDocument, scene: Scene, warnings: list[str]):
+        self.doc, self.scene, self.warnings = doc, scene, warnings
+        self.images = Images(doc, warnings)
+        self.textures: dict[tuple[int, str], Texture | None] = {}
+        self.index: dict[int | None, int] = {}  # file material (None: the default) -> scene.materials
+
+    def scene_index(self, file_index, where: str) -> int:
+        if file_index is not None:
+            try:
+                self.doc.checks.index(f"{where}/material", file_index, "materials")
+            except Broken as exc:
+                self.warnings.append(f"{exc}: the default material is drawn")
+                file_index = None
+        if file_index not in self.index:
+            if file_index is None:
+                mat = default_material()
+            else:
+                try:
+                    mat = self._material(file_index)
+                except Broken as exc:
+                    self.warnings.append(f"/materials/{file_index} skipped: {exc}: the default material is drawn")
+                    mat = default_material()
+            self.scene.materials.append(mat)
+            self.index[file_index] = len(self.scene.materials) - 1
+        return self.index[file_index]
+
+    def _material(self, index: int) -> Material:
+        m = self.doc.checks.material(index)
+        pbr = m.get("pbrMetallicRoughness", {})
+        ext = m.get("extensions", {})
+        mat = Material(
+            name=str(m.get("name", f"material {index}")),
+            base_color=tuple(float(c) for c in pbr.get("baseColorFactor", (1.0, 1.0, 1.0, 1.0))),
+            metallic=float(pbr.get("metallicFactor", 1.0)),
+            roughness=float(pbr.get("roughnessFactor", 1.0)),
+            emissive=tuple(float(c) for c in m.get("emissiveFactor", (0.0, 0.0, 0.0))),
+            emissive_strength=float(ext.get("KHR_materials_emissive_strength", {}).get("emissiveStrength", 1.0)),
+            alpha_mode=str(m.get("alphaMode", "OPAQUE")),
+            alpha_cutoff=float(m.get("alphaCutoff", 0.5)),
+            double_sided=bool(m.get("doubleSided", False)),
+        )
+        for (group, key), slot in SLOTS:
+            holder = pbr if group else m
+            if key not in holder:
                 continue
-            textures[t] = Texture(str(tex.get("name", f"texture {t}")), images.pixels(source, slot),
-                                  _sampler(doc, tex.get("sampler")))
-        setattr(mat, f"{slot}_texture", textures[t])
-        uv_set, matrix = _uv_transform(doc, info, where)
-        if uv_set not in (0, 1):
-            doc.fail(f"{where}: texCoord {uv_set} is not read (only TEXCOORD_0 and TEXCOORD_1 are)")
-        if uv_set:
-            mat.uv_sets[slot] = uv_set
-        if matrix is not None:
-            mat.uv_transforms[slot] = matrix
-        if slot == "normal":
-            mat.normal_scale = float(info.get("scale", 1.0))
-        if slot == "occlusion":
-            mat.occlusion_strength = float(info.get("strength", 1.0))
-    return mat
+            where = f"/materials/{index}{'/' + group if group else ''}/{key}"
+            try:
+                info = self.doc.checks.texture_info(where, holder[key])
+                uv_set, matrix = _uv_transform(info)
+                if uv_set not in (0, 1):
+                    raise Broken(f"{where}/texCoord", f"{uv_set}: only TEXCOORD_0 and TEXCOORD_1 are read")
+                texture = self.texture(info["index"], slot)
+            except Broken as exc:
+                self.warnings.append(f"{where} skipped: {exc}")
+                continue
+            setattr(mat, f"{slot}_texture", texture)
+            if uv_set:
+                mat.uv_sets[slot] = uv_set
+            if matrix is not None:
+                mat.uv_transforms[slot] = matrix
+            if slot == "normal":
+                mat.normal_scale = float(info.get("scale", 1.0))
+            if slot == "occlusion":
+                mat.occlusion_strength = float(info.get("strength", 1.0))
+        return mat
+
+    def texture(self, index: int, slot: str) -> Texture:
+        """textures[index] for a slot: the first of its image sources that decodes; where none
+        does, the slot's placeholder (a visible checker for base colour), with one warning."""
+        key = (index, slot)
+        if key not in self.textures:
+            t = self.doc.checks.texture(index)
+            ext = t.get("extensions") or {}
+            sources = [(name, ext[name]["source"]) for name in IMAGE_SOURCES
+                       if isinstance(ext.get(name), dict) and "source" in ext[name]]
+            if "source" in t:
+                sources.append(("source", t["source"]))
+            pixels, problems = None, []
+            for name, source in sources:
+                try:
+                    pixels = self.images.pixels(source)
+                    break
+                except ImageProblem as exc:
+                    problems.append(f"{self.images.label(source)} {exc}")
+            if problems:
+                fallback = "" if pixels is not None else f": a {PLACEHOLDER_SLOT[slot]} placeholder is used"
+                used = f", {self.images.label(source)} is used instead" if pixels is not None else ""
+                self.warnings.append(f"/textures/{index}: {'; '.join(problems)}{used}{fallback}")
+            if pixels is None:
+                if not sources:
+                    self.warnings.append(f"/textures/{index} has no image the viewer reads: "
+                                         f"a {PLACEHOLDER_SLOT[slot]} placeholder is used")
+                pixels = decode_image(PLACEHOLDERS[PLACEHOLDER_SLOT[slot]])
+            self.textures[key] = Texture(str(t.get("name", f"texture {index}")), pixels,
+                                         _sampler(self.doc, t.get("sampler"), self.warnings))
+        return self.textures[key]
 
 
 def default_material() -> Material:
@@ -195,27 +277,43 @@ def triangles(indices: np.ndarray, mode: int) -> np.ndarray:
 
 
 class PrimitiveReader:
-    """One primitive's vertex data, every attribute checked against the POSITION count."""
+    """One primitive's vertex data, every attribute checked against the POSITION count. An
+    optional attribute that cannot be read is dropped with one warning; POSITION and the
+    indices cannot be dropped (Broken)."""
 
-    def __init__(self, doc: GltfDocument, mesh: int, prim: int, p: dict):
-        self.doc, self.p = doc, p
-        self.where = f"meshes[{mesh}].primitives[{prim}]"
+    def __init__(self, doc: GltfDocument, mesh: int, prim: int, p: dict, warnings: list[str]):
+        self.doc, self.p, self.warnings = doc, p, warnings
+        self.where = f"/meshes/{mesh}/primitives/{prim}"
         self.attrs = p["attributes"]
-        self.positions = doc.accessor(self.attrs["POSITION"])
+        ext = p.get("extensions") or {}
+        self.draco = DracoPrimitive(doc, self.where, ext[DRACO], self.attrs) if DRACO in ext else None
+        self.positions = self._read("POSITION", self.attrs, f"{self.where}/attributes/POSITION")
         self.count = len(self.positions)
         if self.positions.shape[1] != 3:
-            doc.fail(f"{self.where}: POSITION is not VEC3")
+            raise Broken(f"{self.where}/attributes/POSITION", "is not VEC3")
 
-    def attribute(self, name: str, widths: tuple[int, ...], source: dict | None = None, where: str | None = None):
+    def _read(self, name: str, holder: dict, where: str) -> np.ndarray:
+        if self.draco is not None and holder is self.attrs and self.draco.has(name):
+            return self.draco.attribute(name)
+        return self.doc.accessor(self.doc.checks.index(where, holder[name], "accessors"))
+
+    def attribute(self, name: str, widths: tuple[int, ...], source: dict | None = None, where: str | None = None,
+                  optional: bool = True):
         holder = self.attrs if source is None else source
         if name not in holder:
             return None
-        a = self.doc.accessor(holder[name])
-        label = where or f"{self.where}.attributes.{name}"
-        if a.shape[1] not in widths:
-            self.doc.fail(f"{label} has {a.shape[1]} components, not {' or '.join(map(str, widths))}")
-        if len(a) != self.count:
-            self.doc.fail(f"{label} has {len(a)} values, POSITION has {self.count}")
+        label = where or f"{self.where}/attributes/{name}"
+        try:
+            a = self._read(name, holder, label)
+            if a.shape[1] not in widths:
+                raise Broken(label, f"has {a.shape[1]} components, not {' or '.join(map(str, widths))}")
+            if len(a) != self.count:
+                raise Broken(label, f"has {len(a)} values, POSITION has {self.count}")
+        except Broken as exc:
+            if not optional:
+                raise
+            self.warnings.append(f"{label} skipped: {exc}")
+            return None
         return a
 
     def uvs(self, k: int):
@@ -232,18 +330,24 @@ class PrimitiveReader:
         return c
 
     def morph_deltas(self) -> np.ndarray | None:
-        """(N, T, 3, 3) position, normal and tangent deltas of the targets, or None."""
-        targets = self.p.get("targets", [])
-        if not targets:
+        """(N, T, 3, 3) position, normal and tangent deltas of the targets, or None (also where
+        one of them cannot be read: the mesh is then drawn unmorphed, with a warning)."""
+        try:
+            targets = items(f"{self.where}/targets", self.p.get("targets", []))
+            if not targets:
+                return None
+            out = np.zeros((self.count, len(targets), 3, 3))
+            for t, target in enumerate(targets):
+                for k, name in enumerate(("POSITION", "NORMAL", "TANGENT")):
+                    where = f"{self.where}/targets/{t}/{name}"
+                    d = self.attribute(name, (3,), obj(f"{self.where}/targets/{t}", target, False), where, optional=False)
+                    if d is not None:
+                        if not np.all(np.isfinite(d)):
+                            raise Broken(where, "holds non-finite values")
+                        out[:, t, k] = d
+        except Broken as exc:
+            self.warnings.append(f"{self.where}/targets skipped (drawn unmorphed): {exc}")
             return None
-        out = np.zeros((self.count, len(targets), 3, 3))
-        for t, target in enumerate(targets):
-            for k, name in enumerate(("POSITION", "NORMAL", "TANGENT")):
-                d = self.attribute(name, (3,), target, f"{self.where}.targets[{t}].{name}")
-                if d is not None:
-                    if not np.all(np.isfinite(d)):
-                        self.doc.fail(f"{self.where}.targets[{t}].{name} has non-finite values")
-                    out[:, t, k] = d
         return out
 
     def skin(self, joints: int, repairs: Counter) -> tuple[np.ndarray, np.ndarray] | None:
@@ -262,7 +366,8 @@ class PrimitiveReader:
         j = np.concatenate([s[0] for s in sets], axis=1)
         w = np.concatenate([s[1] for s in sets], axis=1)
         if not (np.all(np.isfinite(j)) and np.all(np.isfinite(w))):
-            self.doc.fail(f"{self.where}: JOINTS or WEIGHTS hold non-finite values")
+            self.warnings.append(f"{self.where}: JOINTS or WEIGHTS hold non-finite values: drawn unskinned")
+            return None
         outside = (j < 0) | (j >= joints) | (j != np.round(j))
         dropped = (outside & (w != 0)).any(axis=1)
         repairs["skinned vertices with joint indices beyond the skin (weights dropped)"] += int(dropped.sum())
@@ -281,25 +386,22 @@ class PrimitiveReader:
         mode = self.p.get("mode", TRIANGLES)
         if mode not in (TRIANGLES, TRIANGLE_STRIP, TRIANGLE_FAN):
             return None
-        if "indices" in self.p:
+        if self.draco is not None:
+            idx = self.draco.indices
+        elif "indices" in self.p:
             idx = self.doc.accessor(self.p["indices"])
             if idx.shape[1] != 1 or not np.all(np.isfinite(idx)):
-                self.doc.fail(f"{self.where}.indices is not a scalar accessor")
+                raise Broken(f"{self.where}/indices", "is not a scalar accessor")
             idx = idx[:, 0].astype(np.int64)
         else:
             idx = np.arange(self.count, dtype=np.int64)
         return triangles(idx, mode)
 
 
-def _morph_weights(doc: GltfDocument, values, targets: int, where: str, warnings: list[str]) -> tuple:
+def _morph_weights(values, targets: int, where: str, warnings: list[str]) -> tuple:
     if values is None:
         return (0.0,) * targets
-    try:
-        w = tuple(float(v) for v in values)
-    except (TypeError, ValueError):
-        doc.fail(f"{where}: weights must be numbers")
-    if not all(np.isfinite(w)):
-        doc.fail(f"{where}: weights must be finite")
+    w = tuple(float(v) for v in values)  # checked: finite numbers
     if len(w) != targets:
         warnings.append(f"{where} has {len(w)} morph weights for {targets} targets: "
                         + ("the rest are 0" if len(w) < targets else "the extra ones are ignored"))
@@ -307,39 +409,52 @@ def _morph_weights(doc: GltfDocument, values, targets: int, where: str, warnings
     return w
 
 
-def _skin(doc: GltfDocument, index: int, s: dict, warnings: list[str]) -> Skin:
-    joints = tuple(int(j) for j in s.get("joints", []))
-    if not joints:
-        doc.fail(f"skins[{index}] has no joints")
+def _skin(doc: GltfDocument, index: int, warnings: list[str]) -> Skin:
+    s = doc.checks.skin(index)
+    joints = tuple(int(j) for j in s["joints"])
     if "inverseBindMatrices" not in s:
-        warnings.append(f"skins[{index}] has no inverseBindMatrices: identity matrices are used (the glTF default)")
+        warnings.append(f"/skins/{index} has no inverseBindMatrices: identity matrices are used (the glTF default)")
         ibm = np.tile(np.eye(4), (len(joints), 1, 1))
     else:
         a = doc.accessor(s["inverseBindMatrices"])
         if a.shape[1] != 16 or not np.all(np.isfinite(a)):
-            doc.fail(f"skins[{index}].inverseBindMatrices is not a list of finite MAT4")
+            raise Broken(f"/skins/{index}/inverseBindMatrices", "is not a list of finite MAT4")
         ibm = a.reshape(-1, 4, 4).transpose(0, 2, 1)  # column-major in the file
         if len(ibm) != len(joints):
-            warnings.append(f"skins[{index}] has {len(ibm)} inverse bind matrices for {len(joints)} joints: "
+            warnings.append(f"/skins/{index} has {len(ibm)} inverse bind matrices for {len(joints)} joints: "
                             + ("identity for the rest" if len(ibm) < len(joints) else "the extra ones are ignored"))
             ibm = np.concatenate([ibm, np.tile(np.eye(4), (max(len(joints) - len(ibm), 0), 1, 1))])[: len(joints)]
     return Skin(joints, np.ascontiguousarray(ibm), str(s.get("name", f"skin {index}")))
 
 
-def _scene_nodes(doc: GltfDocument, parents: list[int]) -> list[int]:
-    """The nodes of the file's scene (the `scene` it names, else the first), parents first."""
-    scenes = doc.list("scenes")
-    if scenes:
-        roots = scenes[doc.tree.get("scene", 0)].get("nodes", [])
-    else:
-        roots = [i for i, p in enumerate(parents) if p == -1]
-    nodes = doc.list("nodes")
-    order, stack = [], list(reversed(roots))
-    while stack:
-        i = stack.pop()
-        order.append(i)
-        stack.extend(reversed(nodes[i].get("children", [])))
-    return order
+def _instancing(doc: GltfDocument, node: int, n: dict, warnings: list[str]) -> np.ndarray | None:
+    """EXT_mesh_gpu_instancing: (K, 4, 4) per-instance transforms in the node's frame, or None
+    (no extension; or it cannot be read: drawn once, with a warning)."""
+    ext = (n.get("extensions") or {}).get(INSTANCING)
+    if ext is None:
+        return None
+    where = f"/nodes/{node}/extensions/{INSTANCING}"
+    try:
+        attrs = obj(f"{where}/attributes", obj(where, ext, False).get("attributes"), False)
+        parts, count = {}, None
+        for name, width in (("TRANSLATION", 3), ("ROTATION", 4), ("SCALE", 3)):
+            if name not in attrs:
+                continue
+            a = doc.accessor(doc.checks.index(f"{where}/attributes/{name}", attrs[name], "accessors"))
+            if a.shape[1] != width or not np.all(np.isfinite(a)):
+                raise Broken(f"{where}/attributes/{name}", f"is not finite VEC{width}")
+            if count is not None and len(a) != count:
+                raise Broken(f"{where}/attributes/{name}", f"has {len(a)} instances, another attribute {count}")
+            parts[name], count = a, len(a)
+        if count is None:
+            raise Broken(f"{where}/attributes", "has no TRANSLATION, ROTATION or SCALE")
+    except Broken as exc:
+        warnings.append(f"{where} skipped (the mesh is drawn once): {exc}")
+        return None
+    t = parts.get("TRANSLATION", np.zeros((count, 3)))
+    r = parts.get("ROTATION", np.tile([0.0, 0.0, 0.0, 1.0], (count, 1)))
+    s = parts.get("SCALE", np.ones((count, 3)))
+    return np.stack([transforms.trs(t[k], r[k], s[k]) for k in range(count)])
 
 
 def load_gltf(doc: GltfDocument, warnings: list[str]) -> Scene:
@@ -347,49 +462,65 @@ def load_gltf(doc: GltfDocument, warnings: list[str]) -> Scene:
     scene = Scene(name=path.name, source=path, warnings=warnings)
     scene.extensions = check_extensions(doc, warnings)
     repairs: Counter = Counter()
-    images, textures = Images(doc, warnings), {}
-    scene.materials = [_material(doc, i, m, images, textures) for i, m in enumerate(doc.list("materials"))]
-    graph = gltf_extras.node_graph(doc, warnings)
+    materials = Materials(doc, scene, warnings)
+    tree = node_tree(doc, warnings)
+    graph = tree.graph
     rest = graph.world_rest()
     scene.node_graph = graph
-    scene.skins = [_skin(doc, i, s, warnings) for i, s in enumerate(doc.list("skins"))]
-    nodes = doc.list("nodes")
+    skins: dict[int, int | None] = {}  # file skin -> scene.skins (None: broken)
     built: dict[tuple, tuple[int, np.ndarray] | None] = {}
-    default_index = None
-    for node in _scene_nodes(doc, graph.parents):
-        n = nodes[node]
-        if "mesh" not in n:
+    geometry = broken = 0
+    first_problem = None
+    for node in tree.order:
+        n = doc.list("nodes")[node]
+        try:
+            mi = doc.checks.node_reference(node, "mesh", "meshes")
+            if mi is None:
+                continue
+            m = doc.checks.mesh(mi)
+        except Broken as exc:
+            warnings.append(f"/nodes/{node}/mesh skipped: {exc}")
+            broken, first_problem = broken + 1, first_problem or str(exc)
             continue
-        mi = n["mesh"]
-        m = doc.list("meshes")[mi]
-        skin = n.get("skin")
-        targets = max((len(p.get("targets", [])) for p in m["primitives"]), default=0)
-        node_weights = _morph_weights(doc, n["weights"], targets, f"nodes[{node}]", warnings) if "weights" in n else None
-        for pi, p in enumerate(m["primitives"]):
+        skin = _node_skin(doc, node, skins, scene, warnings)
+        targets = max((len(p.get("targets", [])) for p in m["primitives"] if isinstance(p, dict)
+                       and isinstance(p.get("targets", []), list)), default=0)
+        node_weights = _morph_weights(n["weights"], targets, f"/nodes/{node}", warnings) if "weights" in n else None
+        instanced = _instancing(doc, node, n, warnings)
+        for pi in range(len(m["primitives"])):
             key = (mi, pi, None if skin is None else len(scene.skins[skin].joints))
             if key not in built:
-                if "material" in p:
-                    mat = p["material"]
-                else:
-                    if default_index is None:
-                        scene.materials.append(default_material())
-                        default_index = len(scene.materials) - 1
-                    mat = default_index
-                built[key] = _primitive(doc, mi, pi, p, mat, key[2], targets, scene, repairs, warnings)
+                try:
+                    p = doc.checks.primitive(mi, pi)
+                    built[key] = _primitive(doc, mi, pi, p, materials, key[2], targets, scene, repairs, warnings)
+                    geometry += built[key] is not None
+                except Broken as exc:
+                    warnings.append(f"/meshes/{mi}/primitives/{pi} skipped: {exc}")
+                    if not isinstance(exc, Absent):
+                        broken, first_problem = broken + 1, first_problem or str(exc)
+                    built[key] = None
             if built[key] is None:
                 continue
             mesh_index, centre = built[key]
             mesh = scene.meshes[mesh_index]
+            label = str(n.get("name", node))
             if skin is not None and mesh.skinned:
-                inst = Instance(mesh_index, np.eye(4), str(n.get("name", node)), gltf_node=node, skin=skin)
-            else:
-                if skin is not None and not mesh.skinned:
-                    warnings.append(f"nodes[{node}] has a skin but {doc.list('meshes')[mi].get('name', f'mesh {mi}')} "
-                                    f"primitive {pi} has no JOINTS_0/WEIGHTS_0: drawn unskinned")
-                offset = transforms.translation(centre)
-                inst = Instance(mesh_index, rest[node] @ offset, str(n.get("name", node)), gltf_node=node, offset=offset)
-            inst.morph_weights = node_weights
-            scene.instances.append(inst)
+                inst = Instance(mesh_index, np.eye(4), label, gltf_node=node, skin=skin)
+                inst.morph_weights = node_weights
+                scene.instances.append(inst)
+                continue
+            if skin is not None and not mesh.skinned:
+                warnings.append(f"/nodes/{node} has a skin but /meshes/{mi}/primitives/{pi} has no JOINTS_0/WEIGHTS_0: "
+                                "drawn unskinned")
+            for k, local in enumerate(instanced if instanced is not None else [None]):
+                offset = transforms.translation(centre) if local is None else local @ transforms.translation(centre)
+                inst = Instance(mesh_index, rest[node] @ offset, label if local is None else f"{label} #{k}",
+                                gltf_node=node, offset=offset)
+                inst.morph_weights = node_weights
+                scene.instances.append(inst)
+    if broken and not geometry:
+        doc.refuse(f"has no readable geometry ({broken} mesh{'es' if broken > 1 else ''} or primitive"
+                   f"{'s' if broken > 1 else ''} skipped; the first: {first_problem})")
     for what, count in repairs.items():  # skin repairs change the pose: said at every load, not only by `info`
         if count and what.startswith("skinned vertices"):
             warnings.append(f"{count} {what}")
@@ -398,25 +529,51 @@ def load_gltf(doc: GltfDocument, warnings: list[str]) -> Scene:
         warnings.append("the scene has no triangles to draw: only the background is rendered")
     if not scene.materials:
         scene.materials.append(Material())
-    scene.lights = gltf_extras.lights(doc, rest)
-    scene.cameras = file_cameras(doc, warnings)
+    scene.lights = gltf_extras.lights(doc, tree.order, rest, warnings)
+    scene.cameras = file_cameras(doc, tree.order, warnings)
+    graph.channels = gltf_extras.channels(doc, 0, warnings) if doc.list("animations") else []
     joints = {j for s in scene.skins for j in s.joints}
-    scene.animations = gltf_extras.animation_infos(doc, joints)
+    scene.animations = gltf_extras.animation_infos(doc, joints, graph.channels, warnings)
     if len(scene.animations) > 1:
         warnings.append(f"{len(scene.animations)} animations: playing the first ('{scene.animations[0].name}')")
+    scene.decode_seconds = dict(doc.decode_seconds)
     return scene
 
 
-def _primitive(doc: GltfDocument, mi: int, pi: int, p: dict, material: int, skin_joints: int | None, targets: int,
-               scene: Scene, repairs: Counter, warnings: list[str]) -> tuple[int, np.ndarray] | None:
-    """Build one primitive's Mesh into scene.meshes: (its index, the centre it was moved by)."""
+def _node_skin(doc: GltfDocument, node: int, skins: dict, scene: Scene, warnings: list[str]) -> int | None:
+    """The scene skin of a node (read the first time a node uses it), or None: no skin, or a
+    broken one (the mesh is then drawn in its bind pose)."""
+    try:
+        si = doc.checks.node_reference(node, "skin", "skins")
+    except Broken as exc:
+        warnings.append(f"/nodes/{node}/skin skipped (drawn in the bind pose): {exc}")
+        return None
+    if si is None:
+        return None
+    if si not in skins:
+        try:
+            scene.skins.append(_skin(doc, si, warnings))
+            skins[si] = len(scene.skins) - 1
+        except Broken as exc:
+            warnings.append(f"/skins/{si} skipped (its meshes are drawn in the bind pose): {exc}")
+            skins[si] = None
+    return skins[si]
+
+
+def _primitive(doc: GltfDocument, mi: int, pi: int, p: dict, materials: Materials, skin_joints: int | None,
+               targets: int, scene: Scene, repairs: Counter, warnings: list[str]) -> tuple[int, np.ndarray] | None:
+    """Build one primitive's Mesh into scene.meshes: (its index, the centre it was moved by);
+    None where it draws no triangles (points, lines, no POSITION); Broken where it cannot be read."""
     name = str(doc.list("meshes")[mi].get("name", f"mesh {mi}"))
     label = name if len(doc.list("meshes")[mi]["primitives"]) == 1 else f"{name} #{pi}"
     mode = p.get("mode", TRIANGLES)
     if mode in MODE_NAMES:
         warnings.append(f"skipped '{label}': {MODE_NAMES[mode]} are not drawn")
         return None
-    r = PrimitiveReader(doc, mi, pi, p)
+    if "POSITION" not in p["attributes"]:  # the spec: a client should skip such a primitive
+        warnings.append(f"/meshes/{mi}/primitives/{pi} has no POSITION: not drawn")
+        return None
+    r = PrimitiveReader(doc, mi, pi, p, warnings)
     corners = r.corners()
     extras = {}
     for key, value in (("uvs1", r.uvs(1)), ("colors", r.colors())):
@@ -432,14 +589,15 @@ def _primitive(doc: GltfDocument, mi: int, pi: int, p: dict, material: int, skin
         extras["morph_deltas"] = deltas
     deforms = skinned is not None or deltas is not None
     normals = r.attribute("NORMAL", (3,))
+    material = materials.scene_index(p.get("material"), f"/meshes/{mi}/primitives/{pi}")
     mesh = build_mesh(label, r.positions, corners, normals, r.uvs(0), r.attribute("TANGENT", (4,)), material,
                       repairs, "flat", extras, keep_degenerate=deforms)
     if mesh.triangle_count == 0:
         warnings.append(f"skipped '{label}': no valid triangles")
         return None
     if deltas is not None:
-        mesh.morph_weights = _morph_weights(doc, doc.list("meshes")[mi].get("weights"), deltas.shape[1],
-                                            f"meshes[{mi}]", warnings)
+        mesh.morph_weights = _morph_weights(doc.list("meshes")[mi].get("weights"), deltas.shape[1],
+                                            f"/meshes/{mi}", warnings)
     mesh.flat_normals = normals is None and deforms
     centre = np.zeros(3)
     if skinned is None:  # a skinned mesh stays in bind-pose coordinates: its joints place it

@@ -28,7 +28,7 @@ from viewer.scene import transforms
 from viewer.scene.gltf_loader import load_gltf
 from viewer.scene.demos import load_demo
 from viewer.scene.gltf_json import GltfDocument, _split_glb
-from viewer.scene.gltf_validate import MAX_FILE_BYTES, validate as validate_gltf
+from viewer.scene.gltf_checks import MAX_FILE_BYTES, check_document
 from viewer.scene.placeholders import IMAGE_SUFFIXES, PLACEHOLDERS, image_problem
 from viewer.scene.uris import check_uri
 from viewer.scene.geometry import build_mesh
@@ -105,8 +105,7 @@ class SceneFolderResolver(trimesh.resolvers.FilePathResolver):
 
 
 def _load_file(path: Path) -> Scene:
-    warnings: list[str] = []
-    doc = _precheck(path)  # the glTF document, read once for everything below; None for OBJ
+    doc, warnings = _precheck(path)  # the glTF document, read once for everything below; None for OBJ
     if doc is not None:
         scene = load_gltf(doc, warnings)
         return _finish(scene)
@@ -161,10 +160,10 @@ def _finish(scene: Scene) -> Scene:
     return scene
 
 
-def _precheck(path: Path) -> GltfDocument | None:
-    """Structural checks before trimesh sees the file: sizes, encodings, and for glTF the whole
-    document (viewer/scene/gltf_validate.py), so that a bad file gets a message naming its problem.
-    Returns the validated glTF document (None for OBJ)."""
+def _precheck(path: Path) -> tuple[GltfDocument | None, list[str]]:
+    """Checks before anything reads the file: sizes, encodings, and for glTF the container and the
+    document (viewer/scene/gltf_checks.py), so that a bad file gets a message naming its problem.
+    Returns the glTF document (None for OBJ) and the warnings of what was tidied."""
     suffix = path.suffix.lower()
     size = path.stat().st_size
     if size == 0:  # one rule for every format (an empty OBJ once loaded as an empty scene)
@@ -173,16 +172,21 @@ def _precheck(path: Path) -> GltfDocument | None:
         raise SceneError(f"is {size} bytes, more than the {MAX_FILE_BYTES} a scene file may have", str(path))
     data = path.read_bytes()
     if suffix == ".glb":
-        if len(data) < 20 or data[:4] != b"glTF":
+        if data[:4] != b"glTF":
             raise SceneError("is not a GLB file (no 'glTF' header)", str(path))
+        if len(data) < 20:
+            raise SceneError(f"is {len(data)} bytes: too short for a GLB header and its JSON chunk", str(path))
         version, length = struct.unpack_from("<II", data, 4)
         if version != 2:
             raise SceneError(f"is glTF version {version}; only glTF 2.0 is supported", str(path))
-        if length != len(data):
-            raise SceneError(f"is truncated or padded: the header says {length} bytes, the file has {len(data)}", str(path))
-        tree, binary = _split_glb(data, path)
-        validate_gltf(tree, path, len(binary) if binary is not None else None)
-        return GltfDocument(path, tree, binary)
+        if length > len(data):
+            raise SceneError(f"is truncated: the header says {length} bytes, the file has {len(data)}", str(path))
+        tree, binary = _split_glb(data[:length], path)
+        early = check_document(tree, path)
+        if length < len(data):
+            early.append(f"{len(data) - length} byte{'s' if len(data) - length > 1 else ''} after the GLB's "
+                         f"declared {length} ignored")
+        return GltfDocument(path, tree, binary), early
     elif suffix in (".gltf", ".obj"):
         try:
             text = data.decode("utf-8")
@@ -197,9 +201,9 @@ def _precheck(path: Path) -> GltfDocument | None:
                 raise SceneError("is glTF JSON nested too deeply to read", str(path)) from None
             if not isinstance(tree, dict) or not isinstance(tree.get("asset"), dict):
                 raise SceneError("is not glTF: the JSON has no 'asset' object", str(path))
-            validate_gltf(tree, path)
-            return GltfDocument(path, tree)
-    return None
+            early = check_document(tree, path)
+            return GltfDocument(path, tree), early
+    return None, []
 
 
 def _trimesh_load(path: Path, warnings: list[str], doc: GltfDocument | None):

@@ -322,6 +322,7 @@ class Scene:
     cameras: list = field(default_factory=list)  # viewer.scene.cameras.FileCamera, in file order
     animations: list = field(default_factory=list)  # viewer.scene.animation.AnimationInfo, for `viewer info`
     extensions: dict = field(default_factory=dict)  # glTF extensionsUsed -> "supported" or "ignored"
+    decode_seconds: dict = field(default_factory=dict)  # codec -> seconds spent decoding at load (viewer info)
 
     # ---- the scene at time t ---------------------------------------------------------------
     @property

@@ -323,3 +323,27 @@ def test_info_lists_animations_and_what_they_drive(tmp_path, capsys):
     assert main(["info", str(write(tmp_path, gltf_builder.morphed_grid(), "grid.gltf"))]) == 0
     out = capsys.readouterr().out
     assert "grid: 2 targets" in out and "morph weights of 1 node" in out
+
+
+def test_viewer_info_shows_the_files_title_creator_and_licence(tmp_path, capsys):
+    """KHR_xmp_json_ld: the asset's packet, in XMP's JSON-LD shapes (a language alternative, an
+    ordered list); and the core asset.copyright. A packet index that does not exist says nothing."""
+    from viewer.cli import main
+    from viewer.scene.gltf_builder import camera_scene
+
+    tree = camera_scene({"type": "perspective", "perspective": {"yfov": 0.8, "znear": 0.1}})
+    tree["extensionsUsed"] = ["KHR_xmp_json_ld"]
+    tree["extensions"] = {"KHR_xmp_json_ld": {"packets": [
+        {"@context": {"dc": "http://purl.org/dc/elements/1.1/"},
+         "dc:title": {"@type": "rdf:Alt", "rdf:_1": {"@language": "en-us", "@value": "A quad"}},
+         "dc:creator": {"@list": ["Ada", "Grace"]},
+         "xmpRights:UsageTerms": {"@type": "rdf:Alt", "rdf:_1": {"@value": "CC-BY 4.0"}}}]}}
+    tree["asset"].update(copyright="2026 the authors", extensions={"KHR_xmp_json_ld": {"packet": 0}})
+    path = write(tmp_path, tree, "xmp.gltf")
+    assert main(["info", str(path)]) == 0
+    out = capsys.readouterr().out.splitlines()
+    for line in ("title: A quad", "creator: Ada; Grace", "licence: CC-BY 4.0", "copyright: 2026 the authors"):
+        assert line in out, out
+    tree["asset"]["extensions"]["KHR_xmp_json_ld"]["packet"] = 5
+    assert main(["info", str(write(tmp_path, tree, "xmp.gltf"))]) == 0
+    assert not any(l.startswith("title:") for l in capsys.readouterr().out.splitlines())

@@ -302,6 +302,9 @@ def cmd_info(args) -> int:
     lo, hi = scene.bounds()
     used = {scene.meshes[i.mesh].material for i in scene.instances}
     print(f"scene: {scene.name}")
+    for key in ("title", "creator", "licence", "copyright", "generator"):
+        if key in scene.metadata:
+            print(f"{key}: {scene.metadata[key]}")
     print(f"meshes: {len(scene.meshes)}  instances: {len(scene.instances)}  triangles: {scene.triangle_count}")
     print(f"materials: {len(scene.materials)} ({len(used)} used)")
     for i, m in enumerate(scene.materials):
@@ -340,6 +343,9 @@ def cmd_info(args) -> int:
                   + (" (playing)" if a.playing else ""))
     if scene.extensions:
         print("extensions used: " + ", ".join(f"{e} ({state})" for e, state in scene.extensions.items()))
+    if scene.decode_seconds:
+        print("decoded at load: " + ", ".join(f"{codec} {seconds * 1e3:.1f} ms"
+                                               for codec, seconds in sorted(scene.decode_seconds.items())))
     if scene.repairs:
         print("repaired at load: " + ", ".join(f"{k}: {v}" for k, v in scene.repairs.items()))
     for w in scene.warnings:

@@ -27,6 +27,7 @@ coordinates, because its joints place it.
 
 from __future__ import annotations
 
+import time
 from collections import Counter
 
 import numpy as np
@@ -37,8 +38,9 @@ from viewer.scene.draco_codec import EXTENSION as DRACO, DracoPrimitive
 from viewer.scene.geometry import build_mesh
 from viewer.scene.gltf_checks import Absent, Broken, items, obj
 from viewer.scene.gltf_json import GltfDocument
+from viewer.scene.gltf_metadata import asset_metadata
 from viewer.scene.gltf_nodes import node_tree
-from viewer.scene.image_codecs import ImageProblem, decode_image
+from viewer.scene.image_codecs import ImageProblem, decode_image, image_format
 from viewer.scene.model import Instance, Material, Sampler, Scene, Skin, Texture
 from viewer.scene.placeholders import PLACEHOLDERS
 
@@ -56,6 +58,7 @@ SUPPORTED_EXTENSIONS = {
     "EXT_texture_avif": "AVIF textures (Pillow)",
     "EXT_mesh_gpu_instancing": "instances of a mesh from per-instance TRS accessors",
     "KHR_animation_pointer": "animation of node transforms and morph weights by JSON pointer",
+    "KHR_xmp_json_ld": "metadata: title, creator and licence in viewer info",
 }
 # A texture's image sources in the order they are tried: compressed first, the core `source`
 # last (the spec's fallback for a viewer that cannot read the extension's image).
@@ -100,7 +103,12 @@ class Images:
         """The image's pixels, or ImageProblem (raised) saying why there are none."""
         if index not in self._pixels:
             try:
-                self._pixels[index] = decode_image(self.doc.image_bytes(index))
+                data = self.doc.image_bytes(index)
+                t0 = time.perf_counter()
+                try:
+                    self._pixels[index] = decode_image(data)
+                finally:
+                    self.doc.timed(image_format(data), time.perf_counter() - t0)
             except Broken as exc:
                 self._pixels[index] = ImageProblem(f"cannot be read ({exc})")
             except ImageProblem as exc:
@@ -537,6 +545,7 @@ def load_gltf(doc: GltfDocument, warnings: list[str]) -> Scene:
     if len(scene.animations) > 1:
         warnings.append(f"{len(scene.animations)} animations: playing the first ('{scene.animations[0].name}')")
     scene.decode_seconds = dict(doc.decode_seconds)
+    scene.metadata = asset_metadata(doc.tree)
     return scene
 
 

@@ -73,6 +73,22 @@ def _ktx2(data: bytes) -> np.ndarray:
     return np.ascontiguousarray(pixels)
 
 
+def image_format(data: bytes | None) -> str:
+    """What codec the bytes are, by their signature (for `viewer info`'s decode times)."""
+    data = data or b""
+    if data[:12] == KTX2_MAGIC:
+        return "ktx2"
+    if data[:4] == b"RIFF" and data[8:12] == b"WEBP":
+        return "webp"
+    if data[4:8] == b"ftyp" and data[8:12] in (b"avif", b"avis"):
+        return "avif"
+    if data[:8] == b"\x89PNG\r\n\x1a\n":
+        return "png"
+    if data[:3] == b"\xff\xd8\xff":
+        return "jpeg"
+    return "other images"
+
+
 def image_problem(data: bytes | None) -> str | None:
     """Why `data` is not a usable image, or None when it is."""
     try:

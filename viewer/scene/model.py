@@ -323,6 +323,7 @@ class Scene:
     animations: list = field(default_factory=list)  # viewer.scene.animation.AnimationInfo, for `viewer info`
     extensions: dict = field(default_factory=dict)  # glTF extensionsUsed -> "supported" or "ignored"
     decode_seconds: dict = field(default_factory=dict)  # codec -> seconds spent decoding at load (viewer info)
+    metadata: dict = field(default_factory=dict)  # title, creator, licence, copyright, generator (viewer info)
 
     # ---- the scene at time t ---------------------------------------------------------------
     @property

@@ -317,8 +317,9 @@ def test_file_cameras_in_the_window(isolated):
 
 
 def _test_file_cameras_in_the_window(make_app, tmp_path):
-    """A file with cameras opens in its first; the panel's camera list switches to the second
-    (orthographic); a drag leaves for the free camera where the view was."""
+    """A file with cameras opens on the free camera framing the scene; the panel's camera list
+    switches to the first and the second (orthographic); a drag leaves for the free camera where
+    the view was."""
     import json
 
     from viewer.scene import gltf_builder
@@ -331,10 +332,14 @@ def _test_file_cameras_in_the_window(make_app, tmp_path):
     path.write_text(json.dumps(tree))
     app = make_app(str(path), size=(800, 600))
     app.step()
+    assert app.file_camera is None
+    from viewer.app.panel import PanelActions
+
+    app.apply(PanelActions(file_camera=0))
+    app.step()
     assert app.file_camera == 0
     assert np.allclose(app.current_camera().position, [2.5, 2.4, 4.3])
     assert not app.frame.camera.orthographic
-    from viewer.app.panel import PanelActions
 
     app.apply(PanelActions(file_camera=1))  # what picking camera 1 in the panel's list does
     app.step()
@@ -345,7 +350,7 @@ def _test_file_cameras_in_the_window(make_app, tmp_path):
     app.on_mouse_drag(720, 300, 20, 0)
     app.wnd.mouse_states.left = False
     assert app.file_camera is None, "a drag leaves the file camera for the free one"
-    assert np.allclose(app.controller.target, app.scene.file_camera(1).target, atol=1e-6)
+    assert np.allclose(app.controller.target, app.scene.file_camera(1, 0.0, 800 / 600).target, atol=1e-6)
     app.step()
     assert not app.frame.camera.orthographic
 

@@ -50,7 +50,9 @@ def albedo(make_renderer, path, size=SIZE):
     """The G-buffer's base colour as stored (sRGB, 8 bit), row 0 = top, with the file's camera."""
     s = Settings()
     s.render.view = "albedo"
-    frame = make_renderer(size).render(load_scene(str(path)), None, s)
+    sc = load_scene(str(path))
+    camera = sc.file_camera(0, 0.0, size[0] / size[1]) if sc.cameras else None
+    frame = make_renderer(size).render(sc, camera, s)
     return frame.target("albedo")[..., :3].astype(int), frame
 
 
@@ -257,7 +259,7 @@ def test_texture_settings_test_shows_every_row_passing(make_renderer):
 
 # ---- cameras, extensions, framing ------------------------------------------------------------------
 
-def test_file_cameras_are_the_default_view_and_are_listed(make_renderer, tmp_path, capsys):
+def test_file_cameras_are_listed_and_picked_and_the_default_view_frames_the_scene(make_renderer, tmp_path, capsys):
     from viewer.cli import main
 
     persp = {"type": "perspective", "perspective": {"yfov": 0.8, "znear": 0.1}}  # no zfar: infinite
@@ -269,8 +271,10 @@ def test_file_cameras_are_the_default_view_and_are_listed(make_renderer, tmp_pat
     sc = load_scene(str(path))
     assert [c.projection for c in sc.cameras] == ["perspective", "orthographic"]
     assert np.isinf(sc.cameras[0].far)
-    cam = sc.default_camera(1.5)
+    cam = sc.file_camera(0, 0.0, 1.5)
     assert np.allclose(cam.position, [2.5, 2.4, 4.3]) and cam.far == np.inf
+    framing = sc.default_camera(1.5)  # every peer viewer opens on a camera that frames the scene
+    assert np.allclose(framing.position, Camera.framing(sc.clip_bounds(), aspect=1.5).position)
     assert main(["info", str(path)]) == 0
     out = capsys.readouterr().out
     assert "[0] " in out and "zfar infinite" in out and "[1] " in out and "orthographic, ymag 1.5" in out
@@ -347,3 +351,33 @@ def test_viewer_info_shows_the_files_title_creator_and_licence(tmp_path, capsys)
     tree["asset"]["extensions"]["KHR_xmp_json_ld"]["packet"] = 5
     assert main(["info", str(write(tmp_path, tree, "xmp.gltf"))]) == 0
     assert not any(l.startswith("title:") for l in capsys.readouterr().out.splitlines())
+
+
+def test_a_file_cameras_shot_is_kept_whole_in_a_picture_of_another_shape(tmp_path):
+    """A camera's aspectRatio is its shot: in a narrower picture the view widens vertically until
+    the shot's full width fits; in a wider one the shot's full height stays (more on the sides)."""
+    yfov = np.radians(18.0)
+    sc = load_scene(str(write(tmp_path, gltf_builder.camera_scene(
+        {"type": "perspective", "perspective": {"yfov": yfov, "znear": 0.1, "aspectRatio": 1.0}}))))
+    wide, square, tall = (sc.file_camera(0, 0.0, a) for a in (16 / 9, 1.0, 9 / 16))
+    assert wide.fov_y == pytest.approx(18.0) and square.fov_y == pytest.approx(18.0)
+    half_width = np.tan(np.radians(tall.fov_y) / 2.0) * (9 / 16)  # the tall picture's horizontal half-extent
+    assert half_width == pytest.approx(np.tan(yfov / 2.0) * 1.0)  # ... is the shot's
+    ortho = load_scene(str(write(tmp_path, gltf_builder.camera_scene(
+        {"type": "orthographic", "orthographic": {"xmag": 2.0, "ymag": 1.0, "znear": 0.1, "zfar": 10.0}}), "o.gltf")))
+    assert ortho.file_camera(0, 0.0, 1.0).ortho_height == pytest.approx(2.0)  # half-width 2 kept in a square
+    assert ortho.file_camera(0, 0.0, 3.0).ortho_height == pytest.approx(1.0)
+
+
+def test_2cylinderengine_opens_whole_not_in_its_close_up():
+    """Its camera is a narrow close-up (yfov 18 deg, aspect 1); the default view frames it all."""
+    from viewer.render.camera import FrameCamera
+
+    sc = load_scene(str(shared_asset("2CylinderEngine/glTF-Binary/2CylinderEngine.glb")))
+    assert sc.cameras and sc.cameras[0].fov_y == pytest.approx(18.0, abs=0.5)
+    lo, hi = sc.bounds()
+    corners = np.array([[x, y, z, 1.0] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+    cam = FrameCamera.build(sc.default_camera(16 / 9), (320, 180), 16 / 9)
+    clip = corners @ (cam.projection @ cam.view).T
+    ndc = clip[:, :2] / clip[:, 3:4]
+    assert np.all(np.abs(ndc) <= 1.0), ndc

@@ -297,3 +297,35 @@ def test_a_drag_keeps_the_motion_targets_and_still_frames_free_them_later(gl, ma
         r.render(sc, cams[11], s)
     after = gl_object_counts(gl)
     assert after["texture"] < before["texture"], (before, after)  # the parked targets are gone
+
+
+def test_viewer_plan_plans_the_frame_viewer_render_draws(make_renderer, tmp_path, capsys):
+    """An animated file: `viewer plan` plans the one instant `viewer render` draws (no motion),
+    `--time T --shutter S` the motion over the shutter, `--playing` the window's frame; each says
+    which. The instant's plan and the shutter's are the ones the renderer runs."""
+    import json
+
+    from viewer.cli import main
+    from viewer.render.pipeline import plan as make_plan
+    from viewer.scene import gltf_builder, load_scene
+
+    path = tmp_path / "tube.gltf"
+    path.write_text(json.dumps(gltf_builder.skinned_tube()))
+    sc = load_scene(str(path))
+    size = (96, 54)
+    for argv, motion, said in (([], False, "one instant, t = 0 s"),
+                               (["--time", "1", "--shutter", "0.1"], True, "t = 1 s with the motion of the 0.1 s before it"),
+                               (["--time", "1", "--shutter", "0"], False, "nothing moves in it"),
+                               (["--playing"], True, "the window playing the clip")):
+        assert main(["plan", str(path), "--size", "96x54", *argv]) == 0
+        out = capsys.readouterr().out
+        assert out.splitlines()[0].startswith("frame: ") and said in out.splitlines()[0], out.splitlines()[0]
+        blur = next(l for l in out.splitlines() if l.startswith("motion_blur "))
+        assert (" yes " in blur) == motion, blur
+        if "--playing" in argv:
+            continue
+        t = float(argv[1]) if argv else 0.0
+        shutter = float(argv[3]) if argv else None
+        planned = make_plan(sc, Settings(), size, time=t, shutter=shutter, playing=False, camera=sc.default_camera(96 / 54, t))
+        drawn = make_renderer(size).render(sc, sc.default_camera(96 / 54, t), Settings(), time=t, shutter=shutter).plan
+        assert runs(planned) == runs(drawn), (argv, runs(planned) ^ runs(drawn))

@@ -145,16 +145,17 @@ def build_camera(args, scene, size):
         if not 0 <= index < len(scene.cameras):
             raise ViewerError(f"--camera {index}: {scene.name} has {len(scene.cameras)} camera"
                               f"{'s' if len(scene.cameras) > 1 else ''} (0..{len(scene.cameras) - 1})")
-        base = scene.file_camera(index, time)
+        base = scene.file_camera(index, time, size[0] / size[1])
     else:
         base = scene.default_camera(size[0] / size[1], time)
-    if not (args.look_from or args.look_at or args.fov is not None):
+    look_from, look_at, fov = (getattr(args, k, None) for k in ("look_from", "look_at", "fov"))
+    if not (look_from or look_at or fov is not None):
         return base
-    eye = parse_vec3(args.look_from, "--look-from") if args.look_from else tuple(base.position)
-    target = parse_vec3(args.look_at, "--look-at") if args.look_at else tuple(base.target)
+    eye = parse_vec3(look_from, "--look-from") if look_from else tuple(base.position)
+    target = parse_vec3(look_at, "--look-at") if look_at else tuple(base.target)
     if np.allclose(eye, target):
         raise ViewerError("--look-from and --look-at are the same point")
-    fov = float(args.fov) if args.fov is not None else base.fov_y
+    fov = float(fov) if fov is not None else base.fov_y
     if not 0.1 <= fov <= 170.0:
         raise ViewerError(f"bad --fov {fov:g}: expected degrees in [0.1, 170]")
     near, far = fit_clip_planes(eye, scene.bounds())
@@ -179,8 +180,7 @@ def cmd_render(args) -> int:
     out = Path(args.output)
     if out.suffix.lower() != ".png":
         raise ViewerError("the output must be a .png file", str(out))
-    if args.shutter is not None and not (np.isfinite(args.shutter) and args.shutter >= 0):
-        raise ViewerError(f"bad --shutter {args.shutter}: expected seconds >= 0")
+    check_shutter(args.shutter)
     scene = load_scene(args.scene)
     for w in scene.warnings:
         print(f"viewer: warning: {scene.name}: {w}", file=sys.stderr)
@@ -339,6 +339,8 @@ def cmd_info(args) -> int:
             drives = [f"{a.nodes} node{'s' if a.nodes != 1 else ''}" + (f" ({a.joints} joints)" if a.joints else "")]
             if a.weights:
                 drives.append(f"morph weights of {a.weights} node{'s' if a.weights != 1 else ''}")
+            if a.properties:
+                drives.append(f"{a.properties} other propert{'ies' if a.properties != 1 else 'y'} (KHR_animation_pointer)")
             print(f"  {a.name}: {a.duration:.3g} s, {a.channels} channels, drives {', '.join(drives)}"
                   + (" (playing)" if a.playing else ""))
     if scene.extensions:
@@ -355,14 +357,30 @@ def cmd_info(args) -> int:
 
 def cmd_plan(args) -> int:
     from viewer.render.framegraph import format_plan
-    from viewer.render.pipeline import plan
+    from viewer.render.pipeline import describe_frame, plan
     from viewer.scene import load_scene
 
     settings = build_settings(args)
+    check_shutter(args.shutter)
     scene = load_scene(args.scene)
-    p = plan(scene, settings, parse_size(args.size), software=_software_gl())
-    print(json.dumps(p.to_dict(), indent=2) if args.json else format_plan(p))
+    size = parse_size(args.size)
+    camera = build_camera(args, scene, size) if args.camera is not None else scene.default_camera(size[0] / size[1], args.time)
+    p = plan(scene, settings, size, software=_software_gl(), time=args.time, shutter=args.shutter, playing=args.playing,
+             camera=camera)
+    frame = describe_frame(scene, args.time, args.shutter, args.playing)
+    if args.json:
+        out = p.to_dict()
+        out["frame"] = {"time": args.time, "shutter": args.shutter, "playing": args.playing, "description": frame}
+        print(json.dumps(out, indent=2))
+    else:
+        print(f"frame: {frame}")
+        print(format_plan(p))
     return 0
+
+
+def check_shutter(shutter) -> None:
+    if shutter is not None and not (np.isfinite(shutter) and shutter >= 0):
+        raise ViewerError(f"bad --shutter {shutter}: expected seconds >= 0")
 
 
 def _software_gl() -> bool:
@@ -385,8 +403,8 @@ def _common(p: argparse.ArgumentParser, scene=True, size="1280x720") -> None:
 
     p.add_argument("--view", help="what to show: final (default) or a debug view (" + ", ".join(view_names()[1:]) + ")")
     p.add_argument("--size", default=size, help=f"WxH in pixels (default {size})")
-    p.add_argument("--camera", type=int, metavar="N", help="view through the file's camera N (viewer info lists them; "
-                   "default: the first one, else a camera framing the whole animation)")
+    p.add_argument("--camera", type=int, metavar="N", help="view through the file's camera N, its shot kept whole "
+                   "(viewer info lists them; default: a camera framing the whole animation)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -431,6 +449,10 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("plan", help="say which passes run for a scene and why the others do not")
     _common(p)
     p.add_argument("--json", action="store_true", help="print the plan as JSON")
+    p.add_argument("--time", type=float, default=0.0, help="plan the frame at this animation time, as render --time does")
+    p.add_argument("--shutter", type=float, help="with the motion since time - SHUTTER, as render --shutter does (motion blur)")
+    p.add_argument("--playing", action="store_true", help="plan a frame of the window playing the clip instead of "
+                   "the one instant `viewer render` draws")
     p.set_defaults(func=cmd_plan)
     b = sub.add_parser("bench", help="accuracy-against-time studies: tables, JSON and plots")
     bsub = b.add_subparsers(dest="bench", parser_class=_Parser, required=True)

@@ -91,9 +91,10 @@ class ViewerApp:
         self.renderer = Renderer(self.ctx, self._render_size())
         self.show_panel = True  # H hides it
         self.controller = CameraController.from_camera(self.scene.default_camera(self._free_aspect()), self.scene.bounds())
-        # The file's camera that the view follows (None: the free orbit/fly camera). A file with
-        # cameras opens in its first one; moving the view leaves it for the free camera.
-        self.file_camera: int | None = camera if camera is not None else (0 if self.scene.cameras else None)
+        # The file's camera that the view follows (None: the free orbit/fly camera, framing the
+        # scene, where every file opens; `--camera N` or the panel's list picks a file's camera).
+        # Moving the view leaves it for the free camera.
+        self.file_camera: int | None = camera
         self.time = 0.0
         self.playing = True
         self.error: str | None = None
@@ -219,17 +220,21 @@ class ViewerApp:
         self.error = None
         self.time = 0.0
         self.controller = CameraController.from_camera(scene.default_camera(self._free_aspect()), scene.bounds())
-        self.file_camera = 0 if scene.cameras else None
+        self.file_camera = None
         return True
 
     # ---- the camera ---------------------------------------------------------------------
+    def _window_aspect(self) -> float | None:
+        w, h = self.fb_size
+        return w / h if w > 0 and h > 0 else None
+
     def current_camera(self):
         """The file camera being followed (where its node is now, as its author framed it), else
         the free camera, centred in the part of the window the panel leaves free (a lens shift)."""
         from dataclasses import replace
 
         if self.file_camera is not None:
-            return self.scene.file_camera(self.file_camera, self.time)
+            return self.scene.file_camera(self.file_camera, self.time, self._window_aspect())
         return replace(self.controller.camera(), shift=(self._panel_share(), 0.0))
 
     @staticmethod
@@ -266,7 +271,7 @@ class ViewerApp:
         from viewer.app.camera_control import CameraController
 
         if self.file_camera is not None:
-            cam = self.scene.file_camera(self.file_camera, self.time)
+            cam = self.scene.file_camera(self.file_camera, self.time, self._window_aspect())
             mode = self.controller.mode
             self.controller = CameraController.from_camera(cam, self.scene.bounds())
             self.controller.mode = mode

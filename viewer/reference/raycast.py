@@ -36,7 +36,7 @@ class WorldMesh:
         base = 0
         for k, inst in enumerate(scene.instances):
             m = scene.meshes[inst.mesh]
-            if m.triangle_count == 0 or scene.materials[m.material].alpha_mode == "BLEND":
+            if m.triangle_count == 0 or scene.materials[m.material].alpha_mode == "BLEND" or k in pose.hidden:
                 continue
             M = np.asarray(pose.matrices[k], dtype=np.float64)
             p = pose.world_positions(scene, k)

@@ -227,6 +227,7 @@ class InstanceTable:
             rows[:, 16:32] = prev.transpose(0, 2, 1).reshape(k, 16)
             rows[:, 28:31] = prev[:, :3, 3] - self._camera_position
         self.rows = rows
+        self.hidden = pose.hidden
         self.mirrored = placed.det < 0.0
         centre = placed.centre - self._camera_position
         self.centre = centre
@@ -235,6 +236,8 @@ class InstanceTable:
         # A deformed instance's vertices go where its joints and weights take them: not culled.
         self.groups: dict = {}  # alpha modes -> the draw groups (GpuScene._groups), made once per table
         self.visible = ((centre @ planes[:, :3].T + planes[:, 3]) >= -placed.radius[:, None]).all(axis=1) | gpu.instance_deforms
+        if pose.hidden:  # KHR_node_visibility: hidden nodes' instances are not drawn at all
+            self.visible[list(pose.hidden)] = False
 
     def model_rel(self, k: int) -> np.ndarray:
         """Instance k's model matrix relative to the camera, float64."""
@@ -354,7 +357,7 @@ class GpuScene:
                previous is None)
         prev = previous.matrices if previous is not None else None
         hit = self._tables.pop(key, None)
-        if hit is not None and hit[0] is pose.matrices and hit[1] is prev:
+        if hit is not None and hit[0] is pose.matrices and hit[1] is prev and hit[2].hidden == pose.hidden:
             self._tables[key] = hit  # most recently used last
             return hit[2]
         table = InstanceTable(self, camera, pose, previous)
@@ -400,7 +403,7 @@ class GpuScene:
             groups = table.groups[modes] = self._groups(table, modes)
         for (mesh, mirrored), ks in groups:
             gmesh = self.meshes[mesh]
-            mat = self.scene.materials[gmesh.material]
+            mat = pose.material(self.scene, gmesh.material)
             program = self._program(programs, mat, gmesh, settings, camera, prepare, prepared)
             self._state(mat, mirrored)
             if not cull:
@@ -466,7 +469,7 @@ class GpuScene:
         for j in blend_order.instance_order(table.centre[picked]):
             k = picked[j]
             gmesh = self.meshes[self.scene.instances[k].mesh]
-            mat = self.scene.materials[gmesh.material]
+            mat = pose.material(self.scene, gmesh.material)
             program = self._program(programs, mat, gmesh, settings, camera, prepare, prepared)
             source = self.deform.outputs[k] if gmesh.deforms else self._single_row(table.rows[k])
             vao = gmesh.sorted_vao(program, source, blend_order.local_eye(table.model_rel(k)), k,

@@ -31,6 +31,7 @@ class AnimationInfo:
     joints: int  # ... of which joints of a skin
     weights: int  # nodes whose morph weights it drives
     playing: bool  # the first animation is the one played
+    properties: int = 0  # other properties it drives (KHR_animation_pointer: materials, lights, cameras, visibility)
 
 
 @dataclass
@@ -101,14 +102,18 @@ class NodeGraph:
     parents: list[int]  # -1 for roots
     rest: list[tuple]  # per node: (t, r, s) or ("matrix", M)
     channels: list[Channel] = field(default_factory=list)
+    # KHR_animation_pointer channels of other properties (viewer.scene.property_animation), and
+    # KHR_node_visibility's flags of the nodes that say false.
+    properties: list = field(default_factory=list)
+    visible: dict = field(default_factory=dict)
 
     @property
     def duration(self) -> float:
-        return max((float(c.sampler.times[-1]) for c in self.channels), default=0.0)
+        return max((float(c.sampler.times[-1]) for c in list(self.channels) + list(self.properties)), default=0.0)
 
     @property
     def animated(self) -> bool:
-        return bool(self.channels)
+        return bool(self.channels or self.properties)
 
     def moving_nodes(self) -> frozenset[int]:
         """Nodes whose world transform animates: the animated ones and their descendants. The

@@ -108,7 +108,7 @@ def choice(where: str, value, options):
 
 def string(where: str, value) -> str:
     if not isinstance(value, str):
-        raise Broken(where, f"{short(value)} is not a string")
+        raise Broken(where, f"{short(value)} is not a string" if value is not None else "is missing")
     return value
 
 

@@ -18,9 +18,8 @@ from viewer.scene import transforms
 from viewer.scene.animation import PATHS, WEIGHTS, AnimationInfo, Channel, Sampler
 from viewer.scene.gltf_checks import Broken, items, obj, string
 from viewer.scene.gltf_json import GltfDocument
-from viewer.scene.model import Light
-
-LUMENS_PER_WATT = 683.0
+from viewer.scene.property_animation import PropertyChannel, PropertyTarget, parse_pointer
+from viewer.scene.model import LUMENS_PER_WATT, Light
 EXTENSION = "KHR_lights_punctual"
 POINTER = "KHR_animation_pointer"
 
@@ -37,19 +36,30 @@ def morph_target_count(doc: GltfDocument, node: int) -> int:
         return 0
 
 
-def channel_target(doc: GltfDocument, a: int, k: int, c: dict) -> tuple[int, str] | None:
-    """(node, path) a channel drives, or None where the spec says to ignore it (no node)."""
+def channel_target(doc: GltfDocument, a: int, k: int, c: dict):
+    """What a channel drives: (node, path) of a node's transform or weights, a PropertyTarget of
+    another property (KHR_animation_pointer), or None where the spec says to ignore it (no node)."""
     where = f"/animations/{a}/channels/{k}/target"
     target = obj(where, c.get("target"), False)
     path = target.get("path")
     if path == "pointer":  # KHR_animation_pointer: the target is a JSON pointer into the file
+        at = f"{where}/extensions/{POINTER}/pointer"
         ext = obj(f"{where}/extensions/{POINTER}", obj(f"{where}/extensions", target.get("extensions")).get(POINTER), False)
-        pointer = string(f"{where}/extensions/{POINTER}/pointer", ext.get("pointer"))
+        pointer = string(at, ext.get("pointer"))
         parts = pointer.split("/")
         if len(parts) == 4 and parts[0] == "" and parts[1] == "nodes" and parts[3] in PATHS + (WEIGHTS,) \
                 and parts[2].isdigit():
-            return doc.checks.index(f"{where}/extensions/{POINTER}/pointer", int(parts[2]), "nodes"), parts[3]
-        raise Broken(f"{where}/extensions/{POINTER}/pointer", f"'{pointer[:60]}' is not a property the viewer animates")
+            return doc.checks.index(at, int(parts[2]), "nodes"), parts[3]
+        prop = parse_pointer(pointer)
+        if prop is None:
+            raise Broken(at, f"'{pointer[:60]}' is not a property the viewer draws")
+        into = {"visible": "nodes", "mesh_weights": "meshes", "material": "materials", "texture_transform": "materials",
+                "camera": "cameras"}.get(prop.kind)
+        if into is not None:
+            doc.checks.index(at, prop.index, into)
+        else:
+            doc.checks.light(prop.index)
+        return prop
     if path not in PATHS + (WEIGHTS,):
         raise Broken(f"{where}/path", f"{path!r} is not translation, rotation, scale, weights or pointer")
     if "node" not in target:
@@ -57,13 +67,20 @@ def channel_target(doc: GltfDocument, a: int, k: int, c: dict) -> tuple[int, str
     return doc.checks.index(f"{where}/node", target["node"], "nodes"), path
 
 
-def read_channel(doc: GltfDocument, a: int, k: int, c, node_count: int) -> Channel | None:
+def mesh_target_count(doc: GltfDocument, mesh: int) -> int:
+    try:
+        return max((len(p.get("targets", [])) for p in doc.checks.mesh(mesh)["primitives"] if isinstance(p, dict)),
+                   default=0)
+    except Broken:
+        return 0
+
+
+def read_channel(doc: GltfDocument, a: int, k: int, c, node_count: int) -> Channel | PropertyChannel | None:
     """One channel of animations[a], checked; None where it drives nothing (Broken if broken)."""
     c = obj(f"/animations/{a}/channels/{k}", c, False)
     target = channel_target(doc, a, k, c)
     if target is None:
         return None
-    node, path = target
     si = c.get("sampler")
     s = doc.checks.animation_sampler(a, si)
     where = f"/animations/{a}/samplers/{si}"
@@ -71,26 +88,37 @@ def read_channel(doc: GltfDocument, a: int, k: int, c, node_count: int) -> Chann
     times = doc.accessor(s["input"])[:, 0]
     values = doc.accessor(s["output"])
     per_key = 3 if interp == "CUBICSPLINE" else 1
-    if path == WEIGHTS:
-        width = morph_target_count(doc, node)
-        if width == 0:
-            raise Broken(f"/animations/{a}/channels/{k}", f"drives the morph weights of node {node}, which has no morph targets")
-        if values.size == len(times) * per_key * width:
-            values = values.reshape(len(times) * per_key, width)
+    if isinstance(target, PropertyTarget):
+        width = target.width if target.width is not None else mesh_target_count(doc, target.index)
+        what = target.field
     else:
-        width = 4 if path == "rotation" else 3
-    if values.shape != (len(times) * per_key, width):
-        raise Broken(where, f"has {len(times)} key times but {values.shape[0]} values of {values.shape[1]}"
-                     + (f" (node {node} has {width} morph targets)" if path == WEIGHTS else f" ({path} has {width})"))
+        node, path = target
+        what = path
+        if path == WEIGHTS:
+            width = morph_target_count(doc, node)
+            if width == 0:
+                raise Broken(f"/animations/{a}/channels/{k}", f"drives the morph weights of node {node}, which has no morph targets")
+        else:
+            width = 4 if path == "rotation" else 3
+    if width and values.size == len(times) * per_key * width:
+        values = values.reshape(len(times) * per_key, width)
+    if width == 0 or values.shape != (len(times) * per_key, width):
+        raise Broken(where, f"has {len(times)} key times but {values.shape[0]} values of {values.shape[1]} ({what} has {width})")
     if not (np.all(np.isfinite(times)) and np.all(np.isfinite(values))):
         raise Broken(where, "has non-finite key times or values")
     if np.any(np.diff(times) < 0):
         raise Broken(f"{where}/input", "key times are not increasing")
+    if isinstance(target, PropertyTarget):
+        if target.kind == "visible":
+            interp = "STEP"  # a flag: it does not blend (the extension asks for STEP)
+            values = values[1::3] if per_key == 3 else values
+        return PropertyChannel(target, Sampler(times, values, interp))
     return Channel(node, path, Sampler(times, values, interp))
 
 
-def channels(doc: GltfDocument, a: int, warnings: list[str] | None) -> list[Channel]:
-    """The readable channels of animations[a]; each broken one skipped with a warning."""
+def channels(doc: GltfDocument, a: int, warnings: list[str] | None) -> list:
+    """The readable channels of animations[a] (Channel and PropertyChannel); each broken one
+    skipped with a warning."""
     out = []
     try:
         anim = doc.checks.item("animations", a)
@@ -116,12 +144,13 @@ def animation_infos(doc: GltfDocument, joints: set[int], played: list[Channel], 
     the one the viewer plays)."""
     out = []
     for i, anim in enumerate(doc.list("animations")):
-        chans = played if i == 0 else channels(doc, i, warnings)
+        everything = played if i == 0 else channels(doc, i, warnings)
+        chans = [c for c in everything if isinstance(c, Channel)]
         moved = {c.node for c in chans if c.path != WEIGHTS}
         name = anim.get("name", f"animation {i}") if isinstance(anim, dict) else f"animation {i}"
-        out.append(AnimationInfo(str(name), max((float(c.sampler.times[-1]) for c in chans), default=0.0),
-                                 len(chans), len(moved), len(moved & joints), len({c.node for c in chans if c.path == WEIGHTS}),
-                                 i == 0))
+        out.append(AnimationInfo(str(name), max((float(c.sampler.times[-1]) for c in everything), default=0.0),
+                                 len(everything), len(moved), len(moved & joints), len({c.node for c in chans if c.path == WEIGHTS}),
+                                 i == 0, len(everything) - len(chans)))
     return out
 
 
@@ -140,11 +169,11 @@ def lights(doc: GltfDocument, nodes: list[int], world: list[np.ndarray], warning
         except Broken as exc:
             warnings.append(f"/nodes/{i}/extensions/{EXTENSION}/light skipped: {exc}")
             continue
-        out.append(light_from(d, world[i], i))
+        out.append(light_from(d, world[i], i, ref["light"]))
     return out
 
 
-def light_from(d: dict, matrix: np.ndarray, node: int) -> Light:
+def light_from(d: dict, matrix: np.ndarray, node: int, source: int | None = None) -> Light:
     kind = d["type"]
     color = tuple(float(c) for c in d.get("color", (1.0, 1.0, 1.0)))
     intensity = float(d.get("intensity", 1.0))
@@ -154,4 +183,5 @@ def light_from(d: dict, matrix: np.ndarray, node: int) -> Light:
     inner = float(spot.get("innerConeAngle", 0.0))
     pos, direction = transforms.placement(matrix)
     return Light(kind, color, intensity / LUMENS_PER_WATT, tuple(pos), tuple(direction),
-                 float(rng) if rng is not None else float("inf"), inner, outer, str(d.get("name", f"light{node}")), node=node)
+                 float(rng) if rng is not None else float("inf"), inner, outer, str(d.get("name", f"light{node}")), node=node,
+                 source=source)

@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import time
 from collections import Counter
+from dataclasses import replace
 
 import numpy as np
 
@@ -40,9 +41,12 @@ from viewer.scene.gltf_checks import Absent, Broken, items, obj
 from viewer.scene.gltf_json import GltfDocument
 from viewer.scene.gltf_metadata import asset_metadata
 from viewer.scene.gltf_nodes import node_tree
+from viewer.scene.property_animation import VISIBILITY, PropertyChannel
+from viewer.scene.animation import Channel
 from viewer.scene.image_codecs import ImageProblem, decode_image, image_format
 from viewer.scene.model import Instance, Material, Sampler, Scene, Skin, Texture
 from viewer.scene.placeholders import PLACEHOLDERS
+from viewer.scene.texture_transform import uv_matrix
 
 # What the loader implements; anything else in extensionsRequired refuses the file.
 SUPPORTED_EXTENSIONS = {
@@ -57,7 +61,9 @@ SUPPORTED_EXTENSIONS = {
     "EXT_texture_webp": "WebP textures (Pillow)",
     "EXT_texture_avif": "AVIF textures (Pillow)",
     "EXT_mesh_gpu_instancing": "instances of a mesh from per-instance TRS accessors",
-    "KHR_animation_pointer": "animation of node transforms and morph weights by JSON pointer",
+    "KHR_animation_pointer": "animation by JSON pointer of node transforms, visibility and morph weights, mesh "
+                             "weights, material factors and texture transforms, lights and cameras",
+    VISIBILITY: "nodes hidden with everything below them (meshes and lights), animatable",
     "KHR_xmp_json_ld": "metadata: title, creator and licence in viewer info",
 }
 # A texture's image sources in the order they are tried: compressed first, the core `source`
@@ -140,23 +146,17 @@ def _sampler(doc: GltfDocument, index: int | None, warnings: list[str]) -> Sampl
     return Sampler(**values)
 
 
-def _uv_transform(info: dict) -> tuple[int, np.ndarray | None]:
-    """(UV set, 3x3 matrix in the mesh's v-up convention or None) of a checked textureInfo."""
+def _uv_transform(info: dict) -> tuple[int, tuple | None]:
+    """(UV set, (offset, rotation, scale) of its KHR_texture_transform or None) of a checked textureInfo."""
     uv_set = int(info.get("texCoord", 0))
     ext = (info.get("extensions") or {}).get("KHR_texture_transform")
     if ext is None:
         return uv_set, None
-    offset = np.asarray(ext.get("offset", (0.0, 0.0)), dtype=np.float64).reshape(2)
-    scale = np.asarray(ext.get("scale", (1.0, 1.0)), dtype=np.float64).reshape(2)
-    rotation = float(ext.get("rotation", 0.0))
     if "texCoord" in ext:
         uv_set = int(ext["texCoord"])
-    c, s = np.cos(rotation), np.sin(rotation)
-    # The extension's matrix, T * R * S, acts on glTF UVs (v down the image) ...
-    m = np.array([[1.0, 0.0, offset[0]], [0.0, 1.0, offset[1]], [0.0, 0.0, 1.0]]) \
-        @ np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]]) @ np.diag([scale[0], scale[1], 1.0])
-    flip = np.array([[1.0, 0.0, 0.0], [0.0, -1.0, 1.0], [0.0, 0.0, 1.0]])  # v -> 1 - v, its own inverse
-    return uv_set, flip @ m @ flip  # ... and is conjugated into v up
+    parts = (tuple(float(v) for v in ext.get("offset", (0.0, 0.0))), float(ext.get("rotation", 0.0)),
+             tuple(float(v) for v in ext.get("scale", (1.0, 1.0))))
+    return uv_set, parts
 
 
 class Materials:
@@ -210,7 +210,7 @@ class Materials:
             where = f"/materials/{index}{'/' + group if group else ''}/{key}"
             try:
                 info = self.doc.checks.texture_info(where, holder[key])
-                uv_set, matrix = _uv_transform(info)
+                uv_set, parts = _uv_transform(info)
                 if uv_set not in (0, 1):
                     raise Broken(f"{where}/texCoord", f"{uv_set}: only TEXCOORD_0 and TEXCOORD_1 are read")
                 texture = self.texture(info["index"], slot)
@@ -220,8 +220,9 @@ class Materials:
             setattr(mat, f"{slot}_texture", texture)
             if uv_set:
                 mat.uv_sets[slot] = uv_set
-            if matrix is not None:
-                mat.uv_transforms[slot] = matrix
+            if parts is not None:
+                mat.uv_transform_parts[slot] = parts
+                mat.uv_transforms[slot] = uv_matrix(*parts)
             if slot == "normal":
                 mat.normal_scale = float(info.get("scale", 1.0))
             if slot == "occlusion":
@@ -513,7 +514,7 @@ def load_gltf(doc: GltfDocument, warnings: list[str]) -> Scene:
             mesh = scene.meshes[mesh_index]
             label = str(n.get("name", node))
             if skin is not None and mesh.skinned:
-                inst = Instance(mesh_index, np.eye(4), label, gltf_node=node, skin=skin)
+                inst = Instance(mesh_index, np.eye(4), label, gltf_node=node, skin=skin, gltf_mesh=mi)
                 inst.morph_weights = node_weights
                 scene.instances.append(inst)
                 continue
@@ -523,7 +524,7 @@ def load_gltf(doc: GltfDocument, warnings: list[str]) -> Scene:
             for k, local in enumerate(instanced if instanced is not None else [None]):
                 offset = transforms.translation(centre) if local is None else local @ transforms.translation(centre)
                 inst = Instance(mesh_index, rest[node] @ offset, label if local is None else f"{label} #{k}",
-                                gltf_node=node, offset=offset)
+                                gltf_node=node, offset=offset, gltf_mesh=mi)
                 inst.morph_weights = node_weights
                 scene.instances.append(inst)
     if broken and not geometry:
@@ -539,14 +540,44 @@ def load_gltf(doc: GltfDocument, warnings: list[str]) -> Scene:
         scene.materials.append(Material())
     scene.lights = gltf_extras.lights(doc, tree.order, rest, warnings)
     scene.cameras = file_cameras(doc, tree.order, warnings)
-    graph.channels = gltf_extras.channels(doc, 0, warnings) if doc.list("animations") else []
+    played = gltf_extras.channels(doc, 0, warnings) if doc.list("animations") else []
+    graph.channels = [c for c in played if isinstance(c, Channel)]
+    graph.properties = _properties([c for c in played if isinstance(c, PropertyChannel)], materials)
+    graph.visible = _visibility(doc, tree.order, warnings)
     joints = {j for s in scene.skins for j in s.joints}
-    scene.animations = gltf_extras.animation_infos(doc, joints, graph.channels, warnings)
+    scene.animations = gltf_extras.animation_infos(doc, joints, played, warnings)
     if len(scene.animations) > 1:
         warnings.append(f"{len(scene.animations)} animations: playing the first ('{scene.animations[0].name}')")
     scene.decode_seconds = dict(doc.decode_seconds)
     scene.metadata = asset_metadata(doc.tree)
     return scene
+
+
+def _properties(channels: list[PropertyChannel], materials: "Materials") -> list[PropertyChannel]:
+    """Animated properties as the scene holds them: a material's channels retargeted to the scene
+    material made from it (those of materials nothing draws are dropped)."""
+    out = []
+    for c in channels:
+        if c.target.kind in ("material", "texture_transform"):
+            if c.target.index not in materials.index:
+                continue
+            c = PropertyChannel(replace(c.target, index=materials.index[c.target.index]), c.sampler)
+        out.append(c)
+    return out
+
+
+def _visibility(doc: GltfDocument, nodes: list[int], warnings: list[str]) -> dict[int, bool]:
+    """KHR_node_visibility's flags of the scene's nodes: those that are false (a bad one is visible)."""
+    out = {}
+    for i in nodes:
+        ext = (doc.list("nodes")[i].get("extensions") or {}).get(VISIBILITY)
+        if not isinstance(ext, dict) or "visible" not in ext:
+            continue
+        if not isinstance(ext["visible"], bool):
+            warnings.append(f"/nodes/{i}/extensions/{VISIBILITY}/visible: {ext['visible']!r} is not true or false: visible")
+        elif not ext["visible"]:
+            out[i] = False
+    return out
 
 
 def _node_skin(doc: GltfDocument, node: int, skins: dict, scene: Scene, warnings: list[str]) -> int | None:

@@ -19,6 +19,7 @@ from viewer.scene.pose import Pose
 _matrix_of = operator.attrgetter("matrix")
 
 ALPHA_MODES = ("OPAQUE", "MASK", "BLEND")
+LUMENS_PER_WATT = 683.0  # KHR_lights_punctual's candela and lux to the renderer's W/sr and W/m^2
 LIGHT_TYPES = ("point", "spot", "directional")
 
 
@@ -81,6 +82,7 @@ class Material:
     # both in the mesh's UV convention (v = 0 at the bottom). Absent: set 0, identity.
     uv_sets: dict = field(default_factory=dict)
     uv_transforms: dict = field(default_factory=dict)
+    uv_transform_parts: dict = field(default_factory=dict)  # slot -> glTF's (offset, rotation, scale), for animation
 
     SLOTS = ("base_color", "metallic_roughness", "normal", "occlusion", "emissive")
 
@@ -172,6 +174,7 @@ class Instance:
     offset: np.ndarray | None = None  # (4, 4) from the glTF node's frame to the mesh
     skin: int | None = None  # index into Scene.skins: its joints place the vertices, not `matrix`
     morph_weights: tuple | None = None  # the node's default morph weights (else the mesh's)
+    gltf_mesh: int | None = None  # the file's mesh (its weights may be animated)
 
 
 @dataclass(eq=False)
@@ -200,6 +203,7 @@ class Light:
     outer_cone: float = np.pi / 4.0  # radians, spot
     name: str = ""
     node: int | None = None  # the glTF node that carries it (it follows that node's animation)
+    source: int | None = None  # its index in the file's KHR_lights_punctual lights (animation targets it)
 
 
 PROJECTIONS = ("perspective", "orthographic")
@@ -328,24 +332,32 @@ class Scene:
     # ---- the scene at time t ---------------------------------------------------------------
     @property
     def animated(self) -> bool:
-        """Whether anything moves: animated nodes or a procedural light rig."""
+        """Whether anything changes with time: animated nodes or properties (materials, lights,
+        cameras, visibility), or a procedural light rig."""
         return bool(self.light_rig is not None or (self.node_graph is not None and self.node_graph.animated))
+
+    def _properties(self, kind: str) -> list:
+        g = self.node_graph
+        return [c for c in g.properties if c.target.kind == kind] if g is not None and g.properties else []
 
     @property
     def geometry_animated(self) -> bool:
-        """Whether any mesh instance moves (moving lights alone leave every pixel in place)."""
+        """Whether any mesh instance moves, deforms, appears or disappears (moving lights and
+        changing materials alone leave every pixel in place)."""
         g = self.node_graph
         if g is None or not g.animated:
             return False
+        if self._properties("visible"):
+            return True
         moving = g.moving_nodes()
         return any(i.gltf_node in moving for i in self.instances if i.gltf_node is not None and i.skin is None) \
             or self.deforming
 
     def _world(self, t: float):
         """World matrices of the node graph at t; a frame asks for them for instances, punctual
-        and directional lights at the same t, so the last answer is kept."""
+        and directional lights at the same t, so the last answer is kept. None: no node moves."""
         g = self.node_graph
-        if g is None or not g.animated:
+        if g is None or not g.channels:
             return None
         cache = self.__dict__.get("_world_at")
         if cache is None or cache[0] is not g or cache[1] != t:
@@ -354,14 +366,44 @@ class Scene:
 
     def pose(self, t: float = 0.0) -> Pose:
         """The scene at time t as a frame draws it (viewer/scene/pose.py): instance matrices, the
-        joint matrices of every skin and the morph weights of every morphed instance."""
+        joint matrices of every skin, the morph weights of every morphed instance, the instances
+        hidden (KHR_node_visibility) and the materials, where animation changes them."""
         world = self._world(t)
         if world is None:
             matrices = self._rest_matrices()
         else:
             matrices = tuple(world[i.gltf_node] @ i.offset if i.gltf_node is not None and i.offset is not None
                              else i.matrix for i in self.instances)
-        return Pose(float(t), matrices, self._joints(world), self._weights(t))
+        return Pose(float(t), matrices, self._joints(world), self._weights(t), self.hidden_instances(t),
+                    self.materials_at(t))
+
+    def hidden_nodes(self, t: float = 0.0) -> frozenset:
+        g = self.node_graph
+        if g is None or not (g.visible or self._properties("visible")):
+            return frozenset()
+        from viewer.scene.property_animation import hidden_nodes
+
+        return hidden_nodes(g.parents, g.visible, self._properties("visible"), t)
+
+    def hidden_instances(self, t: float = 0.0) -> frozenset:
+        """Instances whose node is hidden at t (KHR_node_visibility)."""
+        nodes = self.hidden_nodes(t)
+        if not nodes:
+            return frozenset()
+        return frozenset(k for k, i in enumerate(self.instances) if i.gltf_node in nodes)
+
+    def materials_at(self, t: float = 0.0) -> tuple | None:
+        """The materials at t where animation changes any (KHR_animation_pointer), else None:
+        the scene's own are drawn."""
+        channels = self._properties("material") + self._properties("texture_transform")
+        if not channels:
+            return None
+        from viewer.scene.property_animation import material_at
+
+        by_material: dict[int, list] = {}
+        for c in channels:
+            by_material.setdefault(c.target.index, []).append(c)
+        return tuple(material_at(m, by_material[k], t) if k in by_material else m for k, m in enumerate(self.materials))
 
     def _joints(self, world) -> dict:
         if not self.skins:
@@ -395,14 +437,25 @@ class Scene:
         return cache[1]
 
     def _weights(self, t: float) -> dict:
+        """Per morphed instance: its node's animated weights, else its node's own, else its mesh's
+        (animated by KHR_animation_pointer, or as the file has them)."""
         g = self.node_graph
+        mesh_channels = {c.target.index: c for c in self._properties("mesh_weights")}
         out = {}
         for k in self._morphed_instances():
             inst = self.instances[k]
             mesh = self.meshes[inst.mesh]
-            animated = g.weights(inst.gltf_node, t) if g is not None and inst.gltf_node is not None and g.animated else None
-            w = animated if animated is not None else (inst.morph_weights if inst.morph_weights is not None else mesh.morph_weights)
-            out[k] = np.asarray(w, dtype=np.float64)[: mesh.morph_targets]
+            animated = g.weights(inst.gltf_node, t) if g is not None and inst.gltf_node is not None and g.channels else None
+            if animated is not None:
+                w = animated
+            elif inst.morph_weights is not None:
+                w = inst.morph_weights
+            elif inst.gltf_mesh in mesh_channels:
+                w = mesh_channels[inst.gltf_mesh].at(t)
+            else:
+                w = mesh.morph_weights
+            w = np.asarray(w, dtype=np.float64)[: mesh.morph_targets]
+            out[k] = np.pad(w, (0, mesh.morph_targets - len(w)))
         return out
 
     @property
@@ -416,22 +469,35 @@ class Scene:
         skins = {i.skin for i in self.instances if i.skin is not None}
         if any(j in moving for s in skins for j in self.skins[s].joints):
             return True
-        return any(i.gltf_node in morphing and self.meshes[i.mesh].morph_targets for i in self.instances)
+        meshes = {c.target.index for c in self._properties("mesh_weights")}
+        return any(self.meshes[i.mesh].morph_targets and (i.gltf_node in morphing or (i.gltf_mesh in meshes and i.morph_weights is None))
+                   for i in self.instances)
 
     def lights_at(self, t: float = 0.0) -> list["Light"]:
-        """The scene's own lights (not the procedural rig), moved by their nodes' animation."""
+        """The scene's own lights (not the procedural rig) at t: moved by their nodes' animation,
+        changed by KHR_animation_pointer, and without those of hidden nodes. A scene where none of
+        that happens gives its own list, the same object every time (consumers cache by it)."""
         world = self._world(t)
-        if world is None or not any(l.node is not None for l in self.lights):
+        channels = self._properties("light")
+        hidden = self.hidden_nodes(t)
+        placed = world is not None and any(l.node is not None for l in self.lights)
+        if not (placed or channels or hidden):
             return self.lights
         from dataclasses import replace
 
+        from viewer.scene.property_animation import light_at
+
         out = []
         for light in self.lights:
-            if light.node is None:
-                out.append(light)
+            if light.node is not None and light.node in hidden:
                 continue
-            pos, direction = transforms.placement(world[light.node])
-            out.append(replace(light, position=tuple(pos), direction=tuple(direction)))
+            if placed and light.node is not None:
+                pos, direction = transforms.placement(world[light.node])
+                light = replace(light, position=tuple(pos), direction=tuple(direction))
+            mine = [c for c in channels if c.target.index == light.source]
+            if mine:
+                light = light_at(light, mine, t, LUMENS_PER_WATT)
+            out.append(light)
         return out
 
     def punctual_parts(self, t: float = 0.0) -> list:
@@ -500,18 +566,28 @@ class Scene:
         return [light for light in self.lights if light.type in types]
 
     def default_camera(self, aspect: float = 16 / 9, t: float = 0.0) -> Camera:
-        """The scene's own view (a demo's), else the file's first camera, else a camera that
-        frames everything the animation ever reaches."""
+        """The scene's own view (a demo's), else a camera that frames everything the animation ever
+        reaches, as every peer viewer opens a file. A file's cameras are authored shots, picked by
+        `file_camera` (`--camera N`, the panel's list)."""
         if self.camera is not None:
             return self.camera
-        if self.cameras:
-            return self.file_camera(0, t)
         return Camera.framing(self.clip_bounds(), aspect=aspect)
 
-    def file_camera(self, index: int, t: float = 0.0) -> Camera:
+    def file_camera(self, index: int, t: float = 0.0, aspect: float | None = None) -> Camera:
         """The file's camera `index` where its node is at time t; its target (the window's orbit
-        pivot) is the point ahead nearest the centre of the scene."""
+        pivot) is the point ahead nearest the centre of the scene. With the picture's `aspect`, a
+        camera that says its own (perspective aspectRatio, orthographic xmag / ymag) keeps its
+        shot whole: where the picture is narrower than the shot, the view widens vertically until
+        the shot's full width fits (the Khronos Sample Viewer letterboxes instead); where it is
+        wider, the shot's full height is kept and more is seen on the sides."""
+        from dataclasses import replace
+
         cam = self.cameras[index]
+        channels = [c for c in self._properties("camera") if c.target.index == cam.index]
+        if channels:
+            from viewer.scene.property_animation import camera_at
+
+            cam = camera_at(cam, channels, t)
         world = self._world(t)
         m = world[cam.node] if world is not None else self.node_graph.world_rest()[cam.node]
         lo, hi = self.clip_bounds()
@@ -521,7 +597,14 @@ class Scene:
         focus = float(np.dot(centre - m[:3, 3], forward))
         if not focus > cam.near:
             focus = max(float(np.linalg.norm(hi - lo)) / 2.0, cam.near * 10.0, 1e-6)
-        return cam.at(m, focus)
+        placed = cam.at(m, focus)
+        if aspect is None or cam.aspect is None or not aspect < cam.aspect:
+            return placed
+        widen = cam.aspect / aspect
+        if placed.orthographic:
+            return replace(placed, ortho_height=placed.ortho_height * widen)
+        half = np.arctan(np.tan(np.radians(placed.fov_y) / 2.0) * widen)
+        return replace(placed, fov_y=float(min(np.degrees(2.0 * half), 170.0)))
 
     CLIP_SAMPLES = 48  # times at which an animated scene's bounds are taken for framing
 
@@ -546,7 +629,7 @@ class Scene:
         lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
         for k, inst in enumerate(self.instances):
             mesh = self.meshes[inst.mesh]
-            if not len(mesh.positions):
+            if not len(mesh.positions) or k in pose.hidden:
                 continue
             if mesh.deforms:
                 p = pose.world_positions(self, k)

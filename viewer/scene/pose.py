@@ -20,6 +20,12 @@ class Pose:
     matrices: tuple  # per scene instance: (4, 4) float64, mesh-local -> world (identity for a skinned one)
     joints: dict = field(default_factory=dict)  # skin index -> (J, 4, 4) world joint matrices, world(joint) @ IBM
     weights: dict = field(default_factory=dict)  # instance index -> (T,) morph target weights
+    hidden: frozenset = frozenset()  # instance indices not drawn (KHR_node_visibility)
+    materials: tuple | None = None  # the materials at this time where animation changes them (else the scene's)
+
+    def material(self, scene, index: int):
+        """Material `index` as this pose draws it."""
+        return (self.materials or scene.materials)[index]
 
     def local_positions(self, scene, instance: int) -> np.ndarray:
         """(N, 3) positions of an instance's mesh in its own space, in this pose: the mesh as
@@ -75,7 +81,7 @@ class Pose:
         if other is None or len(other.matrices) != len(self.matrices):
             return False
         return (all(a is b or np.array_equal(a, b) for a, b in zip(self.matrices, other.matrices))
-                and _same(self.joints, other.joints) and _same(self.weights, other.weights))
+                and _same(self.joints, other.joints) and _same(self.weights, other.weights) and self.hidden == other.hidden)
 
 
 def _same(a: dict, b: dict) -> bool:

@@ -84,14 +84,21 @@ def draco(tree: dict, position_bits: int = 14, normal_bits: int = 10, uv_bits: i
             if "COLOR_0" in values:  # Draco keeps colours as 8-bit integers: the accessor says so
                 colors = np.round(np.clip(values["COLOR_0"], 0.0, 1.0) * 255.0).astype(np.uint8)
                 w.t["accessors"][attrs["COLOR_0"]].update(componentType=5121, normalized=True)
+            # Joints and weights go in as generic attributes, as glTF Transform writes them; joint
+            # indices stay integers, weights floats (Draco quantises them like any float).
+            generic = {name: (values[name].astype(np.uint16) if name.startswith("JOINTS") else values[name])
+                       for name in attrs if name.startswith(("JOINTS_", "WEIGHTS_"))}
+            for name in generic:
+                if name.startswith("JOINTS"):
+                    w.t["accessors"][attrs[name]].update(componentType=5123)
             encoded = DracoPy.encode(values["POSITION"], faces, quantization_bits=position_bits,
                                      normals=values.get("NORMAL"), tex_coord=values.get("TEXCOORD_0"), colors=colors,
                                      normal_quantization_bits=normal_bits, tex_coord_quantization_bits=uv_bits,
-                                     preserve_order=False)
+                                     generic_attributes=generic or None, preserve_order=False)
             decoded = DracoPy.decode(encoded)
             ids = {}
             for a in decoded.attributes:  # DracoPy's attribute types: 0 position, 1 normal, 2 colour, 3 tex coord
-                name = {0: "POSITION", 1: "NORMAL", 2: "COLOR_0", 3: "TEXCOORD_0"}.get(a["attribute_type"])
+                name = a["name"] if a["attribute_type"] == 4 else {0: "POSITION", 1: "NORMAL", 2: "COLOR_0", 3: "TEXCOORD_0"}.get(a["attribute_type"])
                 if name in attrs:
                     ids[name] = a["unique_id"]
             for name in list(attrs):
@@ -145,6 +152,14 @@ def meshopt(tree: dict, ext: str = "EXT_meshopt_compression", index_mode: str = 
             q = np.concatenate([q, np.zeros((n, (-comps) % 2), np.uint16)], axis=1)  # rows of 4-byte multiples
             view = w.meshopt_view(mo.encode_gltf_buffer(q, "ATTRIBUTES"), n, q.shape[1] * 2, "ATTRIBUTES", "NONE", ext)
             a.update(componentType=5123, normalized=True)
+        elif kind.startswith("JOINTS_"):
+            q = np.round(values).astype(np.uint16)
+            view = w.meshopt_view(mo.encode_gltf_buffer(q, "ATTRIBUTES"), n, 8, "ATTRIBUTES", "NONE", ext)
+            a.update(componentType=5123)
+        elif kind.startswith("WEIGHTS_"):  # 8-bit unsigned normalised, each row still summing to ~1
+            q = np.round(np.clip(values, 0.0, 1.0) * 255.0).astype(np.uint8)
+            view = w.meshopt_view(mo.encode_gltf_buffer(q, "ATTRIBUTES"), n, 4, "ATTRIBUTES", "NONE", ext)
+            a.update(componentType=5121, normalized=True)
         elif kind == "ROTATION":
             rows = mo.encode_filter_quat(values.reshape(n, 4), 8, 16)
             view = w.meshopt_view(mo.encode_gltf_buffer(rows, "ATTRIBUTES"), n, 8, "ATTRIBUTES", "QUATERNION", ext)

@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 from scipy import ndimage
 
+import codec_files
 from conftest import diff_image, save_failure, shared_asset
 from viewer.reference.gltf_eval import GltfEvaluation
 from viewer.reference.raycast import raycast_gbuffer
@@ -30,6 +31,10 @@ OWN = {
     "skinned_tube_no_inverse_binds": lambda: gltf_builder.skinned_tube(inverse_binds=False),
     # Joint matrices with scale: normals left unnormalised after skinning were 5-7 degrees off at p99.
     "skinned_tube_scaled_joints": lambda: gltf_builder.skinned_tube(scaled_joints=True),
+    # Compressed as tools ship them (tests/codec_files.py): the reference decodes them too.
+    "skinned_tube_draco": lambda: codec_files.draco(gltf_builder.skinned_tube(scaled_joints=True)),
+    "skinned_tube_meshopt": lambda: codec_files.meshopt(gltf_builder.skinned_tube(scaled_joints=True),
+                                                        "KHR_meshopt_compression"),
     "morphed_grid": lambda: gltf_builder.morphed_grid(),
     "morphed_grid_flat": lambda: gltf_builder.morphed_grid(normals=False),
 }

@@ -1,7 +1,8 @@
 """A glTF file's geometry at time t, evaluated on the CPU in float64 straight from the spec.
 
 The oracle for skins, morph targets and node animation. It shares nothing with the renderer's
-path beyond decoding accessor bytes (viewer.scene.gltf_json): it has its own animation sampling
+path beyond decoding accessor bytes (viewer.scene.gltf_json, which undoes meshopt compression, and
+viewer.scene.draco_codec for Draco primitives): it has its own animation sampling
 (scipy's Slerp for rotations), node hierarchy, morphing and linear blend skinning, and it
 produces world-space triangles that viewer.reference.raycast casts rays against.
 
@@ -20,6 +21,7 @@ import trimesh
 from scipy.spatial.transform import Rotation, Slerp
 
 from viewer.reference.raycast import WorldMesh
+from viewer.scene.draco_codec import EXTENSION as DRACO, DracoPrimitive
 from viewer.scene.gltf_json import GltfDocument
 
 
@@ -150,9 +152,18 @@ class GltfEvaluation:
         mode = p.get("mode", 4)
         if mode not in (4, 5, 6):
             return None
-        pos = acc(p["attributes"]["POSITION"])
-        nor = acc(p["attributes"]["NORMAL"]) if "NORMAL" in p["attributes"] else None
-        idx = acc(p["indices"])[:, 0].astype(np.int64) if "indices" in p else np.arange(len(pos))
+        draco = (p.get("extensions") or {}).get(DRACO)
+        if draco is not None:  # compressed: the values (and indices) come out of the Draco bytes
+            decoded = DracoPrimitive(self.doc, "", draco, p["attributes"])
+            attribute = decoded.attribute
+        else:
+            attribute = lambda name: acc(p["attributes"][name])  # noqa: E731
+        pos = attribute("POSITION")
+        nor = attribute("NORMAL") if "NORMAL" in p["attributes"] else None
+        if draco is not None:
+            idx = decoded.indices
+        else:
+            idx = acc(p["indices"])[:, 0].astype(np.int64) if "indices" in p else np.arange(len(pos))
         if mode == 4:
             faces = idx[: len(idx) // 3 * 3].reshape(-1, 3)
         elif mode == 5:
@@ -179,8 +190,8 @@ class GltfEvaluation:
             ibm = (acc(skin["inverseBindMatrices"]).reshape(-1, 4, 4).transpose(0, 2, 1)
                    if "inverseBindMatrices" in skin else np.tile(np.eye(4), (len(joints), 1, 1)))
             palette = np.array([world[j] for j in joints]) @ ibm[: len(joints)]
-            js = [acc(p["attributes"][f"JOINTS_{s}"]) for s in (0, 1) if f"JOINTS_{s}" in p["attributes"]]
-            ws = [acc(p["attributes"][f"WEIGHTS_{s}"]) for s in (0, 1) if f"WEIGHTS_{s}" in p["attributes"]]
+            js = [attribute(f"JOINTS_{s}") for s in (0, 1) if f"JOINTS_{s}" in p["attributes"]]
+            ws = [attribute(f"WEIGHTS_{s}") for s in (0, 1) if f"WEIGHTS_{s}" in p["attributes"]]
             j = np.concatenate(js[: len(ws)], axis=1).astype(np.int64)
             wt = np.concatenate(ws[: len(js)], axis=1)
             valid = (j >= 0) & (j < len(joints))

@@ -442,3 +442,19 @@ def test_degenerate_cameras_are_skipped(capsys, tmp_path, camera, needle):
     lines = render_warnings(capsys, tmp_path, camera_scene(camera))
     assert len(lines) == 1 and "/nodes/" in lines[0] and "/camera skipped: " in lines[0] and needle in lines[0], lines
     assert load_scene(str(tmp_path / "scene.gltf")).cameras == []
+
+
+def test_thousands_of_broken_objects_print_twenty_warnings(capfd, tmp_path):
+    """Each of 500 primitives has a broken NORMAL: the file is drawn, `render` prints the first
+    20 warnings and how many more there are, and `viewer info` lists them all."""
+    tree = seeds.textured_gltf()
+    prim = tree["meshes"][0]["primitives"][0]
+    tree["meshes"] = [{"primitives": [dict(prim, attributes=dict(prim["attributes"], NORMAL=99))]} for _ in range(500)]
+    tree["nodes"] = [{"mesh": k, "translation": [k % 25, 0, k // 25]} for k in range(500)]
+    tree["scenes"] = [{"nodes": list(range(500))}]
+    path = write_gltf(tmp_path, tree)
+    assert main(["render", str(path), "--size", "32x18", "-o", str(tmp_path / "a.png")]) == 0
+    err = [l for l in capfd.readouterr().err.splitlines() if "warning" in l]
+    assert len(err) == 21 and err[-1].endswith("480 more warnings (`viewer info` lists them all)"), err[-2:]
+    assert main(["info", str(path)]) == 0
+    assert sum(l.startswith("warning: /meshes/") for l in capfd.readouterr().out.splitlines()) == 500

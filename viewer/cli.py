@@ -182,8 +182,7 @@ def cmd_render(args) -> int:
         raise ViewerError("the output must be a .png file", str(out))
     check_shutter(args.shutter)
     scene = load_scene(args.scene)
-    for w in scene.warnings:
-        print(f"viewer: warning: {scene.name}: {w}", file=sys.stderr)
+    print_warnings(scene)
     camera = build_camera(args, scene, size)
     inputs = reference_inputs(scene, camera, size, settings, args.ref_samples)
     ctx = create_headless_context()
@@ -240,6 +239,13 @@ def cmd_render(args) -> int:
         renderer.release()
         release_context(ctx)
     return 0
+
+
+def print_warnings(scene) -> None:
+    from viewer.errors import warning_lines
+
+    for line in warning_lines(scene.name, scene.warnings):
+        print(line, file=sys.stderr)
 
 
 def reference_inputs(scene, camera, size, settings, samples: int) -> dict:
@@ -363,6 +369,7 @@ def cmd_plan(args) -> int:
     settings = build_settings(args)
     check_shutter(args.shutter)
     scene = load_scene(args.scene)
+    print_warnings(scene)
     size = parse_size(args.size)
     camera = build_camera(args, scene, size) if args.camera is not None else scene.default_camera(size[0] / size[1], args.time)
     p = plan(scene, settings, size, software=_software_gl(), time=args.time, shutter=args.shutter, playing=args.playing,

@@ -28,3 +28,15 @@ class SettingsError(ViewerError):
 
 class GLSetupError(ViewerError):
     """No usable OpenGL context, or a shader that does not compile."""
+
+
+WARNINGS_SHOWN = 20  # a file with thousands of broken objects must not bury the output
+
+
+def warning_lines(name: str, warnings: list[str], limit: int = WARNINGS_SHOWN) -> list[str]:
+    """What `viewer render`, `plan` and the window print of a scene's warnings: the first `limit`,
+    then how many more there are (`viewer info` lists them all)."""
+    lines = [f"viewer: warning: {name}: {w}" for w in warnings[:limit]]
+    if len(warnings) > limit:
+        lines.append(f"viewer: warning: {name}: {len(warnings) - limit} more warnings (`viewer info` lists them all)")
+    return lines

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from viewer.errors import SceneError, ViewerError
+from viewer.errors import SceneError, ViewerError, warning_lines
 from viewer.render.views import views_needing
 from viewer.render.renderer import Renderer, refine_limit
 from viewer.render.settings import Settings
@@ -137,8 +137,8 @@ class ViewerApp:
 
     @staticmethod
     def _warn(scene) -> None:
-        for w in scene.warnings:
-            print(f"viewer: warning: {scene.name}: {w}", file=sys.stderr)
+        for line in warning_lines(scene.name, scene.warnings):
+            print(line, file=sys.stderr)
 
     # ---- events -------------------------------------------------------------------------
     def on_resize(self, width: int, height: int) -> None:

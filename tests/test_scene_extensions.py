@@ -189,3 +189,21 @@ def test_gpu_instancing_draws_each_instance_in_one_call(make_renderer, tmp_path)
     frame = make_renderer(SIZE).render(sc, head_on(sc), s)
     assert frame.stats["gbuffer_draws"] == 1
     assert coverage(make_renderer, sc, 0.0) == (True, True, True)
+
+
+def test_the_plan_bounds_animated_properties_over_the_clip(tmp_path):
+    """Emission that starts at 0 and a light that starts dark: the plan keeps the emission term,
+    bloom and the light volumes at every time (pruning never changes the image)."""
+    from viewer.render.pipeline import plan
+
+    b = GltfBuilder()
+    three_quads(b)
+    pointer(b, "/materials/0/emissiveFactor", [0.0, 2.0], [[0.0, 0.0, 0.0], [4.0, 2.0, 1.0]])
+    b.t["extensions"] = {"KHR_lights_punctual": {"lights": [{"type": "point", "intensity": 0.0, "range": 3.0}]}}
+    b.node(root=True, extensions={"KHR_lights_punctual": {"light": 0}}, translation=[0.0, 0.0, 1.0])
+    pointer(b, "/extensions/KHR_lights_punctual/lights/0/intensity", [0.0, 2.0], [0.0, 500.0])
+    b.t["extensionsUsed"] = ["KHR_animation_pointer", "KHR_lights_punctual"]
+    sc = load_scene(str(write(tmp_path, b.tree())))
+    p = plan(sc, Settings(), (96, 48), time=0.0, playing=False)
+    assert "emission" in p.step("screen_lighting").terms_on
+    assert p.step("bloom").runs and p.step("light_volumes").runs

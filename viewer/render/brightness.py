@@ -43,7 +43,7 @@ def material_bounds(scene) -> tuple[float, float]:
     if not used:
         return 0.0, 1.0
     albedo, rough = 0.0, 1.0
-    for m in (scene.materials[k] for k in used):
+    for m in scene.materials_over_clip(sorted(used)):  # every value an animated material takes
         albedo = max(albedo, float(max(m.base_color[:3])))
         r = float(m.roughness)
         if m.metallic_roughness_texture is not None:

@@ -65,7 +65,13 @@ class SceneTraits:
         rig = scene.light_rig
         rig_spots = int(rig.is_spot.sum()) if rig is not None else 0
         rig_points = len(rig) - rig_spots if rig is not None else 0
-        lit = [l for l in scene.lights if l.intensity > 0]
+        # Bounds over the clip: a light whose intensity or colour animates counts at its brightest.
+        brightest: dict = {}
+        for l in scene.lights_over_clip():
+            key = (l.node, l.source) if l.node is not None else id(l)
+            if key not in brightest or max(l.color) * l.intensity > max(brightest[key].color) * brightest[key].intensity:
+                brightest[key] = l
+        lit = [l for l in brightest.values() if l.intensity > 0]
         return cls(
             point_lights=rig_points + sum(1 for l in lit if l.type == "point"),
             spot_lights=rig_spots + sum(1 for l in lit if l.type == "spot"),
@@ -112,7 +118,7 @@ def material_traits(scene) -> dict:
     key = (len(scene.materials), len(scene.meshes), len(scene.instances))
     cached = _MATERIAL_TRAITS.get(scene)
     if cached is None or cached[0] != key:
-        used = [scene.materials[m] for m in {scene.meshes[i.mesh].material for i in scene.instances}]
+        used = scene.materials_over_clip(sorted({scene.meshes[i.mesh].material for i in scene.instances}))
         albedo, rough = material_bounds(scene)
         from viewer.scene.baked_ao import bakeable
 

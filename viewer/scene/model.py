@@ -377,6 +377,36 @@ class Scene:
         return Pose(float(t), matrices, self._joints(world), self._weights(t), self.hidden_instances(t),
                     self.materials_at(t))
 
+    def materials_over_clip(self, indices) -> list:
+        """Materials `indices` as the whole clip shows them: each as the file has it, and each
+        animated one at every key (and between keys). What the frame plan bounds from materials
+        (emission, the brightest albedo, the smoothest surface) holds at every time then."""
+        out = [self.materials[k] for k in indices]
+        channels = self._properties("material")
+        if channels:
+            from viewer.scene.property_animation import key_times
+
+            for t in key_times(channels):
+                at = self.materials_at(t)
+                out.extend(at[k] for k in indices)
+        return out
+
+    def lights_over_clip(self) -> list:
+        """The scene's lights as the whole clip shows them, for bounds: each animated light at
+        every key (and between keys) besides its rest value; hidden or not."""
+        channels = self._properties("light")
+        if not channels:
+            return self.lights
+        from viewer.scene.property_animation import key_times, light_at
+
+        out = list(self.lights)
+        for t in key_times(channels):
+            for light in self.lights:
+                mine = [c for c in channels if c.target.index == light.source]
+                if mine:
+                    out.append(light_at(light, mine, t, LUMENS_PER_WATT))
+        return out
+
     def hidden_nodes(self, t: float = 0.0) -> frozenset:
         g = self.node_graph
         if g is None or not (g.visible or self._properties("visible")):

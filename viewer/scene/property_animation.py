@@ -183,3 +183,14 @@ def camera_at(camera, channels: list[PropertyChannel], t: float):
     if not out.far > out.near:
         out = replace(out, far=out.near * 1e6 if out.near > 0 else 1e6)
     return out
+
+
+def key_times(channels: list[PropertyChannel]) -> list[float]:
+    """Times at which a bound over the clip is taken: every key and every midpoint between keys
+    (linear and step keys have their extremes at keys; the midpoints catch a spline's bulge)."""
+    times = set()
+    for c in channels:
+        k = np.asarray(c.sampler.times, dtype=np.float64)
+        times.update(k.tolist())
+        times.update(((k[1:] + k[:-1]) / 2.0).tolist())
+    return sorted(times)

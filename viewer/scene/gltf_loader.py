@@ -608,7 +608,7 @@ def _primitive(doc: GltfDocument, mi: int, pi: int, p: dict, materials: Material
     label = name if len(doc.list("meshes")[mi]["primitives"]) == 1 else f"{name} #{pi}"
     mode = p.get("mode", TRIANGLES)
     if mode in MODE_NAMES:
-        warnings.append(f"skipped '{label}': {MODE_NAMES[mode]} are not drawn")
+        warnings.append(f"/meshes/{mi}/primitives/{pi} ('{label}') skipped: {MODE_NAMES[mode]} are not drawn")
         return None
     if "POSITION" not in p["attributes"]:  # the spec: a client should skip such a primitive
         warnings.append(f"/meshes/{mi}/primitives/{pi} has no POSITION: not drawn")
@@ -633,7 +633,7 @@ def _primitive(doc: GltfDocument, mi: int, pi: int, p: dict, materials: Material
     mesh = build_mesh(label, r.positions, corners, normals, r.uvs(0), r.attribute("TANGENT", (4,)), material,
                       repairs, "flat", extras, keep_degenerate=deforms)
     if mesh.triangle_count == 0:
-        warnings.append(f"skipped '{label}': no valid triangles")
+        warnings.append(f"/meshes/{mi}/primitives/{pi} ('{label}') skipped: no valid triangles")
         return None
     if deltas is not None:
         mesh.morph_weights = _morph_weights(doc.list("meshes")[mi].get("weights"), deltas.shape[1],

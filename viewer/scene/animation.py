@@ -158,9 +158,10 @@ class NodeGraph:
 
     def local(self, node: int, t: float) -> np.ndarray:
         rest = self.rest[node]
+        moved = any(c.path != WEIGHTS for c in self._node_channels().get(node, ()))
+        if not moved:
+            return self._rest_local(node)
         if isinstance(rest[0], str):  # ("matrix", M)
-            if not any(c.path != WEIGHTS for c in self._node_channels().get(node, ())):
-                return rest[1]
             tr, rot, sc = transforms.decompose(rest[1])
         else:
             tr, rot, sc = rest
@@ -169,6 +170,17 @@ class NodeGraph:
             if c.path != WEIGHTS:
                 trs[c.path] = c.sampler(t, c.path == "rotation")[:4 if c.path == "rotation" else 3]
         return transforms.trs(trs["translation"], trs["rotation"], trs["scale"])
+
+    def _rest_local(self, node: int) -> np.ndarray:
+        """A node's own transform at rest, made once (a large tree asks for it every frame)."""
+        cache = self.__dict__.get("_rest_locals")
+        if cache is None or cache[0] is not self.rest:
+            cache = self.__dict__["_rest_locals"] = (self.rest, [None] * len(self.rest))
+        found = cache[1][node]
+        if found is None:
+            rest = self.rest[node]
+            found = cache[1][node] = rest[1] if isinstance(rest[0], str) else transforms.trs(*rest)
+        return found
 
     def world_rest(self) -> list[np.ndarray]:
         """World matrices of the rest pose, the animation left out."""

@@ -120,9 +120,10 @@ def items(where: str, value) -> list:
 
 # ---- the document ---------------------------------------------------------------------------------
 
-def check_document(tree, path) -> list[str]:
+def check_document(tree, path, may_hold_nulls: bool = True) -> list[str]:
     """Refuse (SceneError) what makes the whole file unreadable; return the warnings of what was
-    tidied (null members dropped). `tree` is edited in place."""
+    tidied (null members dropped). `tree` is edited in place. `may_hold_nulls=False` (the JSON
+    text has no `null` in it) skips the walk that looks for them."""
 
     def fail(where: str, message: str):
         raise SceneError(f"{where}: {message}", str(path))
@@ -130,7 +131,7 @@ def check_document(tree, path) -> list[str]:
     if not isinstance(tree, dict):
         fail("(root)", "is not an object")
     warnings = []
-    nulls = _drop_nulls(tree)
+    nulls = _drop_nulls(tree) if may_hold_nulls else []
     if nulls:
         warnings.append(f"{len(nulls)} null value{'s' if len(nulls) > 1 else ''} ignored, as if absent "
                         f"(first at {nulls[0]})")

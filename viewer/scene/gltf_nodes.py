@@ -63,14 +63,16 @@ def node_tree(doc: GltfDocument, warnings: list[str]) -> NodeTree:
 
     def walk(start: list, start_where: str, in_scene: bool) -> None:
         say = warnings.append if in_scene else (lambda _: None)
-        stack = [(r, -1, 0, f"{start_where}/{k}") for k, r in reversed(list(enumerate(start)))]
+        # (node, parent, depth, index in the parent's children); the pointer is made only to warn
+        stack = [(start[k], -1, 0, k) for k in range(len(start) - 1, -1, -1)]
         while stack:
-            i, parent, depth, at = stack.pop()
+            i, parent, depth, k = stack.pop()
+            at = (lambda: f"{start_where}/{k}" if parent < 0 else f"/nodes/{parent}/children/{k}")
             if isinstance(i, bool) or not isinstance(i, int) or not 0 <= i < len(nodes):
-                say(f"{at}: {short(i)} is not an index into nodes ({len(nodes)}): ignored")
+                say(f"{at()}: {short(i)} is not an index into nodes ({len(nodes)}): ignored")
                 continue
             if i in seen:
-                say(f"{at}: node {i} is reached a second time (a second parent, or a cycle): ignored there")
+                say(f"{at()}: node {i} is reached a second time (a second parent, or a cycle): ignored there")
                 continue
             if depth >= MAX_NODE_DEPTH:
                 say(f"/nodes/{i}: is {depth + 1} levels deep in the node hierarchy (at most {MAX_NODE_DEPTH}): "
@@ -86,8 +88,8 @@ def node_tree(doc: GltfDocument, warnings: list[str]) -> NodeTree:
             rest[i] = _rest(n)
             if in_scene:
                 order.append(i)
-            children = n.get("children", [])
-            stack.extend((c, i, depth + 1, f"/nodes/{i}/children/{k}") for k, c in reversed(list(enumerate(children))))
+            children = n.get("children", ())
+            stack.extend((children[c], i, depth + 1, c) for c in range(len(children) - 1, -1, -1))
 
     walk(roots, where, True)
     # Nodes outside the scene: trees kept apart (a skeleton) from their own roots, then whatever a

@@ -182,7 +182,7 @@ def _precheck(path: Path) -> tuple[GltfDocument | None, list[str]]:
         if length > len(data):
             raise SceneError(f"is truncated: the header says {length} bytes, the file has {len(data)}", str(path))
         tree, binary = _split_glb(data[:length], path)
-        early = check_document(tree, path)
+        early = check_document(tree, path, b"null" in data)  # a BIN chunk may hold the bytes by chance: then it looks
         if length < len(data):
             early.append(f"{len(data) - length} byte{'s' if len(data) - length > 1 else ''} after the GLB's "
                          f"declared {length} ignored")
@@ -201,7 +201,7 @@ def _precheck(path: Path) -> tuple[GltfDocument | None, list[str]]:
                 raise SceneError("is glTF JSON nested too deeply to read", str(path)) from None
             if not isinstance(tree, dict) or not isinstance(tree.get("asset"), dict):
                 raise SceneError("is not glTF: the JSON has no 'asset' object", str(path))
-            early = check_document(tree, path)
+            early = check_document(tree, path, "null" in text)
             return GltfDocument(path, tree), early
     return None, []
 

@@ -99,6 +99,8 @@ def rotation_quat(q_xyzw) -> np.ndarray:
 
 def trs(t=(0.0, 0.0, 0.0), r_xyzw=(0.0, 0.0, 0.0, 1.0), s=(1.0, 1.0, 1.0)) -> np.ndarray:
     """glTF node transform T * R * S."""
+    if tuple(r_xyzw) == (0.0, 0.0, 0.0, 1.0) and tuple(s) == (1.0, 1.0, 1.0):
+        return translation(t)  # most nodes: a translation at most (and glm's quaternion costs 0.1 ms)
     return translation(t) @ rotation_quat(r_xyzw) @ scaling(s)
 
 

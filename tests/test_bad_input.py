@@ -458,3 +458,100 @@ def test_thousands_of_broken_objects_print_twenty_warnings(capfd, tmp_path):
     assert len(err) == 21 and err[-1].endswith("480 more warnings (`viewer info` lists them all)"), err[-2:]
     assert main(["info", str(path)]) == 0
     assert sum(l.startswith("warning: /meshes/") for l in capfd.readouterr().out.splitlines()) == 500
+
+
+# ---- malformed values anywhere: a warning or a clean refusal, never an unexpected exception ------
+
+def _tri() -> dict:
+    pos = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], np.float32).tobytes()
+    return {"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0, 1]}], "nodes": [{"mesh": 0}, {"mesh": 0}],
+            "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}],
+            "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3"}],
+            "bufferViews": [{"buffer": 0, "byteLength": 36}],
+            "buffers": [{"uri": "data:application/octet-stream;base64," + base64.b64encode(pos).decode(), "byteLength": 36}]}
+
+
+def _pointer_to(t, target: str):
+    t["accessors"].append({"bufferView": 0, "componentType": 5126, "count": 3, "type": "SCALAR"})
+    t["animations"] = [{"channels": [{"sampler": 0, "target": {"path": "pointer", "extensions": {
+        "KHR_animation_pointer": {"pointer": target}}}}], "samplers": [{"input": 1, "output": 0}]}]
+
+
+MALFORMED = {  # found by a review: each once ended in "could not be read: unexpected ..."
+    "node extensions a list": lambda t: t["nodes"][1].update(extensions=[1]),
+    "node extensions a number": lambda t: t["nodes"][1].update(extensions=5),
+    "primitive extensions a list": lambda t: t["meshes"][0]["primitives"].append(
+        {"attributes": {"POSITION": 0}, "extensions": ["KHR_draco_mesh_compression"]}),
+    "buffer extensions a list": lambda t: (t["buffers"].append({"byteLength": 4, "extensions": [1]}),
+                                           t["bufferViews"].append({"buffer": 1, "byteLength": 4}),
+                                           t["accessors"].append({"bufferView": 1, "componentType": 5126, "count": 1, "type": "SCALAR"}),
+                                           t["meshes"][0]["primitives"].append({"attributes": {"POSITION": 0, "TEXCOORD_0": 1}})),
+    "an integer beyond any float": lambda t: t["nodes"][1].update(translation=[10**400, 0, 0]),
+    "a pointer index that is not ASCII digits": lambda t: _pointer_to(t, "/nodes/\u00b2/translation"),
+    "a NUL in a buffer uri": lambda t: (t["buffers"].append({"uri": "a\u0000.bin", "byteLength": 4})),
+    "targets a number, weights animated": lambda t: (t["meshes"][0]["primitives"][0].update(targets=5),
+                                                     _pointer_to(t, "/meshes/0/weights")),
+    "extensionsUsed holding a list": lambda t: t.update(extensionsUsed=[["x"], "KHR_texture_transform"]),
+    "metadata nested 970 deep": lambda t: (t.update(extensions={"KHR_xmp_json_ld": {"packets": [{"dc:title": "@DEEP@"}]}}),
+                                           t["asset"].update(extensions={"KHR_xmp_json_ld": {"packet": 0}})),
+    "a meshopt view that would decode to 32 GiB": lambda t: (
+        t["buffers"].append({"byteLength": 1 << 30, "extensions": {"EXT_meshopt_compression": {"fallback": True}}}),
+        t["bufferViews"].append({"buffer": 1, "byteLength": 1 << 30, "byteStride": 256, "extensions": {
+            "EXT_meshopt_compression": {"buffer": 0, "byteLength": 36, "byteStride": 256, "count": 1 << 27, "mode": "ATTRIBUTES"}}}),
+        t["accessors"].append({"bufferView": 1, "componentType": 5126, "count": 1000, "type": "VEC2"}),
+        t["meshes"][0]["primitives"][0]["attributes"].update(TEXCOORD_0=1)),
+    "16 GiB of zeros declared in 500 bytes": lambda t: (
+        t["accessors"].append({"componentType": 5126, "count": 1 << 27, "type": "MAT4"}),
+        t.update(skins=[{"joints": [0], "inverseBindMatrices": 1}]), t["nodes"][1].update(skin=0)),
+}
+
+
+@pytest.mark.parametrize("name", list(MALFORMED))
+def test_a_malformed_value_is_a_warning_or_a_clean_refusal(tmp_path, name):
+    tree = _tri()
+    MALFORMED[name](tree)
+    path = write_gltf(tmp_path, tree)
+    path.write_text(path.read_text().replace('"@DEEP@"', "[" * 970 + '"x"' + "]" * 970))  # json.dumps cannot nest so deep
+    t0 = time.perf_counter()
+    try:
+        scene = load_scene(str(path))
+    except SceneError as exc:
+        assert "unexpected" not in str(exc), exc
+        return
+    finally:
+        assert time.perf_counter() - t0 < 10.0
+    assert scene.triangle_count >= 1, scene.warnings  # the rest is drawn
+
+
+@pytest.mark.parametrize("uri", ["%2e%2e/outside.bin", "..%2foutside.bin", "%2Ftmp%2Foutside.bin", "link/outside.bin"])
+def test_no_uri_reaches_outside_the_folder_encoded_or_through_a_link(capsys, tmp_path, uri):
+    outside = tmp_path / "outside.bin"
+    outside.write_bytes(np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], np.float32).tobytes())
+    folder = tmp_path / "scene"
+    folder.mkdir()
+    (folder / "link").symlink_to(tmp_path, target_is_directory=True)
+    tree = _tri()
+    tree["buffers"][0] = {"uri": uri, "byteLength": 36}
+    line = one_line_error(capsys, "info", str(write_gltf(folder, tree)))
+    assert "refuses the" in line and "outside the scene's folder" in line, line
+
+
+def test_smallest_objects_for_weights_and_texture_sources(tmp_path):
+    """A bad weights list is dropped (zeros), not its mesh or node; a texture whose extension
+    source does not exist is drawn from its core source."""
+    tree = seeds.textured_gltf()
+    tree["nodes"][0]["weights"] = ["a"]
+    tree["textures"][0]["extensions"] = {"EXT_texture_webp": {"source": 7}}
+    tree["extensionsUsed"] = ["EXT_texture_webp"]
+    scene = load_scene(str(write_gltf(tmp_path, tree)))
+    assert scene.triangle_count == 2 and scene.materials[0].base_color_texture.size == (8, 8)
+    assert any("/nodes/0/weights skipped" in w for w in scene.warnings), scene.warnings
+    assert any("/textures/0/extensions/EXT_texture_webp/source: 7 is not an index into images" in w for w in scene.warnings)
+
+
+def test_statically_hidden_nodes_are_not_framed(tmp_path):
+    tree = _tri()
+    tree["nodes"][1].update(translation=[100.0, 0.0, 0.0], extensions={"KHR_node_visibility": {"visible": False}})
+    scene = load_scene(str(write_gltf(tmp_path, tree)))
+    lo, hi = scene.bounds()
+    assert hi[0] == pytest.approx(1.0), (lo, hi)

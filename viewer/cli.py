@@ -180,7 +180,7 @@ def cmd_render(args) -> int:
     out = Path(args.output)
     if out.suffix.lower() != ".png":
         raise ViewerError("the output must be a .png file", str(out))
-    check_shutter(args.shutter)
+    check_shutter(args.shutter, args.time)
     scene = load_scene(args.scene)
     print_warnings(scene)
     camera = build_camera(args, scene, size)
@@ -367,7 +367,9 @@ def cmd_plan(args) -> int:
     from viewer.scene import load_scene
 
     settings = build_settings(args)
-    check_shutter(args.shutter)
+    check_shutter(args.shutter, args.time)
+    if args.playing and args.shutter is not None:
+        raise ViewerError("--playing plans the window's frame, which has no shutter: give one or the other")
     scene = load_scene(args.scene)
     print_warnings(scene)
     size = parse_size(args.size)
@@ -385,7 +387,10 @@ def cmd_plan(args) -> int:
     return 0
 
 
-def check_shutter(shutter) -> None:
+def check_shutter(shutter, time: float = 0.0) -> None:
+    """--time and --shutter, as render and plan take them."""
+    if not np.isfinite(time):
+        raise ViewerError(f"bad --time {time}: expected a finite number of seconds")
     if shutter is not None and not (np.isfinite(shutter) and shutter >= 0):
         raise ViewerError(f"bad --shutter {shutter}: expected seconds >= 0")
 

@@ -224,17 +224,14 @@ class ViewerApp:
         return True
 
     # ---- the camera ---------------------------------------------------------------------
-    def _window_aspect(self) -> float | None:
-        w, h = self.fb_size
-        return w / h if w > 0 and h > 0 else None
-
     def current_camera(self):
         """The file camera being followed (where its node is now, as its author framed it), else
         the free camera, centred in the part of the window the panel leaves free (a lens shift)."""
         from dataclasses import replace
 
-        if self.file_camera is not None:
-            return self.scene.file_camera(self.file_camera, self.time, self._window_aspect())
+        if self.file_camera is not None:  # its shot kept whole in the part the panel leaves free
+            cam = self.scene.file_camera(self.file_camera, self.time, self._free_aspect() or None)
+            return replace(cam, shift=(self._panel_share(), 0.0))
         return replace(self.controller.camera(), shift=(self._panel_share(), 0.0))
 
     @staticmethod
@@ -271,7 +268,7 @@ class ViewerApp:
         from viewer.app.camera_control import CameraController
 
         if self.file_camera is not None:
-            cam = self.scene.file_camera(self.file_camera, self.time, self._window_aspect())
+            cam = self.scene.file_camera(self.file_camera, self.time, self._free_aspect() or None)
             mode = self.controller.mode
             self.controller = CameraController.from_camera(cam, self.scene.bounds())
             self.controller.mode = mode

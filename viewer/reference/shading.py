@@ -93,7 +93,7 @@ def shade(scene: Scene, camera: Camera, size: tuple[int, int], settings, world: 
     out[~hit] = np.clip(np.asarray(settings.render.background, np.float64), 0, settings.lighting.hdr_clamp)
     P, N = g["position"][hit], g["normal"][hit]
     V = _normalize(np.asarray(camera.position, np.float64) - P)
-    mats = [scene.materials[int(m)] for m in world.material[g["triangle"][hit]]]
+    mats = [pose.material(scene, int(m)) for m in world.material[g["triangle"][hit]]]  # animated factors too
     base = np.array([m.base_color[:3] for m in mats], np.float64).reshape(-1, 3)
     metallic = np.array([m.metallic for m in mats], np.float64)
     rough = np.array([m.roughness for m in mats], np.float64)

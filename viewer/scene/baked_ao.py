@@ -72,7 +72,7 @@ def _fingerprint(scene: Scene) -> str:
     pose = scene.pose(0.0)
     for k, inst in enumerate(scene.instances):
         mesh = scene.meshes[inst.mesh]
-        blended = scene.materials[mesh.material].alpha_mode == "BLEND"
+        blended = scene.materials[mesh.material].alpha_mode == "BLEND" or k in pose.hidden
         for a in (np.asarray(pose.matrices[k], np.float64), mesh.positions, mesh.normals, mesh.indices):
             h.update(np.ascontiguousarray(a).tobytes())
         h.update(b"B" if blended else b"O")
@@ -127,7 +127,7 @@ def _occluders(scene: Scene):
     tris = []
     for k, inst in enumerate(scene.instances):
         mesh = scene.meshes[inst.mesh]
-        if mesh.triangle_count == 0 or scene.materials[mesh.material].alpha_mode == "BLEND":
+        if mesh.triangle_count == 0 or scene.materials[mesh.material].alpha_mode == "BLEND" or k in pose.hidden:
             continue
         tris.append(pose.world_positions(scene, k)[mesh.indices.reshape(-1, 3).astype(np.int64)])
     return np.concatenate(tris) if tris else None

@@ -3,8 +3,9 @@
 A camera is a node's: it looks down the node's -Z with +Y up, from the node's world position,
 and follows the node's animation. The loader checks every camera and repairs what has one
 obvious meaning (a perspective znear of 0 or less, an aspect ratio of 0) with one warning line;
-a camera degenerate otherwise is skipped with one warning. The image's own aspect ratio is used, as the Khronos
-Sample Viewer and three.js do: `aspectRatio` would stretch the picture in another window.
+a camera degenerate otherwise is skipped with one warning. The picture keeps its own aspect ratio
+(`aspectRatio` would stretch it), and the camera's shot is kept whole in it: Scene.file_camera
+widens the view where the picture is narrower than the shot.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from viewer.scene.gltf_checks import Broken
+from viewer.scene.gltf_checks import Broken, finite, short
 from viewer.scene.gltf_json import GltfDocument
 from viewer.scene.model import Camera
 
@@ -59,9 +60,10 @@ def _unit(v: np.ndarray, fallback) -> np.ndarray:
 def _number(where: str, value, default=None) -> float | None:
     if value is None:
         return default
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise Broken(where, f"{value!r} is not a finite number")
-    return float(value)
+    f = finite(value)
+    if f is None:
+        raise Broken(where, f"{short(value)} is not a finite number")
+    return f
 
 
 def camera_params(doc: GltfDocument, index: int, warnings: list[str]) -> dict:

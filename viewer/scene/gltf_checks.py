@@ -23,6 +23,8 @@ JSON `null` is no glTF value: a member whose value is null is treated as absent 
 Limits (an object beyond them is broken before anything is allocated for it):
 - MAX_FILE_BYTES: a scene file, or one external buffer, 2 GiB;
 - MAX_ACCESSOR_ELEMENTS: 2^27 elements per accessor (a mesh of 134 million vertices);
+- MAX_ZEROS_BYTES: 1 GiB for an accessor without a bufferView, which has no bytes in the file;
+- MAX_DERIVED_BYTES: 2 GiB for what is built from many accessors (morph deltas, instance matrices);
 - MAX_NODE_DEPTH: levels of children below a root of the scene.
 """
 
@@ -36,6 +38,8 @@ from viewer.scene.uris import check_uri
 MAX_FILE_BYTES = 2 << 30
 MAX_ACCESSOR_ELEMENTS = 1 << 27
 MAX_NODE_DEPTH = 2048  # real skeletons and scenes stay far below (a rope of joints: hundreds)
+MAX_ZEROS_BYTES = 1 << 30  # an accessor without a bufferView (all zeros, or a sparse one's base), as float64
+MAX_DERIVED_BYTES = 2 << 30  # arrays the loader builds from several accessors (morph deltas, instances)
 COMPONENTS = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT2": 4, "MAT3": 9, "MAT4": 16}
 COMPONENT_BYTES = {5120: 1, 5121: 1, 5122: 2, 5123: 2, 5125: 4, 5126: 4}
 ALPHA_MODES = ("OPAQUE", "MASK", "BLEND")
@@ -46,6 +50,9 @@ ARRAYS = ("scenes", "nodes", "meshes", "accessors", "bufferViews", "buffers", "i
 MESHOPT = ("EXT_meshopt_compression", "KHR_meshopt_compression")
 MESHOPT_MODES = ("ATTRIBUTES", "TRIANGLES", "INDICES")
 MESHOPT_FILTERS = ("NONE", "OCTAHEDRAL", "QUATERNION", "EXPONENTIAL", "COLOR")
+# meshopt's codecs spend at least 2 bits on every 16 bytes of vertex data and more on indices, so
+# no real stream decodes to more than 64 times its size; a declared 1024 is a bomb.
+MESHOPT_MAX_RATIO = 1024
 
 
 class Broken(Exception):
@@ -82,16 +89,29 @@ def integer(where: str, value, lo: int = 0, hi: int | None = None) -> int:
     if isinstance(value, bool) or not isinstance(value, int):
         raise Broken(where, f"{short(value)} is not an integer" if value is not None else "is missing")
     if value < lo or (hi is not None and value > hi):
-        raise Broken(where, f"{value} is outside {lo}..{hi if hi is not None else 'inf'}")
+        raise Broken(where, f"{short(value)} is outside {lo}..{hi if hi is not None else 'inf'}")
     return value
 
 
+def finite(value) -> float | None:
+    """A JSON number as a finite float, or None (not a number, infinite, or an integer too large
+    for a float: JSON's integers have no bound)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        return None
+    try:
+        f = float(value)
+    except OverflowError:
+        return None
+    return f if math.isfinite(f) else None
+
+
 def number(where: str, value, lo: float = -math.inf, hi: float = math.inf) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+    f = finite(value)
+    if f is None:
         raise Broken(where, f"{short(value)} is not a finite number" if value is not None else "is missing")
-    if not lo <= value <= hi:
-        raise Broken(where, f"{value} is outside {lo}..{hi}")
-    return float(value)
+    if not lo <= f <= hi:
+        raise Broken(where, f"{short(value)} is outside {lo}..{hi}")
+    return f
 
 
 def numbers(where: str, value, n: int, lo: float = -math.inf, hi: float = math.inf) -> list[float]:
@@ -147,6 +167,13 @@ def check_document(tree, path, may_hold_nulls: bool = True) -> list[str]:
     for key in ARRAYS + ("extensionsUsed", "extensionsRequired"):
         if key in tree and not isinstance(tree[key], list):
             fail(f"/{key}", "is not a list")
+    for k, name in enumerate(tree.get("extensionsRequired", [])):
+        if not isinstance(name, str):
+            fail(f"/extensionsRequired/{k}", f"{short(name)} is not an extension's name")
+    used = tree.get("extensionsUsed", [])
+    if not all(isinstance(name, str) for name in used):
+        warnings.append(f"/extensionsUsed: {sum(not isinstance(n, str) for n in used)} entries that are not names ignored")
+        tree["extensionsUsed"] = [name for name in used if isinstance(name, str)]
     for key in ("buffers", "images"):  # one rule for what may be opened: before anything is
         for i, item in enumerate(tree.get(key, [])):
             if isinstance(item, dict) and isinstance(item.get("uri"), str):
@@ -211,6 +238,7 @@ class ObjectChecks:
 
     def _buffer(self, i: int, b: dict) -> None:
         integer(f"/buffers/{i}/byteLength", b.get("byteLength"), 1, MAX_FILE_BYTES)
+        obj(f"/buffers/{i}/extensions", b.get("extensions"))
         if "uri" in b:
             string(f"/buffers/{i}/uri", b["uri"])
 
@@ -246,8 +274,11 @@ class ObjectChecks:
             raise Broken(f"{where}/byteStride", f"{stride} is not a multiple of 4, as ATTRIBUTES need")
         if mode != "ATTRIBUTES" and stride not in (2, 4):
             raise Broken(f"{where}/byteStride", f"{stride}: {mode} are 2 or 4 bytes each")
-        if count * stride < view["byteLength"]:
-            raise Broken(where, f"decodes to {count * stride} bytes, fewer than the bufferView's {view['byteLength']}")
+        size = count * stride
+        if not view["byteLength"] <= size <= view["byteLength"] + 3:  # the view is the decoded data (padding aside)
+            raise Broken(where, f"decodes to {size} bytes, its bufferView says {view['byteLength']}")
+        if size > MESHOPT_MAX_RATIO * m["byteLength"] + 65536:  # a decompression bomb: declared, never encoded
+            raise Broken(where, f"would decode {m['byteLength']} bytes to {size}, beyond what meshopt's codecs reach")
 
     def accessor(self, i: int) -> dict:
         a = self.item("accessors", i)
@@ -265,6 +296,10 @@ class ObjectChecks:
         if "normalized" in a and not isinstance(a["normalized"], bool):
             raise Broken(f"{where}/normalized", "is not true or false")
         elem = COMPONENT_BYTES[ctype] * COMPONENTS[kind]
+        if "bufferView" not in a and count * COMPONENTS[kind] * 8 > MAX_ZEROS_BYTES:
+            # no bytes behind it: what it costs is only what it declares (zeros, as float64)
+            raise Broken(f"{where}/count", f"{count} {kind} without a bufferView would be "
+                         f"{count * COMPONENTS[kind] * 8 >> 20} MiB of zeros, more than {MAX_ZEROS_BYTES >> 20} MiB")
         if "bufferView" in a:
             vi = self.index(f"{where}/bufferView", a["bufferView"], "bufferViews")
             v = self.buffer_view(vi)
@@ -307,11 +342,9 @@ class ObjectChecks:
     def _texture(self, i: int, t: dict) -> None:
         if "sampler" in t:
             self.index(f"/textures/{i}/sampler", t["sampler"], "samplers")
-        if "source" in t:
-            self.index(f"/textures/{i}/source", t["source"], "images")
-        for name, e in obj(f"/textures/{i}/extensions", t.get("extensions")).items():
-            if isinstance(e, dict) and "source" in e:
-                self.index(f"/textures/{i}/extensions/{name}/source", e["source"], "images")
+        # Its image sources (`source`, an extension's) are checked one by one as they are tried:
+        # a broken one leaves the others.
+        obj(f"/textures/{i}/extensions", t.get("extensions"))
 
     def sampler(self, i: int) -> dict:
         s = self.item("samplers", i)
@@ -383,9 +416,6 @@ class ObjectChecks:
         prims = items(f"/meshes/{i}/primitives", m.get("primitives"))
         if not prims:
             raise Broken(f"/meshes/{i}/primitives", "is empty")
-        if "weights" in m:
-            for k, w in enumerate(items(f"/meshes/{i}/weights", m["weights"])):
-                number(f"/meshes/{i}/weights/{k}", w)
 
     def primitive(self, mi: int, pi: int) -> dict:
         p = obj(f"/meshes/{mi}/primitives/{pi}", self.mesh(mi)["primitives"][pi], False)
@@ -397,6 +427,7 @@ class ObjectChecks:
         # attribute drops only itself.
         where = f"/meshes/{mi}/primitives/{pi}"
         obj(f"{where}/attributes", p.get("attributes"), False)
+        obj(f"{where}/extensions", p.get("extensions"))
         if "indices" in p:
             self.index(f"{where}/indices", p["indices"], "accessors")
         if "mode" in p:
@@ -410,12 +441,10 @@ class ObjectChecks:
     def _node(self, i: int, n: dict) -> None:
         where = f"/nodes/{i}"
         items(f"{where}/children", n.get("children", []))
+        obj(f"{where}/extensions", n.get("extensions"))
         for key, size in (("matrix", 16), ("translation", 3), ("rotation", 4), ("scale", 3)):
             if key in n:
                 numbers(f"{where}/{key}", n[key], size)
-        if "weights" in n:
-            for k, w in enumerate(items(f"{where}/weights", n["weights"])):
-                number(f"{where}/weights/{k}", w)
 
     def node_reference(self, i: int, key: str, into: str) -> int | None:
         """A node's mesh, camera or skin: its index, or None where it has none."""

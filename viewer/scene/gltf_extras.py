@@ -12,6 +12,8 @@ the others are read. A channel whose target has no node is ignored, as the spec 
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 
 from viewer.scene import transforms
@@ -30,8 +32,7 @@ def morph_target_count(doc: GltfDocument, node: int) -> int:
         mi = doc.checks.node_reference(node, "mesh", "meshes")
         if mi is None:
             return 0
-        return max((len(p.get("targets", [])) for p in doc.checks.mesh(mi)["primitives"] if isinstance(p, dict)),
-                   default=0)
+        return mesh_target_count(doc, mi)
     except Broken:
         return 0
 
@@ -48,7 +49,7 @@ def channel_target(doc: GltfDocument, a: int, k: int, c: dict):
         pointer = string(at, ext.get("pointer"))
         parts = pointer.split("/")
         if len(parts) == 4 and parts[0] == "" and parts[1] == "nodes" and parts[3] in PATHS + (WEIGHTS,) \
-                and parts[2].isdigit():
+                and re.fullmatch(r"[0-9]+", parts[2]):
             return doc.checks.index(at, int(parts[2]), "nodes"), parts[3]
         prop = parse_pointer(pointer)
         if prop is None:
@@ -68,9 +69,10 @@ def channel_target(doc: GltfDocument, a: int, k: int, c: dict):
 
 
 def mesh_target_count(doc: GltfDocument, mesh: int) -> int:
+    """How many morph targets a mesh's primitives have (the most of any; 0 where it is broken)."""
     try:
-        return max((len(p.get("targets", [])) for p in doc.checks.mesh(mesh)["primitives"] if isinstance(p, dict)),
-                   default=0)
+        return max((len(p["targets"]) for p in doc.checks.mesh(mesh)["primitives"]
+                    if isinstance(p, dict) and isinstance(p.get("targets"), list)), default=0)
     except Broken:
         return 0
 
@@ -85,7 +87,10 @@ def read_channel(doc: GltfDocument, a: int, k: int, c, node_count: int) -> Chann
     s = doc.checks.animation_sampler(a, si)
     where = f"/animations/{a}/samplers/{si}"
     interp = s.get("interpolation", "LINEAR")
-    times = doc.accessor(s["input"])[:, 0]
+    times = doc.accessor(s["input"])
+    if times.shape[1] != 1:
+        raise Broken(f"{where}/input", "is not a SCALAR accessor of key times")
+    times = times[:, 0]
     values = doc.accessor(s["output"])
     per_key = 3 if interp == "CUBICSPLINE" else 1
     if isinstance(target, PropertyTarget):

@@ -14,7 +14,7 @@ import numpy as np
 
 from viewer.errors import SceneError
 from viewer.scene.gltf_checks import COMPONENTS, MAX_FILE_BYTES, MESHOPT, Absent, Broken, ObjectChecks
-from viewer.scene.uris import check_uri
+from viewer.scene.uris import file_in_folder
 
 DTYPES = {5120: np.int8, 5121: np.uint8, 5122: np.int16, 5123: np.uint16, 5125: np.uint32, 5126: np.float32}
 NORMALIZE = {5120: 127.0, 5121: 255.0, 5122: 32767.0, 5123: 65535.0, 5125: 4294967295.0}
@@ -67,14 +67,12 @@ class GltfDocument:
                 return base64.b64decode(uri.split(",", 1)[1], validate=False)
             except (IndexError, ValueError):
                 return b""
-        from urllib.parse import unquote
-
+        target = file_in_folder(uri, self.path)
         try:
-            target = self.path.parent / unquote(uri)
             if target.stat().st_size > MAX_FILE_BYTES:
                 raise Broken(f"/images/{index}/uri", f"'{uri[:60]}' is more than the {MAX_FILE_BYTES} bytes a file may have")
             return target.read_bytes()
-        except OSError:
+        except (OSError, ValueError):
             return None
 
     # ---- buffers and accessors ----------------------------------------------------------
@@ -96,16 +94,13 @@ class GltfDocument:
             except (IndexError, ValueError):
                 raise Broken(f"{where}/uri", "is a malformed data: URI") from None
         else:
-            check_uri(uri, self.path)
-            from urllib.parse import unquote
-
-            target = self.path.parent / unquote(uri)
+            target = file_in_folder(uri, self.path)
             try:
                 size = target.stat().st_size
                 if size > MAX_FILE_BYTES:
                     raise Broken(f"{where}/uri", f"'{uri[:60]}' is {size} bytes, more than the {MAX_FILE_BYTES} allowed")
                 data = target.read_bytes()
-            except OSError:
+            except (OSError, ValueError):
                 raise Broken(f"{where}/uri", f"'{uri[:60]}' does not exist in the scene's folder") from None
         declared = b["byteLength"]
         if declared > len(data):
@@ -198,7 +193,7 @@ def _split_glb(data: bytes, path: Path) -> tuple[dict, bytes | None]:
         if kind == 0x4E4F534A and tree is None:  # JSON
             try:
                 tree = json.loads(body.decode("utf-8"))
-            except (UnicodeDecodeError, json.JSONDecodeError, RecursionError) as exc:
+            except (UnicodeDecodeError, ValueError, RecursionError) as exc:  # ValueError: JSONDecodeError, huge integers
                 raise SceneError(f"GLB JSON chunk is not valid JSON ({exc.__class__.__name__})", str(path)) from None
         elif kind == 0x004E4942 and bin_chunk is None:  # BIN
             bin_chunk = body

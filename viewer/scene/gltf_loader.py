@@ -37,7 +37,7 @@ from viewer.scene import gltf_extras, transforms
 from viewer.scene.cameras import file_cameras
 from viewer.scene.draco_codec import EXTENSION as DRACO, DracoPrimitive
 from viewer.scene.geometry import build_mesh
-from viewer.scene.gltf_checks import Absent, Broken, items, obj
+from viewer.scene.gltf_checks import MAX_DERIVED_BYTES, Absent, Broken, finite, items, obj
 from viewer.scene.gltf_json import GltfDocument
 from viewer.scene.gltf_metadata import asset_metadata
 from viewer.scene.gltf_nodes import node_tree
@@ -80,6 +80,7 @@ PLACEHOLDER_SLOT = {"base_color": "baseColor", "metallic_roughness": "metallicRo
                     "occlusion": "occlusion", "emissive": "emissive"}
 WEIGHT_SUM_TOLERANCE = 1e-3  # rows further from 1 are counted as repaired (all are renormalised)
 INSTANCING = "EXT_mesh_gpu_instancing"
+MAX_INSTANCES = 1 << 20  # per node: the viewer's instance tables are measured to 100,000 (viewer bench frame)
 
 
 def check_extensions(doc: GltfDocument, warnings: list[str]) -> dict[str, str]:
@@ -236,12 +237,17 @@ class Materials:
         if key not in self.textures:
             t = self.doc.checks.texture(index)
             ext = t.get("extensions") or {}
-            sources = [(name, ext[name]["source"]) for name in IMAGE_SOURCES
+            sources = [(f"/textures/{index}/extensions/{name}/source", ext[name]["source"]) for name in IMAGE_SOURCES
                        if isinstance(ext.get(name), dict) and "source" in ext[name]]
             if "source" in t:
-                sources.append(("source", t["source"]))
+                sources.append((f"/textures/{index}/source", t["source"]))
             pixels, problems = None, []
-            for name, source in sources:
+            for where, source in sources:
+                try:
+                    self.doc.checks.index(where, source, "images")
+                except Broken as exc:
+                    problems.append(str(exc))
+                    continue
                 try:
                     pixels = self.images.pixels(source)
                     break
@@ -295,11 +301,24 @@ class PrimitiveReader:
         self.where = f"/meshes/{mesh}/primitives/{prim}"
         self.attrs = p["attributes"]
         ext = p.get("extensions") or {}
-        self.draco = DracoPrimitive(doc, self.where, ext[DRACO], self.attrs) if DRACO in ext else None
+        self.draco = self._draco(ext[DRACO]) if DRACO in ext else None
         self.positions = self._read("POSITION", self.attrs, f"{self.where}/attributes/POSITION")
         self.count = len(self.positions)
         if self.positions.shape[1] != 3:
             raise Broken(f"{self.where}/attributes/POSITION", "is not VEC3")
+
+    def _draco(self, ext) -> DracoPrimitive | None:
+        """The decoded Draco mesh; where it cannot be decoded and the extension is not required,
+        the file's uncompressed accessors (the spec's fallback), if it has them."""
+        try:
+            return DracoPrimitive(self.doc, self.where, ext, self.attrs)
+        except Broken as exc:
+            plain = all(isinstance(self.doc.list("accessors")[a], dict) and "bufferView" in self.doc.list("accessors")[a]
+                        for a in self.attrs.values() if isinstance(a, int) and 0 <= a < len(self.doc.list("accessors")))
+            if DRACO in self.doc.tree.get("extensionsRequired", []) or not plain:
+                raise
+            self.warnings.append(f"{self.where}/extensions/{DRACO} skipped (its uncompressed accessors are drawn): {exc}")
+            return None
 
     def _read(self, name: str, holder: dict, where: str) -> np.ndarray:
         if self.draco is not None and holder is self.attrs and self.draco.has(name):
@@ -345,6 +364,9 @@ class PrimitiveReader:
             targets = items(f"{self.where}/targets", self.p.get("targets", []))
             if not targets:
                 return None
+            if self.count * len(targets) * 72 > MAX_DERIVED_BYTES:
+                raise Broken(f"{self.where}/targets", f"{len(targets)} targets of {self.count} vertices would need "
+                             f"{self.count * len(targets) * 72 >> 20} MiB, more than {MAX_DERIVED_BYTES >> 20}")
             out = np.zeros((self.count, len(targets), 3, 3))
             for t, target in enumerate(targets):
                 for k, name in enumerate(("POSITION", "NORMAL", "TANGENT")):
@@ -399,8 +421,8 @@ class PrimitiveReader:
             idx = self.draco.indices
         elif "indices" in self.p:
             idx = self.doc.accessor(self.p["indices"])
-            if idx.shape[1] != 1 or not np.all(np.isfinite(idx)):
-                raise Broken(f"{self.where}/indices", "is not a scalar accessor")
+            if idx.shape[1] != 1 or self.doc.list("accessors")[self.p["indices"]]["componentType"] not in (5121, 5123, 5125):
+                raise Broken(f"{self.where}/indices", "is not a SCALAR accessor of unsigned integers")
             idx = idx[:, 0].astype(np.int64)
         else:
             idx = np.arange(self.count, dtype=np.int64)
@@ -410,7 +432,10 @@ class PrimitiveReader:
 def _morph_weights(values, targets: int, where: str, warnings: list[str]) -> tuple:
     if values is None:
         return (0.0,) * targets
-    w = tuple(float(v) for v in values)  # checked: finite numbers
+    w = tuple(finite(v) for v in values) if isinstance(values, list) else (None,)
+    if any(v is None for v in w):
+        warnings.append(f"{where}/weights skipped (zeros are used): not a list of finite numbers")
+        return (0.0,) * targets
     if len(w) != targets:
         warnings.append(f"{where} has {len(w)} morph weights for {targets} targets: "
                         + ("the rest are 0" if len(w) < targets else "the extra ones are ignored"))
@@ -460,10 +485,13 @@ def _instancing(doc: GltfDocument, node: int, n: dict, warnings: list[str]) -> n
     except Broken as exc:
         warnings.append(f"{where} skipped (the mesh is drawn once): {exc}")
         return None
+    if count > MAX_INSTANCES:
+        warnings.append(f"{where} skipped (the mesh is drawn once): {count} instances, more than the {MAX_INSTANCES} one node may have")
+        return None
     t = parts.get("TRANSLATION", np.zeros((count, 3)))
     r = parts.get("ROTATION", np.tile([0.0, 0.0, 0.0, 1.0], (count, 1)))
     s = parts.get("SCALE", np.ones((count, 3)))
-    return np.stack([transforms.trs(t[k], r[k], s[k]) for k in range(count)])
+    return transforms.trs_many(t, r, s)
 
 
 def load_gltf(doc: GltfDocument, warnings: list[str]) -> Scene:
@@ -514,19 +542,21 @@ def load_gltf(doc: GltfDocument, warnings: list[str]) -> Scene:
             mesh = scene.meshes[mesh_index]
             label = str(n.get("name", node))
             if skin is not None and mesh.skinned:
-                inst = Instance(mesh_index, np.eye(4), label, gltf_node=node, skin=skin, gltf_mesh=mi)
-                inst.morph_weights = node_weights
-                scene.instances.append(inst)
+                scene.instances.append(Instance(mesh_index, np.eye(4), label, gltf_node=node, skin=skin, gltf_mesh=mi,
+                                                morph_weights=node_weights))
                 continue
             if skin is not None and not mesh.skinned:
                 warnings.append(f"/nodes/{node} has a skin but /meshes/{mi}/primitives/{pi} has no JOINTS_0/WEIGHTS_0: "
                                 "drawn unskinned")
-            for k, local in enumerate(instanced if instanced is not None else [None]):
-                offset = transforms.translation(centre) if local is None else local @ transforms.translation(centre)
-                inst = Instance(mesh_index, rest[node] @ offset, label if local is None else f"{label} #{k}",
-                                gltf_node=node, offset=offset, gltf_mesh=mi)
-                inst.morph_weights = node_weights
-                scene.instances.append(inst)
+            if instanced is None:
+                offset = transforms.translation(centre)
+                scene.instances.append(Instance(mesh_index, rest[node] @ offset, label, gltf_node=node, offset=offset,
+                                                gltf_mesh=mi, morph_weights=node_weights))
+                continue
+            offsets = instanced @ transforms.translation(centre)  # all of a node's instances at once
+            worlds = rest[node] @ offsets
+            scene.instances.extend(Instance(mesh_index, worlds[k], f"{label} #{k}", gltf_node=node, offset=offsets[k],
+                                            gltf_mesh=mi, morph_weights=node_weights) for k in range(len(offsets)))
     if broken and not geometry:
         doc.refuse(f"has no readable geometry ({broken} mesh{'es' if broken > 1 else ''} or primitive"
                    f"{'s' if broken > 1 else ''} skipped; the first: {first_problem})")
@@ -571,6 +601,8 @@ def _visibility(doc: GltfDocument, nodes: list[int], warnings: list[str]) -> dic
     out = {}
     for i in nodes:
         ext = (doc.list("nodes")[i].get("extensions") or {}).get(VISIBILITY)
+        if ext is not None and not isinstance(ext, dict):
+            warnings.append(f"/nodes/{i}/extensions/{VISIBILITY}: is not an object: visible")
         if not isinstance(ext, dict) or "visible" not in ext:
             continue
         if not isinstance(ext["visible"], bool):

@@ -17,21 +17,23 @@ FIELDS = (  # what `viewer info` shows, and the XMP properties it is read from, 
 )
 
 
-def _texts(value) -> list[str]:
-    """The strings an XMP value holds, in order."""
+def _texts(value, depth: int = 0) -> list[str]:
+    """The strings an XMP value holds, in order (nested no deeper than 16 levels: the rest is not read)."""
+    if depth > 16:
+        return []
     if isinstance(value, str):
         return [value]
     if isinstance(value, (int, float)) and not isinstance(value, bool):
         return [str(value)]
     if isinstance(value, list):
-        return [t for v in value for t in _texts(v)]
+        return [t for v in value for t in _texts(v, depth + 1)]
     if isinstance(value, dict):
         for key in ("@value", "@id", "@list", "@set"):
             if key in value:
-                return _texts(value[key])
+                return _texts(value[key], depth + 1)
         alternatives = sorted((k for k in value if k.startswith("rdf:_")), key=lambda k: k[5:].zfill(6))
         if alternatives:
-            return _texts(value[alternatives[0]])  # the first alternative (the default language)
+            return _texts(value[alternatives[0]], depth + 1)  # the first alternative (the default language)
     return []
 
 

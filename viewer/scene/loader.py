@@ -30,7 +30,7 @@ from viewer.scene.demos import load_demo
 from viewer.scene.gltf_json import GltfDocument, _split_glb
 from viewer.scene.gltf_checks import MAX_FILE_BYTES, check_document
 from viewer.scene.placeholders import IMAGE_SUFFIXES, PLACEHOLDERS, image_problem
-from viewer.scene.uris import check_uri
+from viewer.scene.uris import check_uri, file_in_folder
 from viewer.scene.geometry import build_mesh
 from viewer.scene.model import Instance, Material, Mesh, Scene, Texture
 
@@ -83,6 +83,7 @@ class SceneFolderResolver(trimesh.resolvers.FilePathResolver):
     def get(self, name: str):
         try:
             check_uri(name, self.scene_file)
+            file_in_folder(name, self.scene_file)  # and no link leads out of the folder
         except SceneError as exc:
             self.refused.append(exc)
             raise
@@ -199,6 +200,8 @@ def _precheck(path: Path) -> tuple[GltfDocument | None, list[str]]:
                 raise SceneError(f"is not valid glTF JSON ({exc.msg} at line {exc.lineno} column {exc.colno})", str(path)) from None
             except RecursionError:
                 raise SceneError("is glTF JSON nested too deeply to read", str(path)) from None
+            except ValueError as exc:  # e.g. an integer literal of more digits than Python converts
+                raise SceneError(f"is not glTF JSON the viewer can read ({str(exc)[:80]})", str(path)) from None
             if not isinstance(tree, dict) or not isinstance(tree.get("asset"), dict):
                 raise SceneError("is not glTF: the JSON has no 'asset' object", str(path))
             early = check_document(tree, path, "null" in text)

@@ -26,8 +26,8 @@ def decode_view(data: bytes, ext: dict, pointer: str) -> bytes:
     filter_ = ext.get("filter", "NONE")
     try:
         out = meshopt.decode_gltf_buffer(bytes(data), count, stride, mode, filter_)
-    except (ValueError, RuntimeError) as exc:
-        raise Broken(pointer, f"its meshopt data does not decode ({mode}, {filter_}: {exc})") from None
+    except (ValueError, RuntimeError, MemoryError) as exc:
+        raise Broken(pointer, f"its meshopt data does not decode ({mode}, {filter_}: {exc or exc.__class__.__name__})") from None
     out = np.ascontiguousarray(out)
     if mode != "ATTRIBUTES":  # indices come back as uint32 whatever their stored size
         out = out.astype(np.uint16 if stride == 2 else np.uint32)

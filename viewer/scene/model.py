@@ -379,8 +379,9 @@ class Scene:
 
     def materials_over_clip(self, indices) -> list:
         """Materials `indices` as the whole clip shows them: each as the file has it, and each
-        animated one at every key (and between keys). What the frame plan bounds from materials
-        (emission, the brightest albedo, the smoothest surface) holds at every time then."""
+        animated one at every key (and between keys; property_animation.key_times). What the frame
+        plan bounds from materials (emission, the brightest albedo, the smoothest surface) holds
+        at every time then (for cubic splines, to the sampling's accuracy)."""
         out = [self.materials[k] for k in indices]
         channels = self._properties("material")
         if channels:
@@ -568,7 +569,8 @@ class Scene:
     def _compute_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         if any(self.meshes[i.mesh].deforms for i in self.instances):  # its joints and weights place it
             return self.pose_bounds(self.pose(0.0))
-        placed = [i for i in self.instances if len(self.meshes[i.mesh].positions)]
+        hidden = self.hidden_instances(0.0)  # KHR_node_visibility: what is not drawn is not framed
+        placed = [i for k, i in enumerate(self.instances) if len(self.meshes[i.mesh].positions) and k not in hidden]
         if not placed:
             z = np.zeros(3)
             return z, z

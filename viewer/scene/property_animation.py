@@ -186,11 +186,14 @@ def camera_at(camera, channels: list[PropertyChannel], t: float):
 
 
 def key_times(channels: list[PropertyChannel]) -> list[float]:
-    """Times at which a bound over the clip is taken: every key and every midpoint between keys
-    (linear and step keys have their extremes at keys; the midpoints catch a spline's bulge)."""
+    """Times at which a bound over the clip is taken: every key (linear and step keys have their
+    extremes there) and, between the keys of a cubic spline, 15 more (a Hermite segment's bulge is
+    found to a few per cent of its height; the bound is sampled, not proven, there)."""
     times = set()
     for c in channels:
         k = np.asarray(c.sampler.times, dtype=np.float64)
         times.update(k.tolist())
-        times.update(((k[1:] + k[:-1]) / 2.0).tolist())
+        steps = 16 if c.sampler.interpolation == "CUBICSPLINE" else 2
+        for u in np.arange(1, steps) / steps:
+            times.update((k[:-1] + u * (k[1:] - k[:-1])).tolist())
     return sorted(times)

@@ -104,6 +104,22 @@ def trs(t=(0.0, 0.0, 0.0), r_xyzw=(0.0, 0.0, 0.0, 1.0), s=(1.0, 1.0, 1.0)) -> np
     return translation(t) @ rotation_quat(r_xyzw) @ scaling(s)
 
 
+def trs_many(t: np.ndarray, r_xyzw: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """(K, 4, 4) T * R * S for K translations, unit quaternions (x, y, z, w; normalised here) and
+    scales at once."""
+    q = np.asarray(r_xyzw, dtype=np.float64)
+    q = q / np.where(np.linalg.norm(q, axis=1, keepdims=True) > 0, np.linalg.norm(q, axis=1, keepdims=True), 1.0)
+    x, y, z, w = q.T
+    rot = np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w),
+                    2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w),
+                    2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], axis=1).reshape(-1, 3, 3)
+    out = np.zeros((len(q), 4, 4))
+    out[:, :3, :3] = rot * np.asarray(s, dtype=np.float64)[:, None, :]
+    out[:, :3, 3] = t
+    out[:, 3, 3] = 1.0
+    return out
+
+
 def normal_matrix(m: np.ndarray) -> np.ndarray:
     """Inverse transpose of the upper 3x3, safe for singular matrices."""
     a = m[:3, :3]

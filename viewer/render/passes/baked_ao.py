@@ -144,7 +144,7 @@ class BakedAOPass(Pass):
         program["u_cam_forward"].value = tuple(float(v) for v in cam.forward)
         draws = 0
         for k, matrix in enumerate(frame.pose.matrices):
-            if not len(self._baked.indices[k]):
+            if not len(self._baked.indices[k]) or k in frame.pose.hidden:
                 continue
             model = np.asarray(matrix, np.float64)
             # Cull as the G-buffer does, so that the back of a thin or two-faced surface never

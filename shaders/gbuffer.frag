@@ -4,6 +4,7 @@
 #include "common/color.glsl"
 #include "common/brdf.glsl"
 #include "common/gbuffer.glsl"
+#include "common/gbuffer_features.glsl"
 #include "common/material.glsl"
 #include "gbuffer_outputs"
 
@@ -18,7 +19,13 @@ void main() {
     gb_albedo = vec4(srgb_encode(s.base_color), s.occlusion);
     gb_normal = encode_normal(s.normal);
     gb_material = vec2(s.metallic, s.roughness);
-    gb_emissive = vec4(finite_clamp(s.emissive, 65504.0), 1.0);
+    gb_emissive = vec4(finite_clamp(s.emissive, 65504.0), s.lit);  // alpha: 0 for an unlit surface
+#ifdef GB_HAS_SPECULAR
+    gb_specular = encode_specular(s);
+#endif
+#ifdef GB_HAS_LAYERS
+    gb_layers = encode_layers(s);
+#endif
     // Linear view depth, strictly positive for geometry (0 marks the background).
     gb_vdepth = max(dot(v_position, u_cam_forward), 1e-30);
 #ifdef GB_HAS_VELOCITY

@@ -29,8 +29,8 @@ void main() {
     vec3 N = s.normal;
     float ao = ambient_occlusion(gl_FragCoord.xy, u_viewport);
     vec3 color = vec3(0.0);
-#ifdef EMISSION
-    color += s.emissive;
+#if defined(EMISSION) || defined(MAT_UNLIT)
+    color += surface_emission(s, V);  // under a clearcoat; an unlit surface's base colour
 #endif
 #ifdef AMBIENT
     color += environment_light(s, N, V, ao);

@@ -34,7 +34,7 @@ void main() {
     vec3 P = v_position;
     vec3 V = view_direction(P);
     vec3 N = s.normal;
-    vec3 color = finite_clamp(s.emissive, 65504.0);
+    vec3 color = finite_clamp(surface_emission(s, V), 65504.0);
     if (u_use_ambient) color += environment_light(s, N, V, 1.0);
     if (u_use_directional) color += shade_directional(s, N, V, P, -(u_view_rot * P).z);
 #ifdef TILE_LISTS

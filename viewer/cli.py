@@ -183,6 +183,7 @@ def cmd_render(args) -> int:
     check_shutter(args.shutter, args.time)
     scene = load_scene(args.scene)
     print_warnings(scene)
+    select_variant(scene, args)
     camera = build_camera(args, scene, size)
     inputs = reference_inputs(scene, camera, size, settings, args.ref_samples)
     ctx = create_headless_context()
@@ -241,6 +242,11 @@ def cmd_render(args) -> int:
     return 0
 
 
+def select_variant(scene, args) -> None:
+    if getattr(args, "variant", None) is not None:
+        scene.select_variant(args.variant)
+
+
 def print_warnings(scene) -> None:
     from viewer.errors import warning_lines
 
@@ -293,7 +299,7 @@ def cmd_view(args) -> int:
     # Scripted runs start from defaults so that their pictures do not depend on the user's file.
     settings = build_settings(args, None if (scripted or args.settings) else store.load())
     app = ViewerApp(args.scene, settings, parse_size(args.size), args.window, store=store, scripted=scripted,
-                    orbit_seconds=args.orbit_seconds, camera=args.camera)
+                    orbit_seconds=args.orbit_seconds, camera=args.camera, variant=args.variant)
     try:
         app.run(frames=args.frames, screenshot=args.screenshot, log=args.log)
     finally:
@@ -316,8 +322,11 @@ def cmd_info(args) -> int:
     for i, m in enumerate(scene.materials):
         tex = [n for n, t in (("base", m.base_color_texture), ("mr", m.metallic_roughness_texture), ("normal", m.normal_texture),
                               ("occlusion", m.occlusion_texture), ("emissive", m.emissive_texture)) if t is not None]
+        tex += sorted(m.feature_textures)
+        features = m.features()
         print(f"  [{i}] {m.name}: base {tuple(round(c, 3) for c in m.base_color)} metallic {m.metallic:g} roughness {m.roughness:g}"
               f" alpha {m.alpha_mode}{' double-sided' if m.double_sided else ''}{' emissive' if m.is_emissive else ''}"
+              + (f" features: {', '.join(features)}" if features else "")
               + (f" textures: {', '.join(tex)}" if tex else ""))
     textures = scene.textures()
     print(f"textures: {len(textures)}" + "".join(f"\n  {t.name}: {t.size[0]}x{t.size[1]}" for t in textures))
@@ -351,6 +360,9 @@ def cmd_info(args) -> int:
                   + (" (playing)" if a.playing else ""))
     if scene.extensions:
         print("extensions used: " + ", ".join(f"{e} ({state})" for e, state in scene.extensions.items()))
+    if scene.variants:
+        print(f"material variants: {len(scene.variants)}" + "".join(
+            f"\n  [{i}] {name}: {sum(i in m.variant_materials for m in scene.meshes)} primitives" for i, name in enumerate(scene.variants)))
     if scene.decode_seconds:
         print("decoded at load: " + ", ".join(f"{codec} {seconds * 1e3:.1f} ms"
                                                for codec, seconds in sorted(scene.decode_seconds.items())))
@@ -372,6 +384,7 @@ def cmd_plan(args) -> int:
         raise ViewerError("--playing plans the window's frame, which has no shutter: give one or the other")
     scene = load_scene(args.scene)
     print_warnings(scene)
+    select_variant(scene, args)
     size = parse_size(args.size)
     camera = build_camera(args, scene, size) if args.camera is not None else scene.default_camera(size[0] / size[1], args.time)
     p = plan(scene, settings, size, software=_software_gl(), time=args.time, shutter=args.shutter, playing=args.playing,
@@ -417,6 +430,8 @@ def _common(p: argparse.ArgumentParser, scene=True, size="1280x720") -> None:
     p.add_argument("--size", default=size, help=f"WxH in pixels (default {size})")
     p.add_argument("--camera", type=int, metavar="N", help="view through the file's camera N, its shot kept whole "
                    "(viewer info lists them; default: a camera framing the whole animation)")
+    p.add_argument("--variant", metavar="NAME", help="draw the file's material variant NAME (KHR_materials_variants; "
+                   "viewer info lists them)")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -503,6 +518,7 @@ def build_parser() -> argparse.ArgumentParser:
     sh.add_argument("scenes", nargs="*", help="scenes; shared:REL names ../shared/assets/REL (default: demo:atrium, "
                     "demo:spheres, shared:CornellBox/CornellBox-Original.obj)")
     _bench_parser(bsub, "ibl", "image-based lighting: white furnace, Monte Carlo reference, ms")
+    _bench_parser(bsub, "materials", "the material extensions against their float64 reference: error, furnace, ms")
     st = _bench_parser(bsub, "stability", "the numerically hard cases: finiteness and error against each bound")
     st.add_argument("cases", nargs="*", help="case names (default: all)")
     return parser

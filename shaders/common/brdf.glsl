@@ -1,5 +1,9 @@
 // The BRDF of glTF 2.0 (Appendix B): Lambert diffuse, GGX distribution, height-correlated
-// Smith visibility and Schlick Fresnel, mixed by metallic.
+// Smith visibility and Schlick Fresnel, mixed by metallic; and the material extensions on top,
+// each compiled in only where the scene uses it (MAT_* defines, from the frame plan's traits):
+// specular and ior (MAT_SPECULAR: the dielectric's F0 and F90), iridescence, anisotropy, sheen,
+// clearcoat (one file each in common/), unlit (MAT_UNLIT: s.lit = 0, the base colour alone).
+// Without MAT_* defines the arithmetic is the core BRDF's, unchanged.
 
 const float PI = 3.14159265358979;
 const float MIN_ROUGHNESS = 0.03;  // a perfect mirror turns a point light into an infinite spike
@@ -12,7 +16,38 @@ struct Surface {
     float occlusion;
     vec3 emissive;
     vec3 normal;
+    // Material extensions (neutral where a material has none; read only where compiled in):
+    float lit;                   // 0 for KHR_materials_unlit
+    vec3 specular_f0;            // the dielectric's F0 (ior, specular colour and factor; spec-gloss's specular)
+    float specular_f90;          // the dielectric's F90 (specular factor)
+    float clearcoat;
+    float clearcoat_roughness;
+    vec3 clearcoat_normal;
+    vec3 sheen_color;
+    float sheen_roughness;
+    float iridescence;
+    float iridescence_thickness;  // nm
+    float iridescence_ior;
+    float anisotropy;
+    vec3 anisotropy_direction;    // world space, in the tangent plane
 };
+
+// The material extensions at their neutral values.
+void neutral_features(inout Surface s) {
+    s.lit = 1.0;
+    s.specular_f0 = vec3(0.04);
+    s.specular_f90 = 1.0;
+    s.clearcoat = 0.0;
+    s.clearcoat_roughness = 0.0;
+    s.clearcoat_normal = s.normal;
+    s.sheen_color = vec3(0.0);
+    s.sheen_roughness = 0.0;
+    s.iridescence = 0.0;
+    s.iridescence_thickness = 0.0;
+    s.iridescence_ior = 1.3;
+    s.anisotropy = 0.0;
+    s.anisotropy_direction = vec3(1.0, 0.0, 0.0);
+}
 
 float d_ggx(float n_dot_h, float a) {
     float a2 = a * a;
@@ -37,20 +72,91 @@ vec3 f_schlick(vec3 f0, float v_dot_h) {
     return f0 + (1.0 - f0) * pow5(1.0 - clamp(v_dot_h, 0.0, 1.0));
 }
 
+#include "common/clearcoat.glsl"
+#include "common/sheen.glsl"
+#include "common/anisotropy.glsl"
+#include "common/iridescence.glsl"
+
+#if defined(MAT_SPECULAR) || defined(MAT_IRIDESCENCE) || defined(MAT_ANISOTROPY) || defined(MAT_SHEEN)
+#define MAT_LAYERED_BASE 1  // the base lobe as the extensions define it (below); else the core's
+#endif
+
+#ifdef MAT_LAYERED_BASE
+// The dielectric's and the metal's Fresnel at the half vector, and how much the dielectric leaves
+// its diffuse (KHR_materials_specular: one minus the largest of its Fresnel's channels).
+void base_fresnel(Surface s, float v_dot_h, float n_dot_v, out vec3 F, out float diffuse_weight) {
+    float p = pow5(1.0 - clamp(v_dot_h, 0.0, 1.0));
+    vec3 dielectric = s.specular_f0 + (s.specular_f90 - s.specular_f0) * p;
+    vec3 metal = s.base_color + (1.0 - s.base_color) * p;
+#ifdef MAT_IRIDESCENCE  // the film's Fresnel, at the view angle, over each
+    dielectric = mix(dielectric, film_fresnel(s.iridescence_ior, s.iridescence_thickness, s.specular_f0, n_dot_v)
+                                 * s.specular_f90, s.iridescence);
+    metal = mix(metal, film_fresnel(s.iridescence_ior, s.iridescence_thickness, s.base_color, n_dot_v), s.iridescence);
+#endif
+    F = mix(dielectric, metal, s.metallic);
+    diffuse_weight = 1.0 - max(dielectric.r, max(dielectric.g, dielectric.b));
+}
+#endif
+
 // BRDF times cos(theta_l) for light arriving from direction L.
 vec3 brdf_cos(Surface s, vec3 N, vec3 V, vec3 L) {
+#ifdef MAT_UNLIT
+    if (s.lit <= 0.0) return vec3(0.0);  // (a branch saves nothing on llvmpipe: the result is what matters)
+#endif
+#ifdef MAT_CLEARCOAT
+    vec3 coat = coat_brdf_cos(s, V, L);
+    float below = coat_attenuation(s, V);
+#endif
     float n_dot_l = dot(N, L);
+#ifdef MAT_CLEARCOAT
+    if (n_dot_l <= 0.0) return coat;
+#else
     if (n_dot_l <= 0.0) return vec3(0.0);
+#endif
     float n_dot_v = clamp(dot(N, V), 1e-4, 1.0);
     vec3 H = normalize(L + V);
     float n_dot_h = clamp(dot(N, H), 0.0, 1.0);
     float v_dot_h = clamp(dot(V, H), 0.0, 1.0);
     float rough = max(s.roughness, MIN_ROUGHNESS);
     float a = rough * rough;
+#ifdef MAT_LAYERED_BASE
+    vec3 F;
+    float diffuse_weight;
+    base_fresnel(s, v_dot_h, n_dot_v, F, diffuse_weight);
+    vec3 diffuse = (1.0 - s.metallic) * diffuse_weight * s.base_color / PI;
+#ifdef MAT_ANISOTROPY
+    float dv = s.anisotropy > 0.0 ? aniso_dv(s, N, V, L, H, a, n_dot_v, n_dot_l, n_dot_h)
+                                  : d_ggx(n_dot_h, a) * v_smith_ggx_correlated(n_dot_v, n_dot_l, a);
+#else
+    float dv = d_ggx(n_dot_h, a) * v_smith_ggx_correlated(n_dot_v, n_dot_l, a);
+#endif
+    vec3 result = (diffuse + F * dv) * n_dot_l;
+#ifdef MAT_SHEEN
+    result = result * sheen_scaling(s, n_dot_v, n_dot_l) + sheen_brdf_cos(s, n_dot_v, n_dot_l, n_dot_h);
+#endif
+#else
     vec3 f0 = mix(vec3(0.04), s.base_color, s.metallic);
     vec3 F = f_schlick(f0, v_dot_h);
     vec3 c_diff = mix(s.base_color, vec3(0.0), s.metallic);
     vec3 diffuse = (1.0 - F) * c_diff / PI;
     vec3 specular = F * d_ggx(n_dot_h, a) * v_smith_ggx_correlated(n_dot_v, n_dot_l, a);
-    return (diffuse + specular) * n_dot_l;
+    vec3 result = (diffuse + specular) * n_dot_l;
+#endif
+#ifdef MAT_CLEARCOAT
+    result = result * below + coat;
+#endif
+    return result;
+}
+
+// What a surface emits and, for an unlit one, shows of itself, as every shading pass adds it:
+// emission is seen through a clearcoat; an unlit surface is its base colour (KHR_materials_unlit).
+vec3 surface_emission(Surface s, vec3 V) {
+    vec3 e = s.emissive;
+#ifdef MAT_CLEARCOAT
+    e *= coat_attenuation(s, V);
+#endif
+#ifdef MAT_UNLIT
+    e = mix(s.base_color, e, s.lit);
+#endif
+    return e;
 }

@@ -48,18 +48,59 @@ vec3 environment_light(Surface s, vec3 N, vec3 V, float ao) {
     float n_dot_v = clamp(dot(N, V), 1e-4, 1.0);
     float rough = max(s.roughness, MIN_ROUGHNESS);
     vec2 dfg = texture(u_dfg, vec2(n_dot_v, rough)).rg;
-    vec3 f0 = mix(vec3(0.04), s.base_color, s.metallic);
-    vec3 c_diff = s.base_color * (1.0 - s.metallic);
     float e_ss = dfg.x + dfg.y;                       // single-scattering energy for F0 = 1
+#ifdef MAT_LAYERED_BASE
+    // The dielectric's and the metal's split sums apart (KHR_materials_specular's F0 and F90, the
+    // film's Fresnel at the view where there is one), mixed by metallic as the BRDF mixes them.
+    vec3 dielectric_ss = s.specular_f0 * dfg.x + s.specular_f90 * dfg.y;
+    vec3 metal_ss = s.base_color * dfg.x + dfg.y;
+#ifdef MAT_IRIDESCENCE
+    dielectric_ss = mix(dielectric_ss, film_fresnel(s.iridescence_ior, s.iridescence_thickness, s.specular_f0, n_dot_v)
+                                       * s.specular_f90 * e_ss, s.iridescence);
+    metal_ss = mix(metal_ss, film_fresnel(s.iridescence_ior, s.iridescence_thickness, s.base_color, n_dot_v) * e_ss,
+                   s.iridescence);
+#endif
+    vec3 fss_ess = mix(dielectric_ss, metal_ss, s.metallic);
+    vec3 f0 = mix(s.specular_f0, s.base_color, s.metallic);
+#else
+    vec3 f0 = mix(vec3(0.04), s.base_color, s.metallic);
     vec3 fss_ess = f0 * dfg.x + dfg.y;
+#endif
+    vec3 c_diff = s.base_color * (1.0 - s.metallic);
     vec3 f_avg = f0 + (1.0 - f0) / 21.0;
     vec3 fms_ems = fss_ess * f_avg / (1.0 - (1.0 - e_ss) * f_avg) * (1.0 - e_ss);
+#ifdef MAT_LAYERED_BASE
+    vec3 k_d = c_diff * max(1.0 - max(dielectric_ss.r, max(dielectric_ss.g, dielectric_ss.b)) - fms_ems, vec3(0.0));
+#else
     vec3 k_d = c_diff * max(1.0 - fss_ess - fms_ems, vec3(0.0));
+#endif
     // The lobe's dominant direction leans from the mirror direction towards N as the lobe widens
     // (Lagarde and de Rousiers 2014): what the split sum's N = V = R prefilter misses. Against
     // the Monte Carlo reference it halves the p99 error in smooth skies (7 % -> 4.4 %).
     float a = rough * rough;
     vec3 R = normalize(mix(N, reflect(-V, N), (1.0 - a) * (sqrt(1.0 - a) + a)));
-    vec3 light = fss_ess * env_radiance(R, rough) + (fms_ems + k_d) * env_irradiance(N);
+#ifdef MAT_ANISOTROPY
+    R = s.anisotropy > 0.0 ? aniso_reflection(s, N, V) : R;
+#endif
+    vec3 irradiance = env_irradiance(N);
+    vec3 light = fss_ess * env_radiance(R, rough) + (fms_ems + k_d) * irradiance;
+#ifdef MAT_SHEEN
+    // The Charlie lobe is broad: its environment light is taken as its albedo times the irradiance
+    // (exact in a uniform environment; bench materials measures it against Monte Carlo).
+    vec2 sheen_terms = sheen_environment_terms(n_dot_v, s.sheen_roughness);
+    float kept = max(1.0 - max3(s.sheen_color) * sheen_terms.y, 0.0);
+    light = light * kept + s.sheen_color * sheen_terms.x * irradiance;
+#endif
+#ifdef MAT_CLEARCOAT
+    vec3 Nc = s.clearcoat_normal;
+    float nc_dot_v = clamp(dot(Nc, V), 1e-4, 1.0);
+    float coat_rough = max(s.clearcoat_roughness, MIN_ROUGHNESS);
+    vec2 coat_dfg = texture(u_dfg, vec2(nc_dot_v, coat_rough)).rg;
+    float below = coat_attenuation(s, V);  // 1 - factor * F_c: the coat lobe is weighted by 1 - below
+    light = light * below + (1.0 - below) * (coat_dfg.x + coat_dfg.y) * env_radiance(reflect(-V, Nc), coat_rough);
+#endif
+#ifdef MAT_UNLIT
+    light *= s.lit;
+#endif
     return light * s.occlusion * ao;
 }

@@ -10,3 +10,4 @@ vec2 encode_normal(vec3 n) {
 vec3 decode_normal(vec2 e) {
     return oct_decode(e);
 }
+

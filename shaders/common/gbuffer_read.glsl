@@ -1,6 +1,7 @@
 // Read a Surface back from the G-buffer at a pixel.
 
 #include "gbuffer_samplers"
+#include "common/gbuffer_features.glsl"
 
 bool gbuffer_is_background(ivec2 px) {
     return texelFetch(gb_vdepth_tex, px, 0).r <= 0.0;
@@ -17,5 +18,15 @@ Surface gbuffer_surface(ivec2 px) {
     s.roughness = m.g;
     s.emissive = texelFetch(gb_emissive_tex, px, 0).rgb;
     s.normal = decode_normal(texelFetch(gb_normal_tex, px, 0).rg);
+    neutral_features(s);
+#ifdef MAT_UNLIT
+    s.lit = texelFetch(gb_emissive_tex, px, 0).a;
+#endif
+#ifdef MAT_SPECULAR
+    decode_specular(texelFetch(gb_specular_tex, px, 0), s);
+#endif
+#if defined(MAT_CLEARCOAT) || defined(MAT_SHEEN) || defined(MAT_IRIDESCENCE) || defined(MAT_ANISOTROPY)
+    decode_layers(texelFetch(gb_layers_tex, px, 0), s);
+#endif
     return s;
 }

@@ -1,7 +1,9 @@
-// glTF metallic-roughness material: factors times textures, normal mapping and alpha.
-// Shared by the G-buffer pass and the forward pass, so that both see the same surface. Each
-// texture read is compiled in only where the material has the texture (HAS_<SLOT>_TEX, set by
-// viewer/render/gpu_scene.py): a texture-less slot is its factor alone.
+// glTF metallic-roughness material: factors times textures, normal mapping and alpha, and the
+// material extensions (their factors and textures where the scene uses them: MAT_* defines from
+// the frame plan; SPEC_GLOSS and UNLIT per material). Shared by the G-buffer pass and the forward
+// and transparent passes, so that all see the same surface. Each texture read is compiled in only
+// where the material has the texture (HAS_<SLOT>_TEX, set by viewer/render/gpu_scene.py): a
+// texture-less slot is its factor alone.
 
 uniform vec4 u_base_color;
 uniform float u_metallic;
@@ -19,10 +21,39 @@ uniform sampler2D u_normal_tex;
 uniform sampler2D u_occlusion_tex;    // r
 uniform sampler2D u_emissive_tex;     // sRGB
 
-// Per texture slot (0 base colour, 1 metallic-roughness, 2 normal, 3 occlusion, 4 emissive):
-// the UV set it reads (glTF texCoord) and its KHR_texture_transform, identity when absent.
-uniform int u_uv_set[5];
-uniform mat3 u_uv_transform[5];
+// The material extensions' factors (neutral for a material without them) and textures; the
+// slots are viewer/scene/material_features.py's FEATURE_SLOTS, numbered on from 5.
+uniform vec3 u_specular_color;        // KHR_materials_specular colour x F0 of the ior
+uniform float u_specular_factor;
+uniform float u_clearcoat;
+uniform float u_clearcoat_roughness;
+uniform float u_clearcoat_normal_scale;
+uniform vec3 u_sheen_color;
+uniform float u_sheen_roughness;
+uniform float u_iridescence;
+uniform float u_iridescence_ior;
+uniform vec2 u_iridescence_thickness;  // minimum, maximum (nm)
+uniform float u_anisotropy;
+uniform vec2 u_anisotropy_rotation;    // cos, sin of the rotation in the tangent plane
+uniform vec3 u_sg_specular;           // KHR_materials_pbrSpecularGlossiness
+uniform float u_sg_glossiness;
+uniform sampler2D u_clearcoat_tex;            // 5: r
+uniform sampler2D u_clearcoat_roughness_tex;  // 6: g
+uniform sampler2D u_clearcoat_normal_tex;     // 7
+uniform sampler2D u_sheen_color_tex;          // 8: rgb, sRGB
+uniform sampler2D u_sheen_roughness_tex;      // 9: a
+uniform sampler2D u_specular_tex;             // 10: a
+uniform sampler2D u_specular_color_tex;       // 11: rgb, sRGB
+uniform sampler2D u_iridescence_tex;          // 12: r
+uniform sampler2D u_iridescence_thickness_tex;  // 13: g
+uniform sampler2D u_anisotropy_tex;           // 14: rg direction, b strength
+uniform sampler2D u_specular_glossiness_tex;  // 15: rgb specular (sRGB), a glossiness
+
+// Per texture slot (0 base colour, 1 metallic-roughness, 2 normal, 3 occlusion, 4 emissive,
+// then the extensions' as above): the UV set it reads (glTF texCoord) and its
+// KHR_texture_transform, identity when absent.
+uniform int u_uv_set[16];
+uniform mat3 u_uv_transform[16];
 
 in vec3 v_position;   // camera-relative world position
 in vec3 v_normal;
@@ -39,6 +70,93 @@ in vec4 v_tangent;
 vec2 slot_uv(int slot) {
     vec2 uv = u_uv_set[slot] == 1 ? v_uv1 : v_uv;
     return (u_uv_transform[slot] * vec3(uv, 1.0)).xy;
+}
+
+// ---- the material extensions ----------------------------------------------------------------
+void sample_features(inout Surface s, vec3 T, vec3 B, vec3 geometric_normal) {
+#ifdef SPEC_GLOSS  // the specular-glossiness workflow: diffuse (in the base slot), specular F0, glossiness
+    vec3 specular = u_sg_specular;
+    float gloss = u_sg_glossiness;
+#ifdef HAS_SPECULAR_GLOSSINESS_TEX
+    vec4 sg = texture(u_specular_glossiness_tex, slot_uv(15));
+    specular *= sg.rgb;
+    gloss *= sg.a;
+#endif
+    s.base_color *= 1.0 - max(specular.r, max(specular.g, specular.b));  // the extension's c_diff
+    s.metallic = 0.0;
+    s.roughness = clamp(1.0 - gloss, 0.0, 1.0);
+    s.specular_f0 = specular;
+    s.specular_f90 = 1.0;
+#elif defined(MAT_SPECULAR)
+    vec3 color = u_specular_color;
+    float factor = u_specular_factor;
+#ifdef HAS_SPECULAR_COLOR_TEX
+    color *= texture(u_specular_color_tex, slot_uv(11)).rgb;
+#endif
+#ifdef HAS_SPECULAR_TEX
+    factor *= texture(u_specular_tex, slot_uv(10)).a;
+#endif
+    s.specular_f0 = min(color, vec3(1.0)) * factor;
+    s.specular_f90 = factor;
+#endif
+#ifdef MAT_CLEARCOAT
+    s.clearcoat = u_clearcoat;
+    s.clearcoat_roughness = u_clearcoat_roughness;
+#ifdef HAS_CLEARCOAT_TEX
+    s.clearcoat *= texture(u_clearcoat_tex, slot_uv(5)).r;
+#endif
+#ifdef HAS_CLEARCOAT_ROUGHNESS_TEX
+    s.clearcoat_roughness *= texture(u_clearcoat_roughness_tex, slot_uv(6)).g;
+#endif
+    s.clearcoat_normal = geometric_normal;  // without its own normal map the coat is not normal-mapped
+#ifdef HAS_CLEARCOAT_NORMAL_TEX
+    vec3 ct = texture(u_clearcoat_normal_tex, slot_uv(7)).xyz * 2.0 - 1.0;
+    ct.xy *= u_clearcoat_normal_scale;
+    vec3 cn = T * ct.x + B * ct.y + geometric_normal * ct.z;
+    s.clearcoat_normal = dot(cn, cn) > 1e-20 ? normalize(cn) : geometric_normal;
+#endif
+#endif
+#ifdef MAT_SHEEN
+    s.sheen_color = u_sheen_color;
+    s.sheen_roughness = u_sheen_roughness;
+#ifdef HAS_SHEEN_COLOR_TEX
+    s.sheen_color *= texture(u_sheen_color_tex, slot_uv(8)).rgb;
+#endif
+#ifdef HAS_SHEEN_ROUGHNESS_TEX
+    s.sheen_roughness *= texture(u_sheen_roughness_tex, slot_uv(9)).a;
+#endif
+#endif
+#ifdef MAT_IRIDESCENCE
+    s.iridescence = u_iridescence;
+    s.iridescence_ior = u_iridescence_ior;
+    s.iridescence_thickness = u_iridescence_thickness.y;
+#ifdef HAS_IRIDESCENCE_TEX
+    s.iridescence *= texture(u_iridescence_tex, slot_uv(12)).r;
+#endif
+#ifdef HAS_IRIDESCENCE_THICKNESS_TEX
+    s.iridescence_thickness = mix(u_iridescence_thickness.x, u_iridescence_thickness.y,
+                                  texture(u_iridescence_thickness_tex, slot_uv(13)).g);
+#endif
+#endif
+#ifdef MAT_ANISOTROPY
+    vec2 direction = vec2(1.0, 0.0);
+    s.anisotropy = u_anisotropy;
+#ifdef HAS_ANISOTROPY_TEX
+    vec3 at = texture(u_anisotropy_tex, slot_uv(14)).rgb;
+    direction = at.rg * 2.0 - 1.0;
+    s.anisotropy *= at.b;
+#endif
+    vec2 r = u_anisotropy_rotation;
+    direction = vec2(r.x * direction.x - r.y * direction.y, r.y * direction.x + r.x * direction.y);
+    vec3 d = T * direction.x + B * direction.y;
+    d -= s.normal * dot(s.normal, d);  // in the plane of the (normal-mapped) normal
+    s.anisotropy_direction = dot(d, d) > 1e-20 ? normalize(d) : T;
+    s.anisotropy = clamp(s.anisotropy, 0.0, 1.0);
+#endif
+#ifdef UNLIT  // KHR_materials_unlit: the base colour alone, no light and no emission
+    s.lit = 0.0;
+    s.emissive = vec3(0.0);
+#endif
 }
 
 Surface sample_material() {
@@ -80,6 +198,7 @@ Surface sample_material() {
     if (u_double_sided && !gl_FrontFacing) {
         N = -N; T = -T; B = -B;
     }
+    vec3 geometric_normal = N;
 #ifdef HAS_NORMAL_TEX
     vec3 tn = texture(u_normal_tex, slot_uv(2)).xyz * 2.0 - 1.0;
     tn.xy *= u_normal_scale;
@@ -89,6 +208,8 @@ Surface sample_material() {
     // Non-finite input (a NaN normal that slipped through) must not reach the lighting.
     if (any(isnan(N)) || any(isinf(N))) N = vec3(0.0, 1.0, 0.0);
     s.normal = N;
+    neutral_features(s);
+    sample_features(s, T, B, geometric_normal);
     return s;
 }
 

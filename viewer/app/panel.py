@@ -69,6 +69,7 @@ class PanelActions:
     settings_changed: bool = False
     light_count: int | None = None
     file_camera: int | None = None  # follow the file's camera N; -1: the free camera
+    variant: int | None = None  # draw the file's material variant N; -1: its own materials
 
 
 class Panel:
@@ -191,6 +192,14 @@ class Panel:
             if changed and picked != current:
                 actions.file_camera = picked - 1
             self._record("file_camera")
+        variants = getattr(state.scene, "variants", [])
+        if variants:  # KHR_materials_variants
+            names = ["the file's own materials"] + [f"{i}: {v}" for i, v in enumerate(variants)]
+            current = 0 if state.scene.variant is None else state.scene.variant + 1
+            changed, picked = imgui.combo("variant", current, names)
+            if changed and picked != current:
+                actions.variant = picked - 1
+            self._record("variant")
 
     def _view_section(self, state: PanelState, actions: PanelActions) -> None:
         imgui.set_next_item_open(True, imgui.Cond_.first_use_ever)

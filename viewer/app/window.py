@@ -65,7 +65,8 @@ def create_window(size: tuple[int, int], backend: str = "pyglet"):
 
 class ViewerApp:
     def __init__(self, scene_spec: str, settings: Settings, size=(1280, 800), backend: str = "pyglet",
-                 store=None, scripted: bool = False, orbit_seconds: float = 0.0, camera: int | None = None):
+                 store=None, scripted: bool = False, orbit_seconds: float = 0.0, camera: int | None = None,
+                 variant: str | None = None):
         from imgui_bundle import imgui
 
         from viewer.app.camera_control import CameraController
@@ -77,6 +78,8 @@ class ViewerApp:
         self._warn(self.scene)
         if camera is not None and not 0 <= camera < len(self.scene.cameras):  # before any window opens
             raise ViewerError(f"--camera {camera}: {self.scene.name} has {len(self.scene.cameras)} cameras")
+        if variant is not None:
+            self.scene.select_variant(variant)
         self.settings = settings
         self.store = store
         self.scripted = scripted
@@ -311,6 +314,8 @@ class ViewerApp:
                 self._free()
             else:
                 self.file_camera = actions.file_camera
+        if actions.variant is not None:  # the renderer re-plans what the new materials change
+            self.scene.select_variant(actions.variant if actions.variant >= 0 else None)
         if actions.time is not None:
             self.time = actions.time
         if actions.toggle_play:
@@ -321,7 +326,7 @@ class ViewerApp:
     # ---- the frame ----------------------------------------------------------------------
     def _view_key(self, camera) -> tuple:
         """What the picture depends on: camera, time, settings, scene, window size."""
-        return (repr(camera), self.time, repr(self.settings.to_dict()), id(self.scene), self.fb_size,
+        return (repr(camera), self.time, repr(self.settings.to_dict()), id(self.scene), self.scene.variant, self.fb_size,
                 self.settings.render.view)
 
     def step(self) -> None:

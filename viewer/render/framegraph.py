@@ -55,6 +55,7 @@ class Pass:
     - `name`, `summary`, `order` (a Stage plus an offset) and `views` (what it offers to show);
     - `targets(settings, traits)`: descriptors of the targets it creates;
     - `io(settings)`: (reads, writes); a read may be "@name", resolved on the blackboard;
+      `traits_io(traits, settings)` adds those that follow from the scene;
     - `publish(settings)`: {name: target} it puts on the blackboard when it can run;
     - `disabled(settings)` and `not_needed(traits, settings)`: a short explanation, or None;
     - `terms`, `optional_writes` and `buffer_bytes`, where they apply (see each).
@@ -73,6 +74,11 @@ class Pass:
 
     def publish(self, settings) -> dict[str, str]:
         return {}
+
+    def traits_io(self, traits: SceneTraits, settings) -> tuple[tuple[str, ...], tuple[str, ...]]:
+        """Reads and writes that follow from the scene, added to `io`'s: the G-buffer targets of
+        the material features the scene's materials use, say."""
+        return (), ()
 
     def disabled(self, settings) -> str | None:
         return None
@@ -216,6 +222,8 @@ def plan_frame(passes: list[Pass], traits: SceneTraits, settings, view: View, si
     decisions = []
     for p in passes:  # forwards: who can run, what each read names
         raw_reads, writes = p.io(settings)
+        more_reads, more_writes = p.traits_io(traits, settings)
+        raw_reads, writes = tuple(raw_reads) + tuple(more_reads), tuple(writes) + tuple(more_writes)
         if f"{ALIAS}view" in raw_reads:
             board["view"] = _resolve((view.output,), board)[0]
         off = p.disabled(settings)

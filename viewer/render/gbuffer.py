@@ -18,6 +18,23 @@ Formats, and why (see `viewer bench precision` for the study behind the defaults
   same at every distance; 24-bit standard Z loses surfaces that are close together far away when
   near is small (gbuffer.depth).
 - position: optional RGBA32F camera-relative position, for the precision study only.
+
+The material extensions' targets exist only in a frame whose drawn materials use the feature
+(the plan's traits name them; a scene without them keeps the 28 bytes above). GL gives a
+framebuffer at most 8 colour attachments (llvmpipe's GL_MAX_DRAW_BUFFERS), and the core with
+velocity takes 6, so the extensions get two:
+- specular (KHR_materials_specular, _ior, spec-gloss): RGBA8, the dielectric's F0 square-rooted
+  (8 bits then step by 1.6 % of F0 at the usual 0.04, not 10 %) and F90; 4 B/px.
+- layers (clearcoat, sheen, iridescence, anisotropy, any of them): RGBA32UI, 128 bits packed by
+  hand (shaders/common/gbuffer_features.glsl): coat factor, coat roughness (square-rooted: a
+  mirror's 0.05 then steps by 0.07 %, not 8 %, which moved its highlight by 3/255), sheen roughness
+  and anisotropy strength at 8 bits; the coat's own octahedral normal at the base normal's 16 bits a
+  component (a coat is a sharp mirror: 11 bits moved its highlight by 3/255); the sheen colour
+  sRGB-encoded at 8 bits a channel and the iridescence factor at 8; the film thickness at 12 bits
+  over 0-2000 nm (0.5 nm), its ior over 1-3 at 10 (the film's colours follow its optical path: 8
+  bits moved them by 5/255), and the anisotropy direction as one angle, 10 bits over half a turn
+  (0.18 degrees), in a basis made from the stored normal (the lobe is the same both ways); 16 B/px.
+An unlit surface needs no target: the emissive target's alpha, 1 elsewhere, is 0 there.
 """
 
 from __future__ import annotations
@@ -36,6 +53,7 @@ class GBufferTarget:
     channels: str
     optional_setting: str | None = None  # settings key that switches an optional target on
     on_demand: bool = False  # written only where the frame plan keeps it alive (Pass.optional_writes)
+    feature: str | None = None  # a material feature's target: in frames whose materials use it
 
 
 GBUFFER: tuple[GBufferTarget, ...] = (
@@ -47,7 +65,28 @@ GBUFFER: tuple[GBufferTarget, ...] = (
     GBufferTarget("velocity", TargetDesc(2, "f2"), "vec2", "rg: screen motion since the last frame, pixels",
                   on_demand=True),
     GBufferTarget("position", TargetDesc(4, "f4"), "vec4", "xyz: camera-relative world position", "gbuffer.position_target"),
+    GBufferTarget("specular", TargetDesc(4, "f1"), "vec4", "rgb: sqrt of the dielectric F0, a: its F90", feature="specular"),
+    GBufferTarget("layers", TargetDesc(4, "u4"), "uvec4", "clearcoat, sheen, iridescence, anisotropy, bit-packed",
+                  feature="layers"),
 )
+# Which material features (Material.features()) need which target; spec-gloss needs the dielectric's
+# F0 as specular does; unlit none (the emissive target's alpha).
+FEATURE_TARGETS = {"specular": "specular", "spec_gloss": "specular", "clearcoat": "layers", "sheen": "layers",
+                   "iridescence": "layers", "anisotropy": "layers"}
+# Lighting shader defines (MAT_*) per feature.
+FEATURE_DEFINES = {"specular": "MAT_SPECULAR", "spec_gloss": "MAT_SPECULAR", "clearcoat": "MAT_CLEARCOAT",
+                   "sheen": "MAT_SHEEN", "iridescence": "MAT_IRIDESCENCE", "anisotropy": "MAT_ANISOTROPY",
+                   "unlit": "MAT_UNLIT"}
+
+
+def feature_targets(features) -> tuple[str, ...]:
+    """The G-buffer targets a set of material features needs, in table order."""
+    wanted = {FEATURE_TARGETS[f] for f in features if f in FEATURE_TARGETS}
+    return tuple(t.name for t in GBUFFER if t.name in wanted)
+
+
+def feature_defines(features) -> dict:
+    return {FEATURE_DEFINES[f]: 1 for f in sorted(features) if f in FEATURE_DEFINES}
 DEPTH = GBufferTarget("depth", TargetDesc(1, "f4", depth=True), "float", "hardware depth, for depth testing only")
 DEPTH_FORMATS = {  # gbuffer.depth -> the depth target (both 4 bytes per pixel)
     "reversed": TargetDesc(1, "f4", depth=True, internal_format=GL_DEPTH_COMPONENT32F),
@@ -64,12 +103,17 @@ BY_NAME = {t.name: t for t in GBUFFER + (DEPTH,)}
 def active_targets(settings, live: set | None = None) -> list[GBufferTarget]:
     """The colour targets the geometry pass writes, in location order. Optional targets are
     written where their setting is on, or (velocity) on demand where the frame plan keeps them
-    alive; `live` is the plan's set of live targets (None: every on-demand target)."""
+    alive; `live` is the plan's set of live targets (None: every on-demand target). A material
+    feature's target is written only where `live` has it (the plan keeps it for the scene's
+    features)."""
     from viewer.render.settings import get_value
 
     out = []
     for t in GBUFFER:
-        if t.on_demand:
+        if t.feature is not None:
+            if live is not None and t.name in live:
+                out.append(t)
+        elif t.on_demand:
             if live is None or t.name in live:
                 out.append(t)
         elif t.optional_setting is None or get_value(settings, t.optional_setting):
@@ -93,7 +137,8 @@ def glsl_outputs(settings, live: set | None = None) -> str:
 def glsl_samplers() -> str:
     """`uniform sampler2D gb_<name>_tex;` for every colour target (readers bind what they use)."""
     lines = ["// Generated from viewer/render/gbuffer.py: do not edit."]
-    lines += [f"uniform sampler2D gb_{t.name}_tex;  // {t.channels}" for t in GBUFFER]
+    lines += [f"uniform {'usampler2D' if t.glsl_type.startswith('u') else 'sampler2D'} gb_{t.name}_tex;  // {t.channels}"
+              for t in GBUFFER]
     return "\n".join(lines) + "\n"
 
 

@@ -25,6 +25,7 @@ from viewer.render.camera import FrameCamera
 from viewer.render.deform_buffers import DEFORMED_ATTRIBUTES, DEFORMED_FORMAT, Deformer, influence_bytes, morph_delta_bytes
 from viewer.render.lights import frustum_planes
 from viewer.scene import transforms
+from viewer.scene.material_features import FEATURE_SLOTS
 from viewer.scene.model import Material, Scene, Texture
 from viewer.scene.pose import Pose
 
@@ -37,12 +38,45 @@ ALPHA_MODE_INDEX = {"OPAQUE": 0, "MASK": 1, "BLEND": 2}
 OPAQUE_MODES = ("OPAQUE", "MASK")  # in the G-buffer; BLEND is drawn after lighting by the transparent pass
 GL_SRGB8_ALPHA8 = 0x8C43
 
-# Texture units used by common/material.glsl, and the define that compiles each read in.
-MATERIAL_UNITS = {"u_base_color_tex": 0, "u_mr_tex": 1, "u_normal_tex": 2, "u_occlusion_tex": 3, "u_emissive_tex": 4}
+# Texture units used by common/material.glsl, and the define that compiles each read in: the core
+# five, then the material extensions' (viewer/scene/material_features.py: FEATURE_SLOTS, in order).
+MATERIAL_UNITS = {"u_base_color_tex": 0, "u_mr_tex": 1, "u_normal_tex": 2, "u_occlusion_tex": 3, "u_emissive_tex": 4,
+                  **{f"u_{slot}_tex": 5 + k for k, slot in enumerate(FEATURE_SLOTS)}}
 TEXTURE_DEFINES = {"u_base_color_tex": "HAS_BASE_COLOR_TEX", "u_mr_tex": "HAS_MR_TEX", "u_normal_tex": "HAS_NORMAL_TEX",
-                   "u_occlusion_tex": "HAS_OCCLUSION_TEX", "u_emissive_tex": "HAS_EMISSIVE_TEX"}
+                   "u_occlusion_tex": "HAS_OCCLUSION_TEX", "u_emissive_tex": "HAS_EMISSIVE_TEX",
+                   **{f"u_{slot}_tex": f"HAS_{slot.upper()}_TEX" for slot in FEATURE_SLOTS}}
+SRGB_SAMPLERS = {"u_base_color_tex", "u_emissive_tex", *(f"u_{slot}_tex" for slot, (_, _, srgb) in FEATURE_SLOTS.items() if srgb)}
+ALL_SLOTS = Material.SLOTS + tuple(FEATURE_SLOTS)  # u_uv_set / u_uv_transform indices
 
 Programs = Callable[[dict], moderngl.Program]  # texture defines -> the pass's program with them
+
+
+def feature_uniforms(mat: Material) -> dict:
+    """common/material.glsl's uniforms of the material extensions: the material's, or the
+    neutral values where it has none (a scene's programs read them wherever any material has the
+    feature; set_uniforms skips those a program does not have)."""
+    from viewer.scene.material_features import Anisotropy, Clearcoat, Iridescence, Sheen, Specular
+
+    spec = mat.specular or Specular()
+    coat = mat.clearcoat or Clearcoat()
+    sheen = mat.sheen or Sheen()
+    film = mat.iridescence or Iridescence()
+    aniso = mat.anisotropy or Anisotropy()
+    f0 = 1.0 if spec.ior == 0.0 else ((spec.ior - 1.0) / (spec.ior + 1.0)) ** 2  # an ior of 0: F0 = 1 (the extension)
+    out = {
+        "u_specular_color": tuple(float(c) * f0 for c in spec.color), "u_specular_factor": float(spec.factor),
+        "u_clearcoat": float(coat.factor), "u_clearcoat_roughness": float(coat.roughness),
+        "u_clearcoat_normal_scale": float(coat.normal_scale),
+        "u_sheen_color": tuple(float(c) for c in sheen.color), "u_sheen_roughness": float(sheen.roughness),
+        "u_iridescence": float(film.factor), "u_iridescence_ior": float(film.ior),
+        "u_iridescence_thickness": (float(film.thickness_min), float(film.thickness_max)),
+        "u_anisotropy": float(aniso.strength),
+        "u_anisotropy_rotation": (float(np.cos(aniso.rotation)), float(np.sin(aniso.rotation))),
+    }
+    if mat.spec_gloss is not None:
+        out.update(u_sg_specular=tuple(float(c) for c in mat.spec_gloss.specular),
+                   u_sg_glossiness=float(mat.spec_gloss.glossiness))
+    return out
 
 
 def mesh_defines(mesh) -> dict:
@@ -95,7 +129,6 @@ class GpuMesh:
         self.influences = ctx.buffer(influence_bytes(mesh)) if mesh.skinned and len(mesh.positions) else None
         self.defines = mesh_defines(mesh)
         self.deforms = mesh.deforms
-        self.material = mesh.material
         self.count = mesh.triangle_count * 3
         self.ctx = ctx
         self.mesh = mesh
@@ -122,6 +155,11 @@ class GpuMesh:
         if self.extra_vbo is not None and any(declares(program, n) for n in self.extra_names):
             content.append((self.extra_vbo, *buffer_layout(program, self.extra_format, self.extra_names)))
         return [c for c in content if len(c) > 2]  # (buffer, format, at least one attribute)
+
+    @property
+    def material(self) -> int:
+        """The mesh's material now (a KHR_materials_variants selection changes it)."""
+        return self.mesh.material
 
     def vao(self, program: moderngl.Program, instances: moderngl.Buffer) -> moderngl.VertexArray:
         key = (program.glo, instances.glo)
@@ -228,6 +266,7 @@ class InstanceTable:
             rows[:, 28:31] = prev[:, :3, 3] - self._camera_position
         self.rows = rows
         self.hidden = pose.hidden
+        self.variant = gpu.scene.variant  # its draw groups follow the materials' alpha modes
         self.mirrored = placed.det < 0.0
         centre = placed.centre - self._camera_position
         self.centre = centre
@@ -270,9 +309,17 @@ class GpuScene:
         self.local_bounds = (np.array([b[0] for b in bounds]).reshape(-1, 3), np.array([b[1] for b in bounds]).reshape(-1, 3))
         self.instance_mesh = np.array([i.mesh for i in scene.instances], dtype=np.int64)
         self.mesh_drawable = np.array([m.drawable for m in self.meshes], dtype=bool)
-        self.mesh_alpha = np.array([scene.materials[m.material].alpha_mode for m in scene.meshes], dtype=object)
+        self._alpha = ("none yet", None)  # (the variant it was made for, mesh -> alpha mode)
         self.instance_deforms = np.array([scene.meshes[i.mesh].deforms for i in scene.instances], dtype=bool)
         self.deform = Deformer(ctx, scene, self.meshes) if self.instance_deforms.any() else None
+
+    @property
+    def mesh_alpha(self) -> np.ndarray:
+        """Each mesh's material's alpha mode, for the variant selected now."""
+        if self._alpha[0] != self.scene.variant:
+            self._alpha = (self.scene.variant, np.array([self.scene.materials[m.material].alpha_mode
+                                                         for m in self.scene.meshes], dtype=object))
+        return self._alpha[1]
 
     # ---- textures -----------------------------------------------------------------------
     def _upload(self, tex: Texture, srgb: bool) -> moderngl.Texture:
@@ -298,20 +345,28 @@ class GpuScene:
         slots = {"u_base_color_tex": mat.base_color_texture, "u_mr_tex": mat.metallic_roughness_texture,
                  "u_normal_tex": mat.normal_texture if settings.materials.normal_maps else None,
                  "u_occlusion_tex": mat.occlusion_texture, "u_emissive_tex": mat.emissive_texture}
-        return {k: t for k, t in slots.items() if t is not None}
+        for slot, tex in mat.feature_textures.items():
+            if slot != "clearcoat_normal" or settings.materials.normal_maps:
+                slots[f"u_{slot}_tex"] = tex
+        return {k: v for k, v in slots.items() if v is not None}
 
     @classmethod
     def texture_defines(cls, mat: Material, settings) -> dict:
         """The defines that compile in the reads of the textures a material has (and no others:
-        a missing texture is its factor alone, exactly what a 1x1 white stand-in would give)."""
-        return {TEXTURE_DEFINES[k]: 1 for k in cls.material_textures(mat, settings)}
+        a missing texture is its factor alone, exactly what a 1x1 white stand-in would give), and
+        the per-material workflows (specular-glossiness, unlit)."""
+        out = {TEXTURE_DEFINES[k]: 1 for k in cls.material_textures(mat, settings)}
+        if mat.spec_gloss is not None:
+            out["SPEC_GLOSS"] = 1
+        if mat.unlit:
+            out["UNLIT"] = 1
+        return out
 
     def bind_material(self, program: moderngl.Program, mat: Material, settings) -> None:
         anisotropy = float(settings.materials.anisotropy)
         textures = self.material_textures(mat, settings)
         # Upload first (an upload binds the new texture to set its wrap modes), then bind.
-        uploaded = {sampler: self._upload(tex, sampler in ("u_base_color_tex", "u_emissive_tex"))
-                    for sampler, tex in textures.items()}
+        uploaded = {sampler: self._upload(tex, sampler in SRGB_SAMPLERS) for sampler, tex in textures.items()}
         for sampler, t in uploaded.items():
             if t.anisotropy != anisotropy:
                 t.anisotropy = anisotropy
@@ -327,16 +382,17 @@ class GpuScene:
             "u_alpha_cutoff": float(mat.alpha_cutoff),
             "u_alpha_mode": ALPHA_MODE_INDEX.get(mat.alpha_mode, 0),
             "u_double_sided": bool(mat.double_sided),
+            **feature_uniforms(mat),
             **MATERIAL_UNITS,
         })
         # Only the slots the program reads are active: the compiler shortens the arrays to them.
         n = _array_length(program, "u_uv_set")
         if n:
-            program["u_uv_set"].value = [mat.uv_set(slot) for slot in Material.SLOTS[:n]] if n > 1 else mat.uv_set(Material.SLOTS[0])
+            program["u_uv_set"].value = [mat.uv_set(slot) for slot in ALL_SLOTS[:n]] if n > 1 else mat.uv_set(ALL_SLOTS[0])
         n = _array_length(program, "u_uv_transform")
         if n:
             program["u_uv_transform"].write(b"".join(np.asarray(mat.uv_transform(slot), np.float32).T.tobytes()
-                                                     for slot in Material.SLOTS[:n]))
+                                                     for slot in ALL_SLOTS[:n]))
 
     # ---- instances ----------------------------------------------------------------------
     def placements(self, matrices) -> "Placements":
@@ -357,7 +413,8 @@ class GpuScene:
                previous is None)
         prev = previous.matrices if previous is not None else None
         hit = self._tables.pop(key, None)
-        if hit is not None and hit[0] is pose.matrices and hit[1] is prev and hit[2].hidden == pose.hidden:
+        if hit is not None and hit[0] is pose.matrices and hit[1] is prev and hit[2].hidden == pose.hidden \
+                and hit[2].variant == self.scene.variant:
             self._tables[key] = hit  # most recently used last
             return hit[2]
         table = InstanceTable(self, camera, pose, previous)

@@ -15,6 +15,7 @@ from time import perf_counter
 import moderngl
 import numpy as np
 
+from viewer.render import gbuffer
 from viewer.render.bindings import SamplerBinder, linear
 from viewer.render.gpu_scene import set_uniforms
 from viewer.render.ibl import SPECULAR_SIZE, dfg_table, prefilter_levels
@@ -92,6 +93,7 @@ class LightingInputs:
         self.records: moderngl.Buffer | None = None
         self._filled_for = None  # the FrameContext whose records the buffer holds
         self._dfg: moderngl.Texture | None = None
+        self._sheen: moderngl.Texture | None = None
 
     @staticmethod
     def defines(frame) -> dict:
@@ -106,6 +108,8 @@ class LightingInputs:
         if shadow is not None:
             out["SHADOWS"] = 1
             out["SHADOW_TAPS"] = shadow.taps
+        if frame.plan is not None and frame.plan.traits is not None:  # the scene's material features
+            out.update(gbuffer.feature_defines(frame.plan.traits.material_features))
         return out
 
     def environment_uniforms(self, frame) -> dict:
@@ -127,12 +131,26 @@ class LightingInputs:
             self._dfg.repeat_x = self._dfg.repeat_y = False
         return self._dfg
 
+    def sheen_albedo(self) -> moderngl.Texture:
+        """The Charlie sheen's directional albedo by (cos theta, roughness), computed in float64 by
+        the reference (viewer/reference/material_brdf.py) once per renderer; bilinear, clamped."""
+        if self._sheen is None:
+            from viewer.render.sheen_table import sheen_albedo_table
+
+            table = np.ascontiguousarray(sheen_albedo_table(), dtype=np.float32)
+            self._sheen = self.ctx.texture((table.shape[1], table.shape[0]), 2, table.tobytes(), dtype="f4")
+            self._sheen.filter = (moderngl.LINEAR, moderngl.LINEAR)
+            self._sheen.repeat_x = self._sheen.repeat_y = False
+        return self._sheen
+
     def bind(self, frame, binder: SamplerBinder, ao: bool = True) -> None:
         """Light uniforms, and the AO lighting uses on `u_ao` (white unless `ao` and AO ran)."""
         program = binder.program
         name = frame.alias("ao") if ao else None
         binder.bind("u_ao", linear(name, "white"))  # bilinear: a half-resolution AO reads smoothly
         binder.bind("u_dfg", self.dfg())
+        if frame.plan is not None and frame.plan.traits is not None and "sheen" in frame.plan.traits.material_features:
+            binder.bind("u_sheen_albedo", self.sheen_albedo())
         if environment_map(frame):
             binder.bind("u_env_specular", frame.pool.texture("env_specular"))  # trilinear, set by its pass
             binder.bind("u_env_irradiance", frame.pool.texture("env_irradiance"))
@@ -162,6 +180,9 @@ class LightingInputs:
         if self._dfg is not None:
             self._dfg.release()
             self._dfg = None
+        if self._sheen is not None:
+            self._sheen.release()
+            self._sheen = None
         if self.records is not None:
             self.records.release()
             self.records = None

@@ -44,6 +44,7 @@ class SceneTraits:
     scene_on_screen: bool = False  # the still scene's bounds project inside the frame: nothing lies just off screen
     environment_map: bool = False  # the distant light varies with direction (needs a prefiltered map)
     environment_size: tuple = (1, 1)  # its texels, as the source texture holds them
+    material_features: frozenset = frozenset()  # the drawn materials' extensions (Material.features())
 
     @property
     def moving(self) -> bool:
@@ -115,7 +116,7 @@ _MATERIAL_TRAITS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
 def material_traits(scene) -> dict:
     """The traits that follow from the scene's content alone, computed once per scene: emission,
     blending, the bloom bound's extremes, the automatic cascade count, whether AO can be baked."""
-    key = (len(scene.materials), len(scene.meshes), len(scene.instances))
+    key = (len(scene.materials), len(scene.meshes), len(scene.instances), scene.variant)
     cached = _MATERIAL_TRAITS.get(scene)
     if cached is None or cached[0] != key:
         used = scene.materials_over_clip(sorted({scene.meshes[i.mesh].material for i in scene.instances}))
@@ -123,6 +124,7 @@ def material_traits(scene) -> dict:
         from viewer.scene.baked_ao import bakeable
 
         cached = (key, {"emissive": any(m.is_emissive for m in used), "blended": any(m.alpha_mode == "BLEND" for m in used),
+                        "material_features": frozenset(f for m in used for f in m.features()),
                         "albedo_max": albedo, "roughness_min": rough, "shadow_cascades": auto_cascades(scene),
                         "bakeable": bakeable(scene)})
         _MATERIAL_TRAITS[scene] = cached

@@ -350,9 +350,69 @@ def interior(options: dict) -> Scene:
     return scene
 
 
-DEMOS = {"atrium": atrium, "cornell": cornell, "spheres": spheres, "instances": instances, "interior": interior}
+# ---------------------------------------------------------------------------------------------
+# demo:materials
+# ---------------------------------------------------------------------------------------------
+
+# Row by row: the feature, its base material, and per column (the first column is the base
+# alone) the feature's values: its main parameter and the roughness that goes with it.
+MATERIAL_ROWS = (
+    ("clearcoat", dict(base_color=(0.7, 0.08, 0.06, 1.0), roughness=0.6),
+     [dict(factor=f, roughness=r) for f, r in ((0.25, 0.05), (0.5, 0.05), (1.0, 0.05), (1.0, 0.3), (1.0, 0.6))]),
+    ("sheen", dict(base_color=(0.05, 0.08, 0.3, 1.0), roughness=0.8),
+     [dict(color=(c, c, c), roughness=r) for c, r in ((0.25, 0.5), (0.5, 0.5), (1.0, 0.5), (1.0, 0.2), (1.0, 0.9))]),
+    ("specular", dict(base_color=(0.8, 0.8, 0.8, 1.0), roughness=0.3),
+     [dict(factor=0.0), dict(factor=0.5), dict(color=(1.0, 0.5, 0.2)), dict(ior=1.33), dict(ior=2.4)]),
+    ("iridescence", dict(base_color=(0.05, 0.05, 0.05, 1.0), roughness=0.2),
+     [dict(factor=1.0, thickness_max=t) for t in (200.0, 300.0, 400.0, 600.0, 800.0)]),
+    ("anisotropy", dict(base_color=(0.9, 0.9, 0.9, 1.0), metallic=1.0, roughness=0.5),
+     [dict(strength=s, rotation=r) for s, r in ((0.25, 0.0), (0.5, 0.0), (0.75, 0.0), (1.0, 0.0), (1.0, np.pi / 2))]),
+    ("spec_gloss", dict(base_color=(0.8, 0.5, 0.3, 1.0), roughness=0.4),
+     [dict(unlit=True)] + [dict(specular=sp, glossiness=g) for sp, g in
+                           (((0.04, 0.04, 0.04), 0.6), ((0.04, 0.04, 0.04), 0.95), ((1.0, 0.77, 0.34), 0.8),
+                            ((0.5, 0.5, 0.5), 0.3))]),
+)
+
+
+def materials(options: dict) -> Scene:
+    """Rows of spheres, one row per material extension, its main parameter sweeping left to right
+    beside the base material alone (first column): clearcoat, sheen, specular and ior,
+    iridescence, anisotropy, and a row of unlit and specular-glossiness. Lit by the studio
+    environment and one key light. The scene of the material tests and the README's picture."""
+    from viewer.scene import material_features as mf
+
+    kinds = {"clearcoat": mf.Clearcoat, "sheen": mf.Sheen, "specular": mf.Specular, "iridescence": mf.Iridescence,
+             "anisotropy": mf.Anisotropy}
+    b = SceneBuilder("demo:materials")
+    ball = shapes.sphere(0.42, 48, 24)
+    rows = len(MATERIAL_ROWS)
+    for r, (feature, base, columns) in enumerate(MATERIAL_ROWS):
+        y = (rows - 1) / 2.0 - r
+        b.add(b.material(f"{feature} base", **base), ball, _at(-2.5, y, 0.0))
+        for c, values in enumerate(columns, start=1):
+            kw = dict(base)
+            if feature == "spec_gloss" and values.get("unlit"):
+                kw["unlit"] = True
+            elif feature == "spec_gloss":
+                sg = mf.SpecularGlossiness(diffuse=base["base_color"], specular=values["specular"], glossiness=values["glossiness"])
+                kw.update(spec_gloss=sg, base_color=sg.diffuse, metallic=0.0, roughness=1.0 - sg.glossiness)
+            else:
+                kw[feature] = kinds[feature](**values)
+            name = "unlit" if kw.get("unlit") else feature
+            b.add(b.material(f"{name} {c}", **kw), ball, _at(-2.5 + c, y, 0.0))
+    b.light(type="directional", direction=tuple(_normal((-0.5, -0.6, -1.0))), color=(1.0, 0.97, 0.92), intensity=2.0, name="key")
+    scene = b.build()
+    scene.environment = "studio"
+    scene.ambient_intensity = 0.3
+    scene.camera = Camera(position=(0.0, 0.0, 8.6), target=(0.0, 0.0, 0.0), fov_y=45.0, near=0.5, far=30.0)
+    return scene
+
+
+DEMOS = {"atrium": atrium, "cornell": cornell, "spheres": spheres, "instances": instances, "interior": interior,
+         "materials": materials}
 # demo:NAME?key=value options and how each value is parsed.
-DEMO_OPTIONS: dict[str, dict] = {"atrium": {"lights": int}, "cornell": {}, "spheres": {"lights": int}, "instances": {"n": int}}
+DEMO_OPTIONS: dict[str, dict] = {"atrium": {"lights": int}, "cornell": {}, "spheres": {"lights": int}, "instances": {"n": int},
+                                 "materials": {}}
 
 
 def load_demo(spec: str) -> Scene:

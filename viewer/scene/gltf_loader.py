@@ -27,7 +27,6 @@ coordinates, because its joints place it.
 
 from __future__ import annotations
 
-import time
 from collections import Counter
 from dataclasses import replace
 
@@ -43,10 +42,8 @@ from viewer.scene.gltf_metadata import asset_metadata
 from viewer.scene.gltf_nodes import node_tree
 from viewer.scene.property_animation import VISIBILITY, PropertyChannel
 from viewer.scene.animation import Channel
-from viewer.scene.image_codecs import ImageProblem, decode_image, image_format
-from viewer.scene.model import Instance, Material, Sampler, Scene, Skin, Texture
-from viewer.scene.placeholders import PLACEHOLDERS
-from viewer.scene.texture_transform import uv_matrix
+from viewer.scene.gltf_materials import Materials
+from viewer.scene.model import Instance, Material, Scene, Skin
 
 # What the loader implements; anything else in extensionsRequired refuses the file.
 SUPPORTED_EXTENSIONS = {
@@ -64,20 +61,22 @@ SUPPORTED_EXTENSIONS = {
     "KHR_animation_pointer": "animation by JSON pointer of node transforms, visibility and morph weights, mesh "
                              "weights, material factors and texture transforms, lights and cameras",
     VISIBILITY: "nodes hidden with everything below them (meshes and lights), animatable",
+    "KHR_materials_clearcoat": "a clear coat: a second GGX lobe with its own roughness and normal",
+    "KHR_materials_sheen": "sheen (cloth): the Charlie lobe, with its albedo scaling of the base",
+    "KHR_materials_specular": "the dielectric's F0 colour and F90",
+    "KHR_materials_ior": "the dielectric's F0 from its index of refraction",
+    "KHR_materials_iridescence": "thin-film interference over the base",
+    "KHR_materials_anisotropy": "anisotropic GGX along a rotated tangent direction",
+    "KHR_materials_unlit": "the base colour alone, no light",
+    "KHR_materials_pbrSpecularGlossiness": "the specular-glossiness workflow",
+    "KHR_materials_variants": "material variants (viewer render --variant NAME, the panel, viewer info)",
     "KHR_xmp_json_ld": "metadata: title, creator and licence in viewer info",
 }
 # A texture's image sources in the order they are tried: compressed first, the core `source`
 # last (the spec's fallback for a viewer that cannot read the extension's image).
-IMAGE_SOURCES = ("KHR_texture_basisu", "EXT_texture_webp", "EXT_texture_avif")
 TRIANGLES, TRIANGLE_STRIP, TRIANGLE_FAN = 4, 5, 6
 MODE_NAMES = {0: "points", 1: "lines", 2: "line loops", 3: "line strips"}
 # glTF's texture slots -> the Material field that holds the texture and the slot's name there.
-SLOTS = ((("pbrMetallicRoughness", "baseColorTexture"), "base_color"),
-         (("pbrMetallicRoughness", "metallicRoughnessTexture"), "metallic_roughness"),
-         ((None, "normalTexture"), "normal"), ((None, "occlusionTexture"), "occlusion"),
-         ((None, "emissiveTexture"), "emissive"))
-PLACEHOLDER_SLOT = {"base_color": "baseColor", "metallic_roughness": "metallicRoughness", "normal": "normal",
-                    "occlusion": "occlusion", "emissive": "emissive"}
 WEIGHT_SUM_TOLERANCE = 1e-3  # rows further from 1 are counted as repaired (all are renormalised)
 INSTANCING = "EXT_mesh_gpu_instancing"
 MAX_INSTANCES = 1 << 20  # per node: the viewer's instance tables are measured to 100,000 (viewer bench frame)
@@ -97,179 +96,6 @@ def check_extensions(doc: GltfDocument, warnings: list[str]) -> dict[str, str]:
         if e not in SUPPORTED_EXTENSIONS:
             warnings.append(f"extension {e} is not implemented: drawn as if it were absent")
     return out
-
-
-class Images:
-    """Decoded images by index; a missing or unreadable one is None (the caller falls back)."""
-
-    def __init__(self, doc: GltfDocument, warnings: list[str]):
-        self.doc, self.warnings = doc, warnings
-        self._pixels: dict[int, np.ndarray | ImageProblem] = {}
-
-    def pixels(self, index: int) -> np.ndarray:
-        """The image's pixels, or ImageProblem (raised) saying why there are none."""
-        if index not in self._pixels:
-            try:
-                data = self.doc.image_bytes(index)
-                t0 = time.perf_counter()
-                try:
-                    self._pixels[index] = decode_image(data)
-                finally:
-                    self.doc.timed(image_format(data), time.perf_counter() - t0)
-            except Broken as exc:
-                self._pixels[index] = ImageProblem(f"cannot be read ({exc})")
-            except ImageProblem as exc:
-                self._pixels[index] = exc
-        found = self._pixels[index]
-        if isinstance(found, ImageProblem):
-            raise found
-        return found
-
-    def label(self, index: int) -> str:
-        im = self.doc.list("images")[index] if 0 <= index < len(self.doc.list("images")) else {}
-        label = im.get("uri", f"bufferView {im.get('bufferView')}") if isinstance(im, dict) else "?"
-        return f"image {index} ('{str(label)[:40]}')"
-
-
-def _sampler(doc: GltfDocument, index: int | None, warnings: list[str]) -> Sampler:
-    if index is None:
-        return Sampler()
-    try:
-        s = doc.checks.sampler(index)
-    except Broken as exc:
-        warnings.append(f"{exc}: the default sampler is used")
-        return Sampler()
-    values = {}
-    for key, field_name in (("wrapS", "wrap_s"), ("wrapT", "wrap_t"), ("minFilter", "min_filter"),
-                            ("magFilter", "mag_filter")):
-        if key in s:
-            values[field_name] = int(s[key])
-    return Sampler(**values)
-
-
-def _uv_transform(info: dict) -> tuple[int, tuple | None]:
-    """(UV set, (offset, rotation, scale) of its KHR_texture_transform or None) of a checked textureInfo."""
-    uv_set = int(info.get("texCoord", 0))
-    ext = (info.get("extensions") or {}).get("KHR_texture_transform")
-    if ext is None:
-        return uv_set, None
-    if "texCoord" in ext:
-        uv_set = int(ext["texCoord"])
-    parts = (tuple(float(v) for v in ext.get("offset", (0.0, 0.0))), float(ext.get("rotation", 0.0)),
-             tuple(float(v) for v in ext.get("scale", (1.0, 1.0))))
-    return uv_set, parts
-
-
-class Materials:
-    """The file's materials, read the first time a drawn primitive uses one, with their textures."""
-
-    def __init__(self, doc: GltfDocument, scene: Scene, warnings: list[str]):
-        self.doc, self.scene, self.warnings = doc, scene, warnings
-        self.images = Images(doc, warnings)
-        self.textures: dict[tuple[int, str], Texture | None] = {}
-        self.index: dict[int | None, int] = {}  # file material (None: the default) -> scene.materials
-
-    def scene_index(self, file_index, where: str) -> int:
-        if file_index is not None:
-            try:
-                self.doc.checks.index(f"{where}/material", file_index, "materials")
-            except Broken as exc:
-                self.warnings.append(f"{exc}: the default material is drawn")
-                file_index = None
-        if file_index not in self.index:
-            if file_index is None:
-                mat = default_material()
-            else:
-                try:
-                    mat = self._material(file_index)
-                except Broken as exc:
-                    self.warnings.append(f"/materials/{file_index} skipped: {exc}: the default material is drawn")
-                    mat = default_material()
-            self.scene.materials.append(mat)
-            self.index[file_index] = len(self.scene.materials) - 1
-        return self.index[file_index]
-
-    def _material(self, index: int) -> Material:
-        m = self.doc.checks.material(index)
-        pbr = m.get("pbrMetallicRoughness", {})
-        ext = m.get("extensions", {})
-        mat = Material(
-            name=str(m.get("name", f"material {index}")),
-            base_color=tuple(float(c) for c in pbr.get("baseColorFactor", (1.0, 1.0, 1.0, 1.0))),
-            metallic=float(pbr.get("metallicFactor", 1.0)),
-            roughness=float(pbr.get("roughnessFactor", 1.0)),
-            emissive=tuple(float(c) for c in m.get("emissiveFactor", (0.0, 0.0, 0.0))),
-            emissive_strength=float(ext.get("KHR_materials_emissive_strength", {}).get("emissiveStrength", 1.0)),
-            alpha_mode=str(m.get("alphaMode", "OPAQUE")),
-            alpha_cutoff=float(m.get("alphaCutoff", 0.5)),
-            double_sided=bool(m.get("doubleSided", False)),
-        )
-        for (group, key), slot in SLOTS:
-            holder = pbr if group else m
-            if key not in holder:
-                continue
-            where = f"/materials/{index}{'/' + group if group else ''}/{key}"
-            try:
-                info = self.doc.checks.texture_info(where, holder[key])
-                uv_set, parts = _uv_transform(info)
-                if uv_set not in (0, 1):
-                    raise Broken(f"{where}/texCoord", f"{uv_set}: only TEXCOORD_0 and TEXCOORD_1 are read")
-                texture = self.texture(info["index"], slot)
-            except Broken as exc:
-                self.warnings.append(f"{where} skipped: {exc}")
-                continue
-            setattr(mat, f"{slot}_texture", texture)
-            if uv_set:
-                mat.uv_sets[slot] = uv_set
-            if parts is not None:
-                mat.uv_transform_parts[slot] = parts
-                mat.uv_transforms[slot] = uv_matrix(*parts)
-            if slot == "normal":
-                mat.normal_scale = float(info.get("scale", 1.0))
-            if slot == "occlusion":
-                mat.occlusion_strength = float(info.get("strength", 1.0))
-        return mat
-
-    def texture(self, index: int, slot: str) -> Texture:
-        """textures[index] for a slot: the first of its image sources that decodes; where none
-        does, the slot's placeholder (a visible checker for base colour), with one warning."""
-        key = (index, slot)
-        if key not in self.textures:
-            t = self.doc.checks.texture(index)
-            ext = t.get("extensions") or {}
-            sources = [(f"/textures/{index}/extensions/{name}/source", ext[name]["source"]) for name in IMAGE_SOURCES
-                       if isinstance(ext.get(name), dict) and "source" in ext[name]]
-            if "source" in t:
-                sources.append((f"/textures/{index}/source", t["source"]))
-            pixels, problems = None, []
-            for where, source in sources:
-                try:
-                    self.doc.checks.index(where, source, "images")
-                except Broken as exc:
-                    problems.append(str(exc))
-                    continue
-                try:
-                    pixels = self.images.pixels(source)
-                    break
-                except ImageProblem as exc:
-                    problems.append(f"{self.images.label(source)} {exc}")
-            if problems:
-                fallback = "" if pixels is not None else f": a {PLACEHOLDER_SLOT[slot]} placeholder is used"
-                used = f", {self.images.label(source)} is used instead" if pixels is not None else ""
-                self.warnings.append(f"/textures/{index}: {'; '.join(problems)}{used}{fallback}")
-            if pixels is None:
-                if not sources:
-                    self.warnings.append(f"/textures/{index} has no image the viewer reads: "
-                                         f"a {PLACEHOLDER_SLOT[slot]} placeholder is used")
-                pixels = decode_image(PLACEHOLDERS[PLACEHOLDER_SLOT[slot]])
-            self.textures[key] = Texture(str(t.get("name", f"texture {index}")), pixels,
-                                         _sampler(self.doc, t.get("sampler"), self.warnings))
-        return self.textures[key]
-
-
-def default_material() -> Material:
-    """The material of a primitive without one, as glTF 2.0 defines it (3.9.6)."""
-    return Material(name="default", base_color=(1.0, 1.0, 1.0, 1.0), metallic=1.0, roughness=1.0)
 
 
 # ---- geometry -------------------------------------------------------------------------------
@@ -498,6 +324,7 @@ def load_gltf(doc: GltfDocument, warnings: list[str]) -> Scene:
     path = doc.path
     scene = Scene(name=path.name, source=path, warnings=warnings)
     scene.extensions = check_extensions(doc, warnings)
+    scene.variants = variant_names(doc, warnings)
     repairs: Counter = Counter()
     materials = Materials(doc, scene, warnings)
     tree = node_tree(doc, warnings)
@@ -596,6 +423,53 @@ def _properties(channels: list[PropertyChannel], materials: "Materials") -> list
     return out
 
 
+VARIANTS = "KHR_materials_variants"
+
+
+def variant_names(doc: GltfDocument, warnings: list[str]) -> list[str]:
+    """The file's KHR_materials_variants, by name (a broken list: none, with a warning)."""
+    ext = (doc.tree.get("extensions") or {}).get(VARIANTS)
+    if ext is None:
+        return []
+    try:
+        variants = items(f"/extensions/{VARIANTS}/variants", obj(f"/extensions/{VARIANTS}", ext, False).get("variants", []))
+        return [str(obj(f"/extensions/{VARIANTS}/variants/{k}", v, False).get("name", f"variant {k}"))
+                for k, v in enumerate(variants)]
+    except Broken as exc:
+        warnings.append(f"/extensions/{VARIANTS} skipped: {exc}")
+        return []
+
+
+def _variant_materials(doc: GltfDocument, p: dict, where: str, materials: Materials, warnings: list[str]) -> dict:
+    """A primitive's KHR_materials_variants mappings: variant index -> scene material (read now,
+    as a variant may be selected at any time); a broken mapping is skipped with a warning."""
+    ext = (p.get("extensions") or {}).get(VARIANTS)
+    if ext is None:
+        return {}
+    count = len(materials.scene.variants)
+    out = {}
+    try:
+        mappings = items(f"{where}/extensions/{VARIANTS}/mappings", obj(f"{where}/extensions/{VARIANTS}", ext, False).get("mappings", []))
+    except Broken as exc:
+        warnings.append(f"{where}/extensions/{VARIANTS} skipped: {exc}")
+        return {}
+    for k, m in enumerate(mappings):
+        at = f"{where}/extensions/{VARIANTS}/mappings/{k}"
+        try:
+            m = obj(at, m, False)
+            chosen = list(items(f"{at}/variants", m.get("variants")))
+            bad = [v for v in chosen if isinstance(v, bool) or not isinstance(v, int) or not 0 <= v < count]
+            if bad:
+                raise Broken(f"{at}/variants", f"{bad[0]!r} is not an index into the file's {count} variants")
+            material = materials.scene_index(m.get("material"), at)
+        except Broken as exc:
+            warnings.append(f"{at} skipped: {exc}")
+            continue
+        for v in chosen:
+            out[v] = material
+    return out
+
+
 def _visibility(doc: GltfDocument, nodes: list[int], warnings: list[str]) -> dict[int, bool]:
     """KHR_node_visibility's flags of the scene's nodes: those that are false (a bad one is visible)."""
     out = {}
@@ -671,6 +545,7 @@ def _primitive(doc: GltfDocument, mi: int, pi: int, p: dict, materials: Material
         mesh.morph_weights = _morph_weights(doc.list("meshes")[mi].get("weights"), deltas.shape[1],
                                             f"/meshes/{mi}", warnings)
     mesh.flat_normals = normals is None and deforms
+    mesh.variant_materials = _variant_materials(doc, p, f"/meshes/{mi}/primitives/{pi}", materials, warnings)
     centre = np.zeros(3)
     if skinned is None:  # a skinned mesh stays in bind-pose coordinates: its joints place it
         lo, hi = mesh.local_bounds()

@@ -83,8 +83,27 @@ class Material:
     uv_sets: dict = field(default_factory=dict)
     uv_transforms: dict = field(default_factory=dict)
     uv_transform_parts: dict = field(default_factory=dict)  # slot -> glTF's (offset, rotation, scale), for animation
+    # Material extensions (viewer/scene/material_features.py): None (or False) where unused. Their
+    # textures are in `feature_textures` by FEATURE_SLOTS name, with UV sets and transforms above.
+    clearcoat: object = None
+    sheen: object = None
+    specular: object = None  # KHR_materials_specular with KHR_materials_ior
+    iridescence: object = None
+    anisotropy: object = None
+    spec_gloss: object = None  # KHR_materials_pbrSpecularGlossiness
+    unlit: bool = False
+    feature_textures: dict = field(default_factory=dict)
 
     SLOTS = ("base_color", "metallic_roughness", "normal", "occlusion", "emissive")
+
+    def features(self) -> tuple[str, ...]:
+        """The extensions that change how this material is drawn, by the names of
+        material_features.FEATURES; one at its neutral value (a clearcoat of factor 0) is left out."""
+        out = [name for name in ("specular", "clearcoat", "sheen", "iridescence", "anisotropy", "spec_gloss")
+               if getattr(self, name) is not None and getattr(self, name).active(self.feature_textures)]
+        if self.unlit:
+            out.append("unlit")
+        return tuple(out)
 
     def uv_set(self, slot: str) -> int:
         return int(self.uv_sets.get(slot, 0))
@@ -105,7 +124,7 @@ class Material:
             self.occlusion_texture,
             self.emissive_texture,
         )
-        return [t for t in slots if t is not None]
+        return [t for t in slots if t is not None] + list(self.feature_textures.values())
 
 
 @dataclass(eq=False)
@@ -129,6 +148,10 @@ class Mesh:
     morph_deltas: np.ndarray | None = None  # (T, N, 3, 3) float32: per target, position, normal, tangent deltas
     morph_weights: tuple = ()  # the mesh's default weights, one per target
     flat_normals: bool = False  # the file has no normals and the mesh deforms: face normals per frame
+    # KHR_materials_variants: the material of each variant (index into Scene.variants) that maps
+    # one, and the material drawn where none does; `material` is the one selected now.
+    variant_materials: dict = field(default_factory=dict)
+    base_material: int | None = None
 
     @property
     def morph_targets(self) -> int:
@@ -328,6 +351,27 @@ class Scene:
     extensions: dict = field(default_factory=dict)  # glTF extensionsUsed -> "supported" or "ignored"
     decode_seconds: dict = field(default_factory=dict)  # codec -> seconds spent decoding at load (viewer info)
     metadata: dict = field(default_factory=dict)  # title, creator, licence, copyright, generator (viewer info)
+    variants: list = field(default_factory=list)  # KHR_materials_variants names, in file order
+    variant: int | None = None  # the one selected (None: every mesh's own material)
+
+    def select_variant(self, which) -> None:
+        """Draw the material variant `which` (a name or an index; None: the file's own materials)."""
+        from viewer.errors import SceneError
+
+        if which is None:
+            index = None
+        elif isinstance(which, int) and not isinstance(which, bool) and 0 <= which < len(self.variants):
+            index = which
+        elif which in self.variants:
+            index = self.variants.index(which)
+        else:
+            listed = ", ".join(repr(v) for v in self.variants) or "none"
+            raise SceneError(f"has no material variant {which!r} (its variants: {listed})", self.name)
+        for mesh in self.meshes:
+            if mesh.base_material is None:
+                mesh.base_material = mesh.material
+            mesh.material = mesh.variant_materials.get(index, mesh.base_material)
+        self.variant = index
 
     # ---- the scene at time t ---------------------------------------------------------------
     @property

@@ -37,4 +37,5 @@ PLACEHOLDERS = {
     "metallicRoughness": _png(Image.new("RGBA", (1, 1), (255, 255, 255, 255))),
     "occlusion": _png(Image.new("RGBA", (1, 1), (255, 255, 255, 255))),
     "emissive": _png(Image.new("RGBA", (1, 1), (0, 0, 0, 255))),
+    "anisotropy": _png(Image.new("RGBA", (1, 1), (255, 128, 255, 255))),  # along the tangent, full strength
 }

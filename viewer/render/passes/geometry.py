@@ -38,6 +38,9 @@ class GBufferPass(Pass):
     def optional_writes(self, settings):
         return ("velocity",)
 
+    def traits_io(self, traits, settings):
+        return (), gbuffer.feature_targets(traits.material_features)  # the scene's material features
+
     def why_runs(self, traits, settings):
         # Not skipped without triangles: lighting, light volumes and the edge mask read (and
         # depth-test against) the G-buffer, so it is cleared to sky, which costs only the clear.
@@ -46,7 +49,8 @@ class GBufferPass(Pass):
     def execute(self, frame) -> None:
         names = tuple(t.name for t in gbuffer.active_targets(frame.settings, frame.live))
         frame.shaders.register("gbuffer_outputs", gbuffer.glsl_outputs(frame.settings, frame.live))
-        defines = {"GB_LAYOUT": "_".join(names)}  # one program per layout (and material textures)
+        defines = {"GB_LAYOUT": "_".join(names), **gbuffer.feature_defines(frame.plan.traits.material_features)}
+        # (one program per layout, material features and material textures)
         fbo = frame.pool.framebuffer(names, "depth")
         fbo.use()
         fbo.clear(0.0, 0.0, 0.0, 0.0, depth=frame.camera.depth_clear)

@@ -4,6 +4,7 @@ lighting is on, and have nothing to do in a scene without point or spot lights."
 
 from __future__ import annotations
 
+from viewer.render import gbuffer
 from viewer.render.framegraph import Pass
 
 GBUFFER_READS = ("albedo", "normal", "material", "vdepth")
@@ -22,6 +23,9 @@ class PunctualLightingPass(Pass):
         if t != self.technique:
             return f"lighting.technique = {t}"
         return None if settings.lighting.punctual else "lighting.punctual = false"
+
+    def traits_io(self, traits, settings):
+        return gbuffer.feature_targets(traits.material_features), ()
 
     def not_needed(self, traits, settings):
         return "the scene has no point or spot lights" if traits.punctual_lights == 0 else None

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from viewer.render import lighting_inputs
+from viewer.render import gbuffer, lighting_inputs
 from viewer.render.framegraph import DISABLED, NOT_NEEDED, Pass, Stage
 from viewer.render.fullscreen import DepthMask, draw_fullscreen
 from viewer.render.registry import register_pass
@@ -33,6 +33,9 @@ class ScreenLightingPass(Pass):
 
     def io(self, settings):
         return GBUFFER_READS + ("@ao", "@environment", "@shadow_map", "depth"), ("hdr",)
+
+    def traits_io(self, traits, settings):
+        return gbuffer.feature_targets(traits.material_features), ()
 
     def disabled(self, settings):
         t = settings.lighting.technique

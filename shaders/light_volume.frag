@@ -30,6 +30,7 @@ void main() {
     if (!light_reaches(light, P)) discard;  // covered on screen only: no G-buffer reads
     Surface s = gbuffer_surface(px);
     vec3 V = view_direction(P);
+    surface_view(s, V);
 #ifdef AO_DIRECT  // look-dev (ssao.direct): AO scales direct light too
     out_color = vec4(shade_punctual(light, s, P, s.normal, V) * ambient_occlusion(gl_FragCoord.xy, u_viewport), 0.0);
 #else

@@ -26,6 +26,7 @@ void main() {
     Surface s = gbuffer_surface(px);
     vec3 P = reconstruct_position(gl_FragCoord.xy, vdepth);
     vec3 V = view_direction(P);
+    surface_view(s, V);
     vec3 N = s.normal;
     float ao = ambient_occlusion(gl_FragCoord.xy, u_viewport);
     vec3 color = vec3(0.0);

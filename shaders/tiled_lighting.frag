@@ -30,6 +30,7 @@ void main() {
     Surface s = gbuffer_surface(px);
     vec3 P = reconstruct_position(gl_FragCoord.xy, vdepth);
     vec3 V = view_direction(P);
+    surface_view(s, V);
     vec3 sum = vec3(0.0);
     for (uint k = 0u; k < n; ++k) {
         sum += shade_punctual(lights[tile_lights[base + k]], s, P, s.normal, V);

@@ -33,6 +33,7 @@ void main() {
     Surface s = sample_material();
     vec3 P = v_position;
     vec3 V = view_direction(P);
+    surface_view(s, V);
     vec3 N = s.normal;
     vec3 color = finite_clamp(surface_emission(s, V), 65504.0);
     if (u_use_ambient) color += environment_light(s, N, V, 1.0);

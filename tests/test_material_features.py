@@ -150,6 +150,52 @@ def test_the_layered_base_equals_the_core_one_where_it_is_neutral(make_renderer,
     assert d <= 1
 
 
+def spec_gloss_file(tmp_path, diffuse, specular, glossiness, name="sg.gltf"):
+    ext = {"KHR_materials_pbrSpecularGlossiness": {"diffuseFactor": [*diffuse, 1.0], "specularFactor": list(specular),
+                                                   "glossinessFactor": glossiness}}
+    return sphere_file(tmp_path, ext, name)
+
+
+def test_a_dielectric_in_specular_glossiness_renders_as_its_metallic_roughness_twin(make_renderer, tmp_path):
+    """Specular 0.04, diffuse = base colour, glossiness = 1 - roughness: the extension's BRDF is the
+    core one but for its c_diff = diffuse (1 - max(specular)), 4 % darker. So it equals the
+    metallic-roughness file whose base colour is 0.96 x diffuse within 1/255, and the plain twin
+    within the 4 % (measured over the frame: mean 0.85/255, max 4/255; the Khronos Sample Viewer's
+    two paths differ by 4/255 on average on its own twins)."""
+    diffuse = (0.7, 0.3, 0.2)
+    sg = render(make_renderer, spec_gloss_file(tmp_path, diffuse, (0.04, 0.04, 0.04), 0.6))
+    twin = render(make_renderer, sphere_file(tmp_path, None, "mr.gltf", baseColorFactor=[*diffuse, 1.0], roughnessFactor=0.4))
+    exact = render(make_renderer, sphere_file(tmp_path, None, "mr96.gltf", baseColorFactor=[*(0.96 * c for c in diffuse), 1.0],
+                                              roughnessFactor=0.4))
+    assert twin.std() > 20
+    d_exact, d_twin = np.abs(sg - exact).max(axis=-1), np.abs(sg - twin).max(axis=-1)
+    if d_exact.max() > 1:
+        save_failure("spec_gloss_dielectric", sg=sg.astype(np.uint8), mr=exact.astype(np.uint8), diff=diff_image(sg, exact))
+    assert d_exact.max() <= 1
+    assert d_twin.mean() <= 2.0 and d_twin.max() <= 6
+
+
+def test_a_coloured_specular_weights_the_diffuse_per_channel(make_renderer, tmp_path):
+    """The spec-gloss BRDF weights its diffuse by 1 - F per channel, KHR_materials_specular by
+    1 - max(F). A specular that is red alone, (0.3, 0, 0), over a diffuse of 0.6 makes c_diff =
+    0.42; its green channel (F0 = 0 there) is then that of a black specular over a diffuse of 0.42,
+    pixel for pixel, under the light and the environment. With 1 - max(F) it would be about 30 %
+    darker."""
+    r = make_renderer(SIZE)
+
+    def hdr(path):
+        frame = r.render(load_scene(str(path)), CAMERA, without_filters())
+        return frame.target("hdr")[..., :3].astype(np.float64), frame.target("vdepth") > 0
+
+    red, _ = hdr(spec_gloss_file(tmp_path, (0.6, 0.6, 0.6), (0.3, 0.0, 0.0), 0.5, "red.gltf"))
+    black, sphere = hdr(spec_gloss_file(tmp_path, (0.42, 0.42, 0.42), (0.0, 0.0, 0.0), 0.5, "black.gltf"))
+    covered = sphere & (black[..., 1] > 0.02)
+    assert covered.mean() > 0.2
+    ratio = red[..., 1][covered] / black[..., 1][covered]
+    assert np.percentile(ratio, 1) > 0.99 and np.percentile(ratio, 99) < 1.01, np.percentile(ratio, [1, 50, 99])
+    assert (red[..., 0][covered] > red[..., 1][covered]).mean() > 0.5  # and the red specular shows
+
+
 # ---- every path ----------------------------------------------------------------------------------
 
 def test_deferred_tiled_and_forward_agree_on_every_feature(make_renderer):
@@ -248,3 +294,28 @@ def test_the_white_furnace_reflects_at_most_one_and_matches_the_model(make_rende
         assert r["gpu_max"] <= 1.001, r
         assert r["rel_max"] <= 0.02, r
         assert r["gpu_mean"] > 0.9, r  # the layers lose little: a black frame would fail here
+
+
+# ---- against the float64 reference ----------------------------------------------------------------------
+
+# Bounds of |GPU - reference| / max(reference, 0.05) on demo:materials at 320x180 under the key light,
+# per row (bench materials prints the same table; measured: p99 <= 0.0062, max <= 0.0147, the
+# iridescent rims the largest). The G-buffer's 8-bit colours alone account for ~0.4 %.
+DIRECT_BOUNDS = {"p99": 0.012, "max": 0.025}
+
+
+def test_every_feature_matches_the_float64_reference_under_a_light(make_renderer):
+    """Direct light on demo:materials, GPU HDR against viewer/reference/material_brdf.py at the
+    ray-cast hits: every row present, each within the bounds. A failure writes the error map."""
+    from viewer.bench.materials import ROWS, direct_light_rows
+
+    r = make_renderer((320, 180))
+    scene_ = load_scene("demo:materials")
+    rows, maps = direct_light_rows(r, scene_, scene_.default_camera(320 / 180))
+    by = {row["feature"]: row for row in rows}
+    assert set(by) == set(ROWS)
+    bad = [row for row in rows if row["p99"] > DIRECT_BOUNDS["p99"] or row["max"] > DIRECT_BOUNDS["max"]]
+    if bad:
+        save_failure("material_direct_error", error=(np.minimum(maps["error"] / 0.05, 1.0) * 255).astype(np.uint8))
+    assert not bad, bad
+    assert all(row["pixels"] > 100 for row in rows if row["feature"] != "unlit")

@@ -20,6 +20,7 @@ struct Surface {
     float lit;                   // 0 for KHR_materials_unlit
     vec3 specular_f0;            // the dielectric's F0 (ior, specular colour and factor; spec-gloss's specular)
     float specular_f90;          // the dielectric's F90 (specular factor)
+    float diffuse_per_channel;   // 1 for specular-glossiness: the diffuse weighted by 1 - F per channel, not 1 - max(F)
     float clearcoat;
     float clearcoat_roughness;
     vec3 clearcoat_normal;
@@ -30,6 +31,9 @@ struct Surface {
     float iridescence_ior;
     float anisotropy;
     vec3 anisotropy_direction;    // world space, in the tangent plane
+    // What depends on the view alone, made once per pixel by surface_view, not once per light:
+    float coat_below;             // 1 - clearcoat * F_c(n_c . v): what reaches the eye from below the coat
+    vec3 sheen_view;              // the sheen table at n . v (common/sheen.glsl)
 };
 
 // The material extensions at their neutral values.
@@ -37,6 +41,7 @@ void neutral_features(inout Surface s) {
     s.lit = 1.0;
     s.specular_f0 = vec3(0.04);
     s.specular_f90 = 1.0;
+    s.diffuse_per_channel = 0.0;
     s.clearcoat = 0.0;
     s.clearcoat_roughness = 0.0;
     s.clearcoat_normal = s.normal;
@@ -47,6 +52,8 @@ void neutral_features(inout Surface s) {
     s.iridescence_ior = 1.3;
     s.anisotropy = 0.0;
     s.anisotropy_direction = vec3(1.0, 0.0, 0.0);
+    s.coat_below = 1.0;
+    s.sheen_view = vec3(0.0, 0.0, 1.0);
 }
 
 float d_ggx(float n_dot_h, float a) {
@@ -77,14 +84,30 @@ vec3 f_schlick(vec3 f0, float v_dot_h) {
 #include "common/anisotropy.glsl"
 #include "common/iridescence.glsl"
 
-#if defined(MAT_SPECULAR) || defined(MAT_IRIDESCENCE) || defined(MAT_ANISOTROPY) || defined(MAT_SHEEN)
+// Every shading path calls this once it knows the view direction, before it lights the surface.
+void surface_view(inout Surface s, vec3 V) {
+#ifdef MAT_CLEARCOAT
+    s.coat_below = coat_attenuation(s, V);
+#endif
+#ifdef MAT_SHEEN
+    s.sheen_view = sheen_lookup(clamp(dot(s.normal, V), 1e-4, 1.0), s.sheen_roughness);
+#endif
+}
+
+#if defined(MAT_SPECULAR) || defined(MAT_IRIDESCENCE) || defined(MAT_ANISOTROPY)
 #define MAT_LAYERED_BASE 1  // the base lobe as the extensions define it (below); else the core's
 #endif
 
 #ifdef MAT_LAYERED_BASE
+// What a dielectric's Fresnel F leaves its diffuse: 1 - max(F) (KHR_materials_specular), or
+// 1 - F per channel (the specular-glossiness BRDF, whose specular may be coloured).
+vec3 diffuse_left(Surface s, vec3 F) {
+    return mix(vec3(1.0 - max(F.r, max(F.g, F.b))), 1.0 - F, s.diffuse_per_channel);
+}
+
 // The dielectric's and the metal's Fresnel at the half vector, and how much the dielectric leaves
-// its diffuse (KHR_materials_specular: one minus the largest of its Fresnel's channels).
-void base_fresnel(Surface s, float v_dot_h, float n_dot_v, out vec3 F, out float diffuse_weight) {
+// its diffuse.
+void base_fresnel(Surface s, float v_dot_h, float n_dot_v, out vec3 F, out vec3 diffuse_weight) {
     float p = pow5(1.0 - clamp(v_dot_h, 0.0, 1.0));
     vec3 dielectric = s.specular_f0 + (s.specular_f90 - s.specular_f0) * p;
     vec3 metal = s.base_color + (1.0 - s.base_color) * p;
@@ -94,7 +117,7 @@ void base_fresnel(Surface s, float v_dot_h, float n_dot_v, out vec3 F, out float
     metal = mix(metal, film_fresnel(s.iridescence_ior, s.iridescence_thickness, s.base_color, n_dot_v), s.iridescence);
 #endif
     F = mix(dielectric, metal, s.metallic);
-    diffuse_weight = 1.0 - max(dielectric.r, max(dielectric.g, dielectric.b));
+    diffuse_weight = diffuse_left(s, dielectric);
 }
 #endif
 
@@ -103,9 +126,10 @@ vec3 brdf_cos(Surface s, vec3 N, vec3 V, vec3 L) {
 #ifdef MAT_UNLIT
     if (s.lit <= 0.0) return vec3(0.0);  // (a branch saves nothing on llvmpipe: the result is what matters)
 #endif
+    vec3 H = normalize(L + V);
 #ifdef MAT_CLEARCOAT
-    vec3 coat = coat_brdf_cos(s, V, L);
-    float below = coat_attenuation(s, V);
+    vec3 coat = coat_brdf_cos(s, V, L, H);
+    float below = s.coat_below;
 #endif
     float n_dot_l = dot(N, L);
 #ifdef MAT_CLEARCOAT
@@ -114,14 +138,12 @@ vec3 brdf_cos(Surface s, vec3 N, vec3 V, vec3 L) {
     if (n_dot_l <= 0.0) return vec3(0.0);
 #endif
     float n_dot_v = clamp(dot(N, V), 1e-4, 1.0);
-    vec3 H = normalize(L + V);
     float n_dot_h = clamp(dot(N, H), 0.0, 1.0);
     float v_dot_h = clamp(dot(V, H), 0.0, 1.0);
     float rough = max(s.roughness, MIN_ROUGHNESS);
     float a = rough * rough;
 #ifdef MAT_LAYERED_BASE
-    vec3 F;
-    float diffuse_weight;
+    vec3 F, diffuse_weight;
     base_fresnel(s, v_dot_h, n_dot_v, F, diffuse_weight);
     vec3 diffuse = (1.0 - s.metallic) * diffuse_weight * s.base_color / PI;
 #ifdef MAT_ANISOTROPY
@@ -131,9 +153,6 @@ vec3 brdf_cos(Surface s, vec3 N, vec3 V, vec3 L) {
     float dv = d_ggx(n_dot_h, a) * v_smith_ggx_correlated(n_dot_v, n_dot_l, a);
 #endif
     vec3 result = (diffuse + F * dv) * n_dot_l;
-#ifdef MAT_SHEEN
-    result = result * sheen_scaling(s, n_dot_v, n_dot_l) + sheen_brdf_cos(s, n_dot_v, n_dot_l, n_dot_h);
-#endif
 #else
     vec3 f0 = mix(vec3(0.04), s.base_color, s.metallic);
     vec3 F = f_schlick(f0, v_dot_h);
@@ -141,6 +160,10 @@ vec3 brdf_cos(Surface s, vec3 N, vec3 V, vec3 L) {
     vec3 diffuse = (1.0 - F) * c_diff / PI;
     vec3 specular = F * d_ggx(n_dot_h, a) * v_smith_ggx_correlated(n_dot_v, n_dot_l, a);
     vec3 result = (diffuse + specular) * n_dot_l;
+#endif
+#ifdef MAT_SHEEN
+    vec3 sv = s.sheen_view, sl = sheen_lookup(n_dot_l, s.sheen_roughness);
+    result = result * sheen_scaling(s, sv, sl) + sheen_brdf_cos(s, n_dot_v, n_dot_h, sv, sl);
 #endif
 #ifdef MAT_CLEARCOAT
     result = result * below + coat;
@@ -153,7 +176,7 @@ vec3 brdf_cos(Surface s, vec3 N, vec3 V, vec3 L) {
 vec3 surface_emission(Surface s, vec3 V) {
     vec3 e = s.emissive;
 #ifdef MAT_CLEARCOAT
-    e *= coat_attenuation(s, V);
+    e *= s.coat_below;
 #endif
 #ifdef MAT_UNLIT
     e = mix(s.base_color, e, s.lit);

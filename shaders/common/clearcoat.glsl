@@ -13,17 +13,16 @@ float coat_attenuation(Surface s, vec3 V) {
     return 1.0 - s.clearcoat * (COAT_F0 + (1.0 - COAT_F0) * pow5(1.0 - n_dot_v));
 }
 
-// The coat's own reflection of light from L, times its cosine and factor.
-vec3 coat_brdf_cos(Surface s, vec3 V, vec3 L) {
+// The coat's own reflection of light from L (H: the half vector), times its cosine, factor and
+// Fresnel at the view (1 - s.coat_below, made once per pixel by surface_view).
+vec3 coat_brdf_cos(Surface s, vec3 V, vec3 L, vec3 H) {
     vec3 Nc = s.clearcoat_normal;
     float n_dot_l = dot(Nc, L);
-    if (n_dot_l <= 0.0) return vec3(0.0);
     float n_dot_v = clamp(dot(Nc, V), 1e-4, 1.0);
-    vec3 H = normalize(L + V);
     float n_dot_h = clamp(dot(Nc, H), 0.0, 1.0);
     float rough = max(s.clearcoat_roughness, MIN_ROUGHNESS);
     float a = rough * rough;
-    float F = COAT_F0 + (1.0 - COAT_F0) * pow5(1.0 - n_dot_v);
-    return vec3(s.clearcoat * F * d_ggx(n_dot_h, a) * v_smith_ggx_correlated(n_dot_v, n_dot_l, a) * n_dot_l);
+    float lobe = (1.0 - s.coat_below) * d_ggx(n_dot_h, a) * v_smith_ggx_correlated(n_dot_v, n_dot_l, a) * n_dot_l;
+    return vec3(n_dot_l > 0.0 ? lobe : 0.0);  // a select: H is NaN where L = -V
 }
 #endif

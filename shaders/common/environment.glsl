@@ -16,6 +16,9 @@ uniform sampler2D u_env_specular;  // octahedral, GGX-prefiltered by roughness (
 uniform sampler2D u_env_irradiance;  // octahedral, irradiance / pi (shaders/ibl_irradiance.comp)
 uniform float u_env_max_lod;
 uniform float u_env_scale;      // the environment's intensity (the map is kept without it)
+#ifdef MAT_CLEARCOAT
+uniform sampler2D u_env_specular_coat;  // the same map, bilinear in the nearest level (half a trilinear fetch)
+#endif
 #endif
 
 // Radiance reflected by a white Lambertian surface facing n: irradiance / pi.
@@ -30,23 +33,71 @@ vec3 env_irradiance(vec3 n) {
 #endif
 }
 
-// Prefiltered radiance around the mirror direction R for a perceptual roughness.
-vec3 env_radiance(vec3 R, float roughness) {
 #ifdef ENV_MAP
+// A prefiltered map (the specular one, through one sampler or another) around R, at the level of
+// a perceptual roughness.
+vec3 prefiltered_radiance(sampler2D map, vec3 R, float roughness) {
     float t = (roughness - MIN_ROUGHNESS) / (1.0 - MIN_ROUGHNESS);
     float lod = u_env_max_lod * t * (2.0 - t);
 #ifdef ENV_ROTATED
     R = u_env_rotation * R;
 #endif
-    return textureLod(u_env_specular, env_oct_uv(R), lod).rgb * u_env_scale;
+    return textureLod(map, env_oct_uv(R), lod).rgb * u_env_scale;
+}
+#endif
+
+// Prefiltered radiance around the mirror direction R for a perceptual roughness.
+vec3 env_radiance(vec3 R, float roughness) {
+#ifdef ENV_MAP
+    return prefiltered_radiance(u_env_specular, R, roughness);
 #else
     return u_ambient;
 #endif
 }
 
+#ifdef MAT_CLEARCOAT
+// The coat's reflection: the nearest prefiltered level, not a blend of two. A coat's roughness is
+// one number per material, mostly near 0 (level 0 either way); in bench materials' frame filled by
+// a clearcoat this halves the cost its reflection adds to the lighting pass.
+vec3 coat_env_radiance(vec3 R, float roughness) {
+#ifdef ENV_MAP
+    return prefiltered_radiance(u_env_specular_coat, R, roughness);
+#else
+    return u_ambient;
+#endif
+}
+#endif
+
+#ifdef MAT_ANISOTROPY
+// A stretched lobe seen in the environment: four fetches along the stretch, at the quartile
+// midpoints of the GGX slope distribution's marginal along T (density (1 + x^2/at^2)^(-3/2),
+// quantile x = at u / sqrt(1 - u^2)), each prefiltered at the lobe's width across it. Against
+// Monte Carlo in the studio environment: p99 0.17 where one fetch along a bent normal (the
+// extension's implementation notes) gives 0.75 and no bending 0.25; eight or twelve taps gain
+// under 0.02 (bench materials).
+const int ANISO_TAPS = 4;
+
+vec3 aniso_environment_radiance(Surface s, vec3 N, vec3 V) {
+    float rough = max(s.roughness, MIN_ROUGHNESS);
+    float a = rough * rough;
+    float at = mix(a, 1.0, s.anisotropy * s.anisotropy);
+    float stretch = sqrt(max(at * at - a * a, 0.0));  // the prefiltered level already spreads by alpha
+    vec3 sum = vec3(0.0);
+    for (int k = 0; k < ANISO_TAPS; ++k) {
+        float u = (2.0 * float(k) + 1.0) / float(ANISO_TAPS) - 1.0;
+        vec3 m = normalize(N + stretch * u * inversesqrt(1.0 - u * u) * s.anisotropy_direction);
+        sum += env_radiance(reflect(-V, m), rough);
+    }
+    return sum / float(ANISO_TAPS);
+}
+#endif
+
 vec3 environment_light(Surface s, vec3 N, vec3 V, float ao) {
     float n_dot_v = clamp(dot(N, V), 1e-4, 1.0);
     float rough = max(s.roughness, MIN_ROUGHNESS);
+#ifdef MAT_ANISOTROPY
+    rough = aniso_environment_roughness(s, rough);
+#endif
     vec2 dfg = texture(u_dfg, vec2(n_dot_v, rough)).rg;
     float e_ss = dfg.x + dfg.y;                       // single-scattering energy for F0 = 1
 #ifdef MAT_LAYERED_BASE
@@ -70,7 +121,7 @@ vec3 environment_light(Surface s, vec3 N, vec3 V, float ao) {
     vec3 f_avg = f0 + (1.0 - f0) / 21.0;
     vec3 fms_ems = fss_ess * f_avg / (1.0 - (1.0 - e_ss) * f_avg) * (1.0 - e_ss);
 #ifdef MAT_LAYERED_BASE
-    vec3 k_d = c_diff * max(1.0 - max(dielectric_ss.r, max(dielectric_ss.g, dielectric_ss.b)) - fms_ems, vec3(0.0));
+    vec3 k_d = c_diff * max(diffuse_left(s, dielectric_ss) - fms_ems, vec3(0.0));
 #else
     vec3 k_d = c_diff * max(1.0 - fss_ess - fms_ems, vec3(0.0));
 #endif
@@ -79,15 +130,17 @@ vec3 environment_light(Surface s, vec3 N, vec3 V, float ao) {
     // the Monte Carlo reference it halves the p99 error in smooth skies (7 % -> 4.4 %).
     float a = rough * rough;
     vec3 R = normalize(mix(N, reflect(-V, N), (1.0 - a) * (sqrt(1.0 - a) + a)));
-#ifdef MAT_ANISOTROPY
-    R = s.anisotropy > 0.0 ? aniso_reflection(s, N, V) : R;
-#endif
     vec3 irradiance = env_irradiance(N);
-    vec3 light = fss_ess * env_radiance(R, rough) + (fms_ems + k_d) * irradiance;
+#ifdef MAT_ANISOTROPY
+    vec3 specular_light = s.anisotropy > 0.0 ? aniso_environment_radiance(s, N, V) : env_radiance(R, rough);
+#else
+    vec3 specular_light = env_radiance(R, rough);
+#endif
+    vec3 light = fss_ess * specular_light + (fms_ems + k_d) * irradiance;
 #ifdef MAT_SHEEN
     // The Charlie lobe is broad: its environment light is taken as its albedo times the irradiance
     // (exact in a uniform environment; bench materials measures it against Monte Carlo).
-    vec2 sheen_terms = sheen_environment_terms(n_dot_v, s.sheen_roughness);
+    vec2 sheen_terms = s.sheen_view.rg;  // E(n.v) and the Lambertian base's term
     float kept = max(1.0 - max3(s.sheen_color) * sheen_terms.y, 0.0);
     light = light * kept + s.sheen_color * sheen_terms.x * irradiance;
 #endif
@@ -95,9 +148,9 @@ vec3 environment_light(Surface s, vec3 N, vec3 V, float ao) {
     vec3 Nc = s.clearcoat_normal;
     float nc_dot_v = clamp(dot(Nc, V), 1e-4, 1.0);
     float coat_rough = max(s.clearcoat_roughness, MIN_ROUGHNESS);
-    vec2 coat_dfg = texture(u_dfg, vec2(nc_dot_v, coat_rough)).rg;
-    float below = coat_attenuation(s, V);  // 1 - factor * F_c: the coat lobe is weighted by 1 - below
-    light = light * below + (1.0 - below) * (coat_dfg.x + coat_dfg.y) * env_radiance(reflect(-V, Nc), coat_rough);
+    vec2 coat_dfg = textureLod(u_dfg, vec2(nc_dot_v, coat_rough), 0.0).rg;
+    float below = s.coat_below;  // 1 - factor * F_c: the coat lobe is weighted by 1 - below
+    light = light * below + (1.0 - below) * (coat_dfg.x + coat_dfg.y) * coat_env_radiance(reflect(-V, Nc), coat_rough);
 #endif
 #ifdef MAT_UNLIT
     light *= s.lit;

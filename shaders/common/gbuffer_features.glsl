@@ -2,13 +2,19 @@
 // lighting passes (needs common/brdf.glsl's Surface, common/color.glsl and common/gbuffer.glsl).
 // The layout and why: viewer/render/gbuffer.py.
 
+// F0 square-rooted; F90 over 0..254 of the alpha's 8 bits, its top code 255 marking the
+// specular-glossiness workflow (F90 = 1 and the diffuse weighted per channel).
+const float SPECULAR_F90_TOP = 254.0 / 255.0;
+
 vec4 encode_specular(Surface s) {
-    return vec4(sqrt(clamp(s.specular_f0, 0.0, 1.0)), clamp(s.specular_f90, 0.0, 1.0));
+    float f90 = s.diffuse_per_channel > 0.5 ? 1.0 : clamp(s.specular_f90, 0.0, 1.0) * SPECULAR_F90_TOP;
+    return vec4(sqrt(clamp(s.specular_f0, 0.0, 1.0)), f90);
 }
 
 void decode_specular(vec4 e, inout Surface s) {
     s.specular_f0 = e.rgb * e.rgb;
-    s.specular_f90 = e.a;
+    s.diffuse_per_channel = e.a > 254.5 / 255.0 ? 1.0 : 0.0;
+    s.specular_f90 = min(e.a / SPECULAR_F90_TOP, 1.0);
 }
 
 const float MAX_FILM_NM = 2000.0;  // iridescence thickness: 12 bits over 0..2000 nm
@@ -39,40 +45,62 @@ vec3 as_stored_normal(vec3 n) {
 
 // w0: coat factor | sqrt(coat roughness) | sheen roughness | anisotropy strength (8 bits each)
 // w1: coat normal, octahedral (16 + 16, as the base normal)
-// w2: sheen colour, sRGB (8 + 8 + 8) | iridescence factor (8)
+// w2: sheen colour, square-rooted (8 + 8 + 8) | iridescence factor (8)
 // w3: film thickness (12) | anisotropy direction, its angle in normal_basis modulo pi (the lobe
 //     is the same both ways) (10) | film ior over 1..3 (10)
+// Each feature's fields are encoded and decoded only where it is compiled in (MAT_*): a scene
+// with a clearcoat alone pays for neither the anisotropy's angle nor the sheen's colour.
 uvec4 encode_layers(Surface s) {
+    uvec4 w = uvec4(0u);
+#ifdef MAT_CLEARCOAT
+    // The coat's roughness square-rooted: 8 bits then step by 0.07 % at a mirror's 0.05, not 8 %.
     vec2 coat = encode_normal(s.clearcoat_normal);
-    vec3 sheen = srgb_encode(s.sheen_color);
+    w.x |= quantise(s.clearcoat, 8u) | (quantise(sqrt(s.clearcoat_roughness), 8u) << 8);
+    w.y = quantise(coat.x, 16u) | (quantise(coat.y, 16u) << 16);
+#endif
+#ifdef MAT_SHEEN
+    // sqrt, not sRGB: as even in 8 bits, and decoded by a multiply where sRGB costs three pow().
+    vec3 sheen = sqrt(clamp(s.sheen_color, 0.0, 1.0));
+    w.x |= quantise(s.sheen_roughness, 8u) << 16;
+    w.z |= quantise(sheen.r, 8u) | (quantise(sheen.g, 8u) << 8) | (quantise(sheen.b, 8u) << 16);
+#endif
+#ifdef MAT_ANISOTROPY
     vec3 t1, t2;
     normal_basis(as_stored_normal(s.normal), t1, t2);
     float angle = atan(dot(s.anisotropy_direction, t2), dot(s.anisotropy_direction, t1));
     angle = mod(angle, PI) / PI;  // [0, 1)
-    // The coat's roughness square-rooted: 8 bits then step by 0.07 % at a mirror's 0.05, not 8 %.
-    uint w0 = quantise(s.clearcoat, 8u) | (quantise(sqrt(s.clearcoat_roughness), 8u) << 8) | (quantise(s.sheen_roughness, 8u) << 16)
-            | (quantise(s.anisotropy, 8u) << 24);
-    uint w1 = quantise(coat.x, 16u) | (quantise(coat.y, 16u) << 16);
-    uint w2 = quantise(sheen.r, 8u) | (quantise(sheen.g, 8u) << 8) | (quantise(sheen.b, 8u) << 16) | (quantise(s.iridescence, 8u) << 24);
-    uint w3 = quantise(s.iridescence_thickness / MAX_FILM_NM, 12u) | ((uint(angle * 1024.0 + 0.5) & 0x3FFu) << 12)
-            | (quantise((s.iridescence_ior - 1.0) / 2.0, 10u) << 22);
-    return uvec4(w0, w1, w2, w3);
+    w.x |= quantise(s.anisotropy, 8u) << 24;
+    w.w |= (uint(angle * 1024.0 + 0.5) & 0x3FFu) << 12;
+#endif
+#ifdef MAT_IRIDESCENCE
+    w.z |= quantise(s.iridescence, 8u) << 24;
+    w.w |= quantise(s.iridescence_thickness / MAX_FILM_NM, 12u) | (quantise((s.iridescence_ior - 1.0) / 2.0, 10u) << 22);
+#endif
+    return w;
 }
 
 void decode_layers(uvec4 e, inout Surface s) {
+#ifdef MAT_CLEARCOAT
     s.clearcoat = dequantise(e.x & 0xFFu, 8u);
     s.clearcoat_roughness = dequantise((e.x >> 8) & 0xFFu, 8u);
     s.clearcoat_roughness *= s.clearcoat_roughness;
-    s.sheen_roughness = dequantise((e.x >> 16) & 0xFFu, 8u);
-    s.anisotropy = dequantise(e.x >> 24, 8u);
     s.clearcoat_normal = decode_normal(vec2(dequantise(e.y & 0xFFFFu, 16u), dequantise(e.y >> 16, 16u)));
-    s.sheen_color = srgb_decode(vec3(dequantise(e.z & 0xFFu, 8u), dequantise((e.z >> 8) & 0xFFu, 8u),
-                                     dequantise((e.z >> 16) & 0xFFu, 8u)));
-    s.iridescence = dequantise(e.z >> 24, 8u);
-    s.iridescence_thickness = dequantise(e.w & 0xFFFu, 12u) * MAX_FILM_NM;
+#endif
+#ifdef MAT_SHEEN
+    s.sheen_roughness = dequantise((e.x >> 16) & 0xFFu, 8u);
+    vec3 sheen = vec3(dequantise(e.z & 0xFFu, 8u), dequantise((e.z >> 8) & 0xFFu, 8u), dequantise((e.z >> 16) & 0xFFu, 8u));
+    s.sheen_color = sheen * sheen;
+#endif
+#ifdef MAT_ANISOTROPY
+    s.anisotropy = dequantise(e.x >> 24, 8u);
     float angle = float((e.w >> 12) & 0x3FFu) / 1024.0 * PI;
     vec3 t1, t2;
     normal_basis(s.normal, t1, t2);
     s.anisotropy_direction = cos(angle) * t1 + sin(angle) * t2;
+#endif
+#ifdef MAT_IRIDESCENCE
+    s.iridescence = dequantise(e.z >> 24, 8u);
+    s.iridescence_thickness = dequantise(e.w & 0xFFFu, 12u) * MAX_FILM_NM;
     s.iridescence_ior = 1.0 + 2.0 * dequantise(e.w >> 22, 10u);
+#endif
 }

@@ -82,11 +82,14 @@ void sample_features(inout Surface s, vec3 T, vec3 B, vec3 geometric_normal) {
     specular *= sg.rgb;
     gloss *= sg.a;
 #endif
+#ifndef SPEC_GLOSS_WHOLE_DIFFUSE  // (materials.spec_gloss_diffuse = sample-viewer: the Khronos Sample Viewer's)
     s.base_color *= 1.0 - max(specular.r, max(specular.g, specular.b));  // the extension's c_diff
+#endif
     s.metallic = 0.0;
     s.roughness = clamp(1.0 - gloss, 0.0, 1.0);
     s.specular_f0 = specular;
     s.specular_f90 = 1.0;
+    s.diffuse_per_channel = 1.0;
 #elif defined(MAT_SPECULAR)
     vec3 color = u_specular_color;
     float factor = u_specular_factor;

@@ -17,12 +17,21 @@ what each costs.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from viewer.bench.common import Rows, figure, markdown_table, median_of, progress, renderer_session, timed_frames
 from viewer.render.settings import Settings, without_filters
 
 FEATURES = ("clearcoat", "sheen", "specular", "iridescence", "anisotropy", "spec_gloss", "unlit")
+ROWS = ("core",) + FEATURES  # core: each row's base sphere, the core BRDF alone (what the features add to)
+
+
+def row_label(material) -> str:
+    """A demo:materials material's table row: its feature, or "core" for a row's base sphere."""
+    feature, _, rest = material.name.partition(" ")
+    return "core" if rest == "base" else feature
 LIGHTING_PASSES = ("screen_lighting", "light_volumes", "tiled_lighting")
 ERROR_FLOOR = 0.05  # relative errors are taken against max(reference, this): dark pixels count absolutely
 
@@ -58,7 +67,7 @@ def reference_surfaces(scene, world, gbuffer: dict, hit: np.ndarray):
         fields["iridescence_thickness"].append(400.0 if m.iridescence is None else m.iridescence.thickness_max)
         fields["anisotropy"].append(0.0 if m.anisotropy is None else m.anisotropy.strength)
         fields["unlit"].append(m.unlit)
-        fields["specular_glossiness"].append(False)  # the GPU draws it with KHR_materials_specular's diffuse weight
+        fields["specular_glossiness"].append(sg is not None)  # its diffuse weighted per channel
     T = _tangents(scene, world, tri, gbuffer["position"][hit])
     rotation = np.array([0.0 if m.anisotropy is None else m.anisotropy.rotation for m in mats])
     B = np.cross(N, T)
@@ -122,10 +131,10 @@ def direct_light_rows(renderer, scene, camera) -> tuple[list[dict], dict]:
     # Edges of spheres: the GPU's pixel may be a neighbour's surface; both must hit the same material.
     err = np.abs(gpu[hit] - ref).max(axis=1) / np.maximum(ref.max(axis=1), ERROR_FLOOR)
     ys, xs = np.nonzero(hit)
-    names = np.array([m.name.split(" ")[0] for m in mats])
+    names = np.array([row_label(m) for m in mats])
     inner = _inner(hit)[hit]
     rows, worst = [], {}
-    for feature in FEATURES:
+    for feature in ROWS:
         pick = (names == feature) & inner
         if not pick.any():
             continue
@@ -150,7 +159,51 @@ def _inner(hit: np.ndarray) -> np.ndarray:
 
 # ---- environment light -----------------------------------------------------------------------------------
 
-def environment_rows(renderer, scene, camera, pixels: int = 48, samples: int = 4096, seed: int = 0) -> list[dict]:
+def model_environment_terms(sub, V, radiance_fn, samples: int) -> np.ndarray:
+    """What the renderer's image-based model changes in the specifications' single-scattering
+    BRDF (shaders/common/environment.glsl, as viewer/reference/ibl.py states it for the core):
+    Fdez-Aguera's multiple scattering, a lobe of energy F_ms E_ms spread like a diffuse one, and
+    the diffuse weighted by what the specular lobe does not reflect, 1 - max(F_ss E_ss) - F_ms E_ms
+    (per channel for specular-glossiness), where the BRDF weights it by 1 - max(F) (1 - F). Both
+    from the reference's own integrals of the base lobe (anisotropy included): E_ss = A + B its
+    albedo for F = 1 (a white metal), B for F0 = 0 (a black one), the BRDF's diffuse weight as the
+    albedo of a white dielectric less a black one's, and the irradiance by quadrature; F0 and F90 the base's (the dielectric's from ior and
+    specular, mixed with the metal's by metallic), seen through a clearcoat. Without this term a
+    rough white metal reflects exactly 1 on the GPU and 0.5 to 0.9 in the reference, and the
+    table would measure that choice of model rather than the split sum and its lobes."""
+    from viewer.reference import material_brdf as mb
+
+    n = len(sub)
+    plain = dict(clearcoat=np.zeros(n), sheen_color=np.zeros_like(sub.base_color), iridescence=np.zeros(n),
+                 unlit=np.zeros(n, bool))
+
+    def albedo(**given):
+        return mb.directional_albedo(replace(sub, **plain, **given), V, samples=samples, method="lattice")
+
+    ones, zeros = np.ones_like(sub.base_color), np.zeros_like(sub.base_color)
+    e_ss = albedo(base_color=ones, metallic=np.ones(n))[:, :1]
+    b = albedo(base_color=zeros, metallic=np.ones(n))[:, :1]
+    a = e_ss - b
+    dielectric_black = albedo(base_color=zeros, metallic=np.zeros(n))
+    w_brdf = albedo(base_color=ones, metallic=np.zeros(n)) - dielectric_black
+    irradiance = mb.environment(replace(sub, **plain, base_color=ones, metallic=np.zeros(n), specular_factor=np.zeros(n)), V,
+                                radiance_fn, samples=samples, method="lattice")  # a white Lambertian surface
+    m = sub.metallic[:, None]
+    f0_dielectric = np.minimum(mb.dielectric_f0(sub.ior)[:, None] * sub.specular_color, 1.0) * sub.specular_factor[:, None]
+    dielectric_ss = f0_dielectric * a + sub.specular_factor[:, None] * b
+    fss_ess = (1 - m) * dielectric_ss + m * (sub.base_color * a + b)
+    f0 = (1 - m) * f0_dielectric + m * sub.base_color
+    f_avg = f0 + (1 - f0) / 21
+    fms_ems = fss_ess * f_avg / (1 - (1 - e_ss) * f_avg) * (1 - e_ss)
+    left = np.where(sub.specular_glossiness[:, None], dielectric_ss, dielectric_ss.max(axis=1, keepdims=True))  # per channel for spec-gloss
+    w_model = np.maximum(1 - left - fms_ems, 0.0)
+    c_diff = sub.base_color * (1 - m)
+    under_coat = 1.0 - np.where(sub.clearcoat > 0, mb.clearcoat_weight(sub, V), 0.0)
+    delta = (fms_ems + c_diff * (w_model - w_brdf)) * irradiance * under_coat[:, None]
+    return np.where(sub.unlit[:, None], 0.0, delta)
+
+
+def environment_rows(renderer, scene, camera, pixels: int = 120, samples: int = 4096, seed: int = 0) -> list[dict]:
     """Per feature row: the studio environment alone, GPU against Monte Carlo of the reference."""
     from viewer.reference import material_brdf as mb
     from viewer.reference.raycast import WorldMesh, raycast_gbuffer
@@ -167,12 +220,12 @@ def environment_rows(renderer, scene, camera, pixels: int = 48, samples: int = 4
     g = raycast_gbuffer(scene, camera, renderer.size, world)
     hit = g["hit"] & (frame.target("vdepth") > 0) & _inner(g["hit"])
     surface, mats = reference_surfaces(scene, world, g, hit)
-    names = np.array([m.name.split(" ")[0] for m in mats])
+    names = np.array([row_label(m) for m in mats])
     ys, xs = np.nonzero(hit)
     P = g["position"][hit]
     rng = np.random.default_rng(seed)
     rows = []
-    for feature in FEATURES:
+    for feature in ROWS:
         idx = np.flatnonzero(names == feature)
         if not len(idx):
             continue
@@ -180,8 +233,9 @@ def environment_rows(renderer, scene, camera, pixels: int = 48, samples: int = 4
         sub = surface.take(idx)
         V = np.asarray(camera.position, np.float64) - P[idx]
         V /= np.linalg.norm(V, axis=1, keepdims=True)
-        ref = mb.environment(sub, V, lambda d: sample_bilinear(radiance, d), samples=samples, rng=rng,
-                             iridescence_angle="NdotV")
+        sky = lambda d: sample_bilinear(radiance, d)  # noqa: E731
+        ref = mb.environment(sub, V, sky, samples=samples, rng=rng, iridescence_angle="NdotV")
+        ref = ref + model_environment_terms(sub, V, sky, samples // 4)
         ref = np.where(sub.unlit[:, None], sub.base_color, ref)
         e = np.abs(gpu[ys[idx], xs[idx]] - ref).max(axis=1) / np.maximum(ref.max(axis=1), ERROR_FLOOR)
         rows.append({"feature": feature, "pixels": len(idx), "p50": float(np.percentile(e, 50)),
@@ -313,19 +367,29 @@ def cost_rows(renderer, frames: int) -> list[dict]:
     scenes = {name: filled_scene({**base, **make(mf)}) for name, make in COST.items()}
     s = Settings()
     s.profile.fence = True
+    # The passes after lighting read its output whatever the material: off, so that more frames
+    # fit the same time and the machine's noise averages out (the lighting pass reads a white AO).
+    s.ssao.enabled = s.bloom.enabled = False
+    s.aa.mode = "none"
+    frames = 3 * frames
     timed = {name: [] for name in scenes}
     for _ in range(frames):  # interleaved: the machine's drift falls on every row alike
         for name, sc in scenes.items():
             timed[name] += timed_frames(renderer, sc, None, s, 1, warmup=1 if not timed[name] else 0)
+    def lighting_of(frame):
+        return sum(frame.timings.get(p, 0.0) for p in LIGHTING_PASSES)
+
+    plain = [lighting_of(f) for f in timed["none"]]
     rows = []
-    plain = None
     for name, frames_ in timed.items():
-        lighting = median_of(frames_, LIGHTING_PASSES)
-        geometry = median_of(frames_, ("gbuffer",))
-        plain = plain if plain is not None else lighting
+        # the ratio paired round by round (one round's frames ran within a second of each other),
+        # then its median: what the machine's slow swings do to both sides cancels
+        paired = [lighting_of(f) / max(p, 1e-9) for f, p in zip(frames_, plain)]
         rows.append({"feature": name, "size": f"{renderer.size[0]}x{renderer.size[1]}",
                      "bytes_per_pixel": gbuffer.bytes_per_pixel(s, frames_[-1].plan.live),
-                     "gbuffer_ms": geometry, "lighting_ms": lighting, "lighting_vs_none": lighting / max(plain, 1e-9)})
+                     "gbuffer_ms": median_of(frames_, ("gbuffer",)), "lighting_ms": median_of(frames_, LIGHTING_PASSES),
+                     "lighting_vs_none": float(np.median(paired)),
+                     "lighting_vs_none_iqr": [float(q) for q in np.percentile(paired, [25, 75])]})
     return rows
 
 
@@ -366,10 +430,13 @@ def main(args) -> int:
     print(markdown_table(report["furnace"], [("material", "material", "s"), ("gpu_max", "GPU max", ".4f"),
                                              ("gpu_mean", "GPU mean", ".4f"), ("ref_max", "reference max", ".4f"),
                                              ("rel_p99", "p99 vs reference", ".4f"), ("rel_max", "max vs reference", ".4f")]))
-    print(f"\n## Cost: a frame filled by one material (fenced medians of {args.frames} interleaved frames)\n")
+    print(f"\n## Cost: a frame filled by one material (fenced medians of {3 * args.frames} interleaved rounds; AO, bloom, AA off;"
+          " lighting / none: the median of the ratios paired round by round, and their interquartile range)\n")
+    for row in cost:
+        row["iqr"] = "{:.2f}-{:.2f}".format(*row["lighting_vs_none_iqr"])
     print(markdown_table(cost, [("feature", "feature", "s"), ("size", "size", "s"), ("bytes_per_pixel", "G-buffer B/px", "d"),
                                 ("gbuffer_ms", "G-buffer ms", ".2f"), ("lighting_ms", "lighting ms", ".2f"),
-                                ("lighting_vs_none", "lighting / none", ".2f")]))
+                                ("lighting_vs_none", "lighting / none", ".2f"), ("iqr", "IQR", "s")]))
     if getattr(args, "json", None):
         from viewer.bench.common import write_json
 

@@ -23,6 +23,7 @@ class Sampled:
     source: object  # str (target name) or moderngl.Texture; None: the stand-in
     linear: bool = False
     fallback: str = "black"
+    sampler: object = None  # a moderngl.Sampler whose filtering replaces the texture's for this draw
 
 
 def linear(source, fallback: str = "black") -> Sampled:
@@ -35,6 +36,7 @@ class SamplerBinder:
         self.program = program
         self.unit = first_unit
         self._filtered: list[moderngl.Texture] = []
+        self._samplers: list[tuple[object, int]] = []
 
     def bind(self, sampler: str, source) -> None:
         """Bind a target name, a texture or a Sampled to `sampler`, if the program declares it."""
@@ -48,6 +50,9 @@ class SamplerBinder:
             tex.filter = (moderngl.LINEAR, moderngl.LINEAR)
             self._filtered.append(tex)
         tex.use(self.unit)
+        if spec.sampler is not None:
+            spec.sampler.use(self.unit)
+            self._samplers.append((spec.sampler, self.unit))
         self.program[sampler].value = self.unit
         self.unit += 1
 
@@ -66,6 +71,9 @@ class SamplerBinder:
         for tex in self._filtered:
             tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
         self._filtered.clear()
+        for sampler, unit in self._samplers:
+            sampler.clear(unit)
+        self._samplers.clear()
 
 
 def mesh_binder(frame, program) -> SamplerBinder:

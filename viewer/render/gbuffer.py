@@ -30,10 +30,12 @@ velocity takes 6, so the extensions get two:
   mirror's 0.05 then steps by 0.07 %, not 8 %, which moved its highlight by 3/255), sheen roughness
   and anisotropy strength at 8 bits; the coat's own octahedral normal at the base normal's 16 bits a
   component (a coat is a sharp mirror: 11 bits moved its highlight by 3/255); the sheen colour
-  sRGB-encoded at 8 bits a channel and the iridescence factor at 8; the film thickness at 12 bits
+  square-rooted at 8 bits a channel (as even as sRGB there, and decoded by a multiply where sRGB
+  costs the lighting pass three pow()) and the iridescence factor at 8; the film thickness at 12 bits
   over 0-2000 nm (0.5 nm), its ior over 1-3 at 10 (the film's colours follow its optical path: 8
   bits moved them by 5/255), and the anisotropy direction as one angle, 10 bits over half a turn
   (0.18 degrees), in a basis made from the stored normal (the lobe is the same both ways); 16 B/px.
+  Each feature's fields are written and read only where the scene compiles it in.
 An unlit surface needs no target: the emissive target's alpha, 1 elsewhere, is 0 there.
 """
 

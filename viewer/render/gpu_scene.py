@@ -358,6 +358,8 @@ class GpuScene:
         out = {TEXTURE_DEFINES[k]: 1 for k in cls.material_textures(mat, settings)}
         if mat.spec_gloss is not None:
             out["SPEC_GLOSS"] = 1
+            if settings.materials.spec_gloss_diffuse == "sample-viewer":
+                out["SPEC_GLOSS_WHOLE_DIFFUSE"] = 1
         if mat.unlit:
             out["UNLIT"] = 1
         return out

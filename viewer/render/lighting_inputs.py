@@ -16,7 +16,7 @@ import moderngl
 import numpy as np
 
 from viewer.render import gbuffer
-from viewer.render.bindings import SamplerBinder, linear
+from viewer.render.bindings import Sampled, SamplerBinder, linear
 from viewer.render.gpu_scene import set_uniforms
 from viewer.render.ibl import SPECULAR_SIZE, dfg_table, prefilter_levels
 from viewer.scene import transforms
@@ -94,6 +94,7 @@ class LightingInputs:
         self._filled_for = None  # the FrameContext whose records the buffer holds
         self._dfg: moderngl.Texture | None = None
         self._sheen: moderngl.Texture | None = None
+        self._nearest_mip: moderngl.Sampler | None = None
 
     @staticmethod
     def defines(frame) -> dict:
@@ -131,6 +132,13 @@ class LightingInputs:
             self._dfg.repeat_x = self._dfg.repeat_y = False
         return self._dfg
 
+    def nearest_mip(self) -> moderngl.Sampler:
+        """Bilinear within the nearest mip level: half a trilinear fetch, for the clearcoat's
+        reflection (a coat's roughness is one number per material, mostly near 0)."""
+        if self._nearest_mip is None:
+            self._nearest_mip = self.ctx.sampler(filter=(moderngl.LINEAR_MIPMAP_NEAREST, moderngl.LINEAR), repeat_x=False, repeat_y=False)
+        return self._nearest_mip
+
     def sheen_albedo(self) -> moderngl.Texture:
         """The Charlie sheen's directional albedo by (cos theta, roughness), computed in float64 by
         the reference (viewer/reference/material_brdf.py) once per renderer; bilinear, clamped."""
@@ -138,7 +146,7 @@ class LightingInputs:
             from viewer.render.sheen_table import sheen_albedo_table
 
             table = np.ascontiguousarray(sheen_albedo_table(), dtype=np.float32)
-            self._sheen = self.ctx.texture((table.shape[1], table.shape[0]), 2, table.tobytes(), dtype="f4")
+            self._sheen = self.ctx.texture((table.shape[1], table.shape[0]), table.shape[2], table.tobytes(), dtype="f4")
             self._sheen.filter = (moderngl.LINEAR, moderngl.LINEAR)
             self._sheen.repeat_x = self._sheen.repeat_y = False
         return self._sheen
@@ -153,6 +161,7 @@ class LightingInputs:
             binder.bind("u_sheen_albedo", self.sheen_albedo())
         if environment_map(frame):
             binder.bind("u_env_specular", frame.pool.texture("env_specular"))  # trilinear, set by its pass
+            binder.bind("u_env_specular_coat", Sampled(frame.pool.texture("env_specular"), sampler=self.nearest_mip()))
             binder.bind("u_env_irradiance", frame.pool.texture("env_irradiance"))
         set_uniforms(program, light_uniforms(frame))
         set_uniforms(program, self.environment_uniforms(frame))
@@ -183,6 +192,9 @@ class LightingInputs:
         if self._sheen is not None:
             self._sheen.release()
             self._sheen = None
+        if self._nearest_mip is not None:
+            self._nearest_mip.release()
+            self._nearest_mip = None
         if self.records is not None:
             self.records.release()
             self.records = None

@@ -58,7 +58,8 @@ def _view_names() -> tuple[str, ...]:
 class RenderSettings:
     view: str = option("final", "what the frame shows: the lit image or one debug view", choices=_view_names)
     exposure: float = option(1.0, "linear exposure multiplier before tone mapping", lo=1e-6, hi=1e6, log=True)
-    tonemap: str = option("aces", "tone-mapping operator", choices=("aces", "reinhard", "none"))
+    tonemap: str = option("aces", "tone-mapping operator (neutral: Khronos PBR Neutral, the Khronos Sample Viewer's)",
+                          choices=("aces", "reinhard", "none", "neutral"))
     background: tuple = option((0.55, 0.70, 0.90), "linear HDR colour where no geometry is")
     refine_frames: int = option(4, "still-frame refinement: while nothing changes, up to this many frames with "
                                 "sub-pixel jitter on the 2 x 2 grid of 4x supersampling are averaged (0: off; at "
@@ -191,6 +192,9 @@ class MaterialSettings:
     textures: bool = option(True, "sample material textures (off: factors only)")
     normal_maps: bool = option(True, "perturb shading normals with normal maps")
     anisotropy: float = option(1.0, "anisotropic filtering (cheap on GPUs, doubles the G-buffer pass on llvmpipe)", lo=1.0, hi=16.0)
+    spec_gloss_diffuse: str = option("extension", "specular-glossiness diffuse: extension = diffuse x (1 - max(specular)) as "
+                                     "the extension defines it; sample-viewer = the diffuse alone, as the Khronos Sample "
+                                     "Viewer (1.1) draws it", choices=("extension", "sample-viewer"))
 
 
 @settings_group("gbuffer")

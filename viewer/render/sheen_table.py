@@ -1,11 +1,17 @@
 """The sheen lobe's directional albedo E(cos theta_v, roughness), the table the shaders look up
 (u_sheen_albedo, shaders/common/sheen.glsl) to scale the base under a sheen and to light the
-sheen by the environment.
+sheen by the environment, and the lobe's visibility term, so that shading a light takes two
+fetches where the extension's fitted Lambda costs three pow() and two exp() (on llvmpipe, a
+fifth of the base's cost).
 
 E is the integral over the hemisphere of the KHR_materials_sheen lobe (Charlie distribution,
 the extension's visibility) times cos theta_l, for a white sheen colour: computed here in numpy
-by a product Gauss-Legendre quadrature in (cos theta_l, phi), at texel centres ((i + 0.5) / size),
-once per process (0.3 s). The extension's fitted Lambda makes E exceed 1 at grazing views of
+by a product Gauss-Legendre quadrature in (cos theta_l, phi), once per process (0.3 s). Columns
+are cos theta = i / (size - 1), so that the table's first and last texels are the grazing and
+the normal view (the shader maps cos theta onto them); rows are roughness (j + 0.5) / size.
+The visibility is stored as q = 1 / (1 + Lambda): Lambda itself grows as e^17 towards grazing
+and interpolates badly, q is nearly linear there and bounded by 0 and 1, and the visibility is
+q_v q_l / (q_v + q_l - q_v q_l) / (4 n.v n.l). The extension's fitted Lambda makes E exceed 1 at grazing views of
 a smooth sheen (up to 3.2 in the table's corner); the shaders clamp what the base keeps at 0. The float64 reference (viewer/reference/material_brdf.py) computes the same
 integral its own way; a test compares the two.
 """
@@ -37,6 +43,17 @@ def _lambda(c: np.ndarray, a: np.ndarray) -> np.ndarray:
     return np.where(c < 0.5, np.exp(_l(c, a)), np.exp(2.0 * _l(np.full_like(c, 0.5), a) - _l(1.0 - c, a)))
 
 
+def visibility_q(cos_theta, roughness) -> np.ndarray:
+    """1 / (1 + Lambda(cos theta)) for the extension's Lambda, the roughness as given."""
+    a = np.maximum(np.asarray(roughness, np.float64), 1e-4) ** 2
+    return 1.0 / (1.0 + _lambda(np.asarray(cos_theta, np.float64), a))
+
+
+def columns(size: int) -> np.ndarray:
+    """cos theta of the table's columns: 0 and 1 at its ends."""
+    return np.arange(size) / (size - 1.0)
+
+
 def sheen_albedo(cos_v, roughness, order: int = ORDER) -> np.ndarray:
     """E for view angles `cos_v` and sheen roughnesses (arrays of one shape; white sheen colour),
     the roughness as given (the shaders floor it before they look it up)."""
@@ -59,8 +76,7 @@ def lambertian_scaling(table: np.ndarray, order: int = ORDER) -> np.ndarray:
     minus this: the cosine-weighted mean over light directions of max(E(v), E(l)) (the extension's
     scaling min(1 - c E(v), 1 - c E(l)) is 1 - c max(E(v), E(l)), linear in the sheen colour c).
     table: E by (roughness row, cos theta column) at texel centres."""
-    size = table.shape[1]
-    centres = (np.arange(size) + 0.5) / size
+    centres = columns(table.shape[1])
     x, w = np.polynomial.legendre.leggauss(order)
     cos_l = 0.5 * (x + 1.0)
     e_l = np.stack([np.interp(cos_l, centres, row) for row in table])  # (roughness, light)
@@ -71,9 +87,9 @@ def lambertian_scaling(table: np.ndarray, order: int = ORDER) -> np.ndarray:
 
 @lru_cache(maxsize=1)
 def sheen_albedo_table(size: int = SIZE) -> np.ndarray:
-    """(size, size, 2) float32: E and the Lambertian base's scaling term (lambertian_scaling); row
-    j is roughness (j + 0.5) / size, column i cos theta (i + 0.5) / size."""
-    centres = (np.arange(size) + 0.5) / size
-    cos_v, rough = np.meshgrid(centres, centres)
+    """(size, size, 4) float32: E, the Lambertian base's scaling term (lambertian_scaling), the
+    visibility's q (visibility_q) and 0 (four channels: llvmpipe gathers 16-byte texels faster
+    than 12-byte ones); row j is roughness (j + 0.5) / size, column i cos theta i / (size - 1)."""
+    cos_v, rough = np.meshgrid(columns(size), (np.arange(size) + 0.5) / size)
     e = sheen_albedo(cos_v, rough)
-    return np.stack([e, lambertian_scaling(e)], axis=-1).astype(np.float32)
+    return np.stack([e, lambertian_scaling(e), visibility_q(cos_v, rough), np.zeros_like(e)], axis=-1).astype(np.float32)

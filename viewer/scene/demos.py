@@ -370,7 +370,7 @@ MATERIAL_ROWS = (
     ("spec_gloss", dict(base_color=(0.8, 0.5, 0.3, 1.0), roughness=0.4),
      [dict(unlit=True)] + [dict(specular=sp, glossiness=g) for sp, g in
                            (((0.04, 0.04, 0.04), 0.6), ((0.04, 0.04, 0.04), 0.95), ((1.0, 0.77, 0.34), 0.8),
-                            ((0.5, 0.5, 0.5), 0.3))]),
+                            ((0.5, 0.3, 0.1), 0.5))]),  # coloured: the diffuse weighted per channel
 )
 
 

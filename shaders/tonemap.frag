@@ -13,7 +13,7 @@ uniform sampler2D u_bloom;  // linear filtering
 uniform vec2 u_bloom_texel;
 uniform float u_bloom_scale;
 #endif
-uniform int u_tonemap;  // 0 aces, 1 reinhard, 2 none
+uniform int u_tonemap;  // 0 aces, 1 reinhard, 2 none, 3 neutral
 
 out vec4 out_color;
 

@@ -26,11 +26,30 @@ vec3 tonemap_reinhard(vec3 c) {
     return c / (1.0 + c);
 }
 
-// 0 = aces, 1 = reinhard, 2 = none (clamp)
+// Khronos PBR Neutral (2024): colours below 0.76 pass unchanged but for a small offset near
+// black, so that a base colour shows as itself under white light of 1; above, a smooth rolloff
+// to white. The Khronos Sample Viewer's default, so the comparisons with it use it.
+vec3 tonemap_neutral(vec3 c) {
+    const float start = 0.8 - 0.04;
+    const float desaturation = 0.15;
+    float x = min(c.r, min(c.g, c.b));
+    float offset = x < 0.08 ? x - 6.25 * x * x : 0.04;
+    c -= offset;
+    float peak = max(c.r, max(c.g, c.b));
+    if (peak < start) return c;
+    const float d = 1.0 - start;
+    float new_peak = 1.0 - d * d / (peak + d - start);
+    c *= new_peak / peak;
+    float g = 1.0 - 1.0 / (desaturation * (peak - new_peak) + 1.0);
+    return clamp(mix(c, vec3(new_peak), g), 0.0, 1.0);
+}
+
+// 0 = aces, 1 = reinhard, 2 = none (clamp), 3 = neutral
 vec3 tonemap(vec3 c, int op) {
     c = max(c, vec3(0.0));
     if (op == 0) return tonemap_aces(c);
     if (op == 1) return tonemap_reinhard(c);
+    if (op == 3) return tonemap_neutral(c);
     return clamp(c, 0.0, 1.0);
 }
 

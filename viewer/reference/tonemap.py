@@ -1,4 +1,5 @@
-"""The display transform on the CPU in float64: exposure, ACES (Hill's fit) or Reinhard, sRGB.
+"""The display transform on the CPU in float64: exposure, ACES (Hill's fit), Reinhard or Khronos
+PBR Neutral (from its specification), sRGB.
 A second implementation of shaders/common/color.glsl and tonemap.frag, so that references made
 in linear HDR (averaged sub-frames, say) can be shown exactly as the renderer shows an image."""
 
@@ -14,6 +15,20 @@ def aces(c: np.ndarray) -> np.ndarray:
     v = c @ TO_ACES.T
     v = (v * (v + 0.0245786) - 0.000090537) / (v * (0.983729 * v + 0.4329510) + 0.238081)
     return np.clip(v @ FROM_ACES.T, 0.0, 1.0)
+
+
+def neutral(c: np.ndarray) -> np.ndarray:
+    """Khronos PBR Neutral, as its specification (KhronosGroup/ToneMapping, PBR_Neutral) writes it."""
+    start, desaturation = 0.8 - 0.04, 0.15
+    x = c.min(axis=-1, keepdims=True)
+    c = c - np.where(x < 0.08, x - 6.25 * x * x, 0.04)
+    peak = c.max(axis=-1, keepdims=True)
+    d = 1.0 - start
+    new_peak = 1.0 - d * d / (peak + d - start)
+    scaled = c * new_peak / np.maximum(peak, 1e-300)
+    g = 1.0 - 1.0 / (desaturation * (peak - new_peak) + 1.0)
+    rolled = scaled * (1 - g) + new_peak * g
+    return np.clip(np.where(peak < start, c, rolled), 0.0, 1.0)
 
 
 def srgb_encode(c: np.ndarray) -> np.ndarray:
@@ -33,6 +48,8 @@ def display(hdr: np.ndarray, exposure: float = 1.0, operator: str = "aces") -> n
         c = aces(c)
     elif operator == "reinhard":
         c = c / (1.0 + c)
+    elif operator == "neutral":
+        c = neutral(c)
     else:
         c = np.clip(c, 0.0, 1.0)
     return srgb_encode(c)

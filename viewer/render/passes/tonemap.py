@@ -11,7 +11,7 @@ from viewer.render.fullscreen import FullscreenPass
 from viewer.render.registry import register_pass
 from viewer.render.targets import TargetDesc
 
-TONEMAPS = {"aces": 0, "reinhard": 1, "none": 2}
+TONEMAPS = {"aces": 0, "reinhard": 1, "none": 2, "neutral": 3}
 
 
 @register_pass

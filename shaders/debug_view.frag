@@ -1,6 +1,6 @@
 #version 430 core
 // Debug views: one target as display-ready colours. `u_source` is the target the view shows
-// (viewer/render/views.py), `u_source2` a second one where a mode compares two. The gbuffer
+// (viewer/render/graph/views.py), `u_source2` a second one where a mode compares two. The gbuffer
 // overlay draws this shader once per tile, with that tile's view.
 
 #include "common/color.glsl"

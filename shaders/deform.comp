@@ -1,5 +1,5 @@
 #version 430 core
-// Skins and morph targets, once per frame per deformed instance (viewer/render/deform_buffers.py):
+// Skins and morph targets, once per frame per deformed instance (viewer/render/gpu/deform_buffers.py):
 // each mesh vertex, not each index the rasteriser fetches, is moved once, on every core, and the
 // geometry passes then draw the result like any mesh. Morph targets first (glTF 2.0, 3.7.2.2:
 // base plus weighted deltas), then linear blend skinning (3.7.3: the weighted sum of the joints'

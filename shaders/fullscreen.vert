@@ -1,6 +1,6 @@
 #version 430 core
 // One triangle that covers the screen; no vertex buffer needed. Its depth is u_fullscreen_z
-// (clip space, 0 unless a depth-tested mask asks for another; viewer/render/fullscreen.py).
+// (clip space, 0 unless a depth-tested mask asks for another; viewer/render/graph/fullscreen.py).
 
 uniform float u_fullscreen_z;
 

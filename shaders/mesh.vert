@@ -1,6 +1,6 @@
 #version 430 core
 // Geometry for the G-buffer, forward and transparent passes, in camera-relative world space.
-// A mesh's program compiles in only the vertex data it has (viewer/render/gpu_scene.py): a
+// A mesh's program compiles in only the vertex data it has (viewer/render/gpu/gpu_scene.py): a
 // second UV set, vertex colours. A skinned or morphed mesh (DEFORMED) arrives already moved
 // into camera-relative world space by shaders/deform.comp, with last frame's position beside.
 // Attribute locations are left to the linker, so any combination fits in the 16 every GPU has.

@@ -8,7 +8,7 @@
 //            weights), 0.5 where only its right or bottom neighbour has one (it needs blending).
 //   WEIGHTS  at an edge pixel, depth-tested to the pixels of value 1: search along each of its
 //            edges to both ends (at most MAX_DISTANCE pixels), read the crossing edges there, and
-//            look the blend weights up in the area texture (viewer/render/smaa_area.py, float64).
+//            look the blend weights up in the area texture (viewer/render/gpu/smaa_area.py, float64).
 //   BLEND    depth-tested to the pixels of value >= 0.5: each pixel takes of its neighbours
 //            across its edges the weights found for them, in linear light; the horizontal or the
 //            vertical pair, whichever weighs more.
@@ -70,7 +70,7 @@ vec2 area(int code_a, int d_a, int code_b, int d_b) {
     return texelFetch(u_area, ivec2(code_a * (MAX_DISTANCE + 1) + d_a, code_b * (MAX_DISTANCE + 1) + d_b), 0).rg;
 }
 
-// The crossing code at an end (viewer/render/smaa_area.py): 1 a crossing edge on p's side, 2 on
+// The crossing code at an end (viewer/render/gpu/smaa_area.py): 1 a crossing edge on p's side, 2 on
 // the other side, 3 both. A step of a slanted boundary is a crossing one pixel long after which
 // the edge goes on one row (or column) over (`*_goes_on`). A crossing that goes on beyond the
 // step (`*_beyond`), or after which no edge goes on, may as well be the side of a corner or a

@@ -23,7 +23,7 @@ def shared_asset(relative: str) -> Path:
 
 @pytest.fixture(scope="session")
 def gl():
-    from viewer.render.context import create_headless_context
+    from viewer.render.gpu.context import create_headless_context
 
     ctx = create_headless_context()
     yield ctx

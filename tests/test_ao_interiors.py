@@ -68,7 +68,7 @@ def ratio_with(renderer, sc, cam, ref, **ssao) -> float:
 
 def interior_at(make_renderer, size=(192, 108)):
     """demo:interior, the size, a renderer of that size and the default AO radius."""
-    from viewer.render.ao_params import ssao_radius
+    from viewer.render.lighting.ao_params import ssao_radius
     from viewer.render.settings import Settings
 
     sc = scene("demo:interior")

@@ -7,8 +7,8 @@ import pytest
 from imgui_bundle import imgui
 
 from conftest import PANEL_SIZE, PanelDriver, imgui_click, scene
-from viewer.render.framegraph import DISABLED
-from viewer.render.views import view_names
+from viewer.render.graph.framegraph import DISABLED
+from viewer.render.graph.views import view_names
 
 
 @pytest.fixture

@@ -19,7 +19,7 @@ import pytest
 from conftest import imgui_click
 
 from viewer.app.settings_store import SettingsStore
-from viewer.render.diagnostics import gl_object_counts
+from viewer.render.graph.diagnostics import gl_object_counts
 from viewer.render.settings import Settings
 
 pytestmark = pytest.mark.skipif(not os.environ.get("DISPLAY"), reason="needs an X display (pytest-xvfb starts Xvfb when it is installed)")

@@ -14,12 +14,12 @@ import numpy as np
 import pytest
 
 from conftest import REPO, PanelDriver, scene
-from viewer.render.fullscreen import DepthMask, FullscreenPass, draw_fullscreen
-from viewer.render.framegraph import Pass, Stage
-from viewer.render.registry import register_pass, unregister_pass
+from viewer.render.graph.fullscreen import DepthMask, FullscreenPass, draw_fullscreen
+from viewer.render.graph.framegraph import Pass, Stage
+from viewer.render.graph.registry import register_pass, unregister_pass
 from viewer.render.settings import Settings, option, remove_settings_group, settings_group, walk
-from viewer.render.targets import TargetDesc
-from viewer.render.views import View, view_names
+from viewer.render.graph.targets import TargetDesc
+from viewer.render.graph.views import View, view_names
 
 VIEWER = REPO / "viewer"
 
@@ -112,6 +112,42 @@ def test_layers_import_only_downwards():
     assert offenders(["viewer.scene"], ["viewer.render", "viewer.app", "viewer.bench", "viewer.reference", "viewer.cli"]) == {}
     assert offenders(["viewer.reference"], ["viewer.render", "viewer.app", "viewer.bench", "viewer.cli"]) == {}
     assert offenders(["viewer.render"], ["viewer.app", "viewer.bench", "viewer.cli", "viewer.reference"]) == {}
+
+
+# ---- the rooms of viewer/render ----------------------------------------------------------------
+
+# viewer/render holds its entry point, the settings tree and the tables a feature extends; the rest
+# lives in rooms, each named by what it is. A material feature, end to end: its data in
+# viewer/scene/material_features.py, its channels in gbuffer.py's table, its shading in one GLSL
+# file under shaders/common/, its float64 reference in viewer/reference/material_brdf.py.
+RENDER_TOP = {"__init__", "renderer", "settings", "camera", "gbuffer", "blend_order", "legend"}
+ROOMS = {
+    "graph": "the frame graph: passes, plan, targets, views, the frame's traits and timing",
+    "gpu": "GL resources: context, shader library, samplers, the scene's buffers and textures",
+    "lighting": "what lighting reads: light records, environment tables, shadow fitting, AO parameters",
+    "passes": "one module per pass",
+}
+# room -> rooms it must not import (passes may use every room; nothing below imports a pass)
+ROOM_MUST_NOT_IMPORT = {"gpu": {"graph", "lighting", "passes"}, "lighting": {"graph", "passes"}, "graph": {"passes"}}
+
+
+def test_viewer_render_is_its_entry_point_its_tables_and_rooms():
+    render = VIEWER / "render"
+    top = {p.stem for p in render.glob("*.py")}
+    assert top == RENDER_TOP, f"a module belongs in a room ({', '.join(ROOMS)}): {sorted(top - RENDER_TOP)}"
+    rooms = {p.name for p in render.iterdir() if p.is_dir() and (p / "__init__.py").exists()}
+    assert rooms == set(ROOMS)
+    assert all(len(list((render / r).glob("*.py"))) > 2 for r in ROOMS)
+
+
+def test_rooms_import_only_downwards():
+    def room(module):
+        parts = module.split(".")
+        return parts[2] if len(parts) > 3 and parts[:2] == ["viewer", "render"] and parts[2] in ROOMS else None
+
+    offenders = sorted(f"{m} -> {d}" for m, deps in import_graph().items() for d in deps
+                       if room(m) in ROOM_MUST_NOT_IMPORT and room(d) in ROOM_MUST_NOT_IMPORT[room(m)])
+    assert offenders == []
 
 
 # ---- a new full-screen effect, in a few lines, with no other file touched -----------------------
@@ -320,7 +356,7 @@ def test_target_sizes_follow_what_they_say():
 
 
 def test_layered_and_mipmapped_targets_allocate(gl):
-    from viewer.render.targets import TargetPool
+    from viewer.render.graph.targets import TargetPool
 
     pool = TargetPool(gl)
     pool.resize((32, 16))

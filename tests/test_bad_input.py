@@ -322,7 +322,7 @@ def test_lights_without_geometry_render_the_background(capfd, tmp_path):
 
 
 def test_shader_error_names_the_file_the_line_and_the_driver_message(gl, tmp_path):
-    from viewer.render.shaders import ShaderLibrary
+    from viewer.render.gpu.shaders import ShaderLibrary
 
     (tmp_path / "common").mkdir()
     (tmp_path / "common" / "helper.glsl").write_text("float helper() { return 1.0; }\n")
@@ -338,7 +338,7 @@ def test_shader_error_names_the_file_the_line_and_the_driver_message(gl, tmp_pat
 
 
 def test_no_gl_43_context_says_which_package_is_missing():
-    from viewer.render.context import create_headless_context
+    from viewer.render.gpu.context import create_headless_context
 
     with pytest.raises(GLSetupError) as info:
         create_headless_context(require=990)  # no driver offers OpenGL 9.9

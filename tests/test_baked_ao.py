@@ -12,7 +12,7 @@ from conftest import scene
 from viewer.bench.ao import ao_errors
 from viewer.bench.stability_scenes import floor_and_box, framed
 from viewer.reference.ao import reference_ao
-from viewer.render.ao_params import ssao_radius
+from viewer.render.lighting.ao_params import ssao_radius
 from viewer.render.settings import Settings
 from viewer.scene import gltf_builder, load_scene
 from viewer.scene.baked_ao import bake, bakeable

@@ -224,7 +224,7 @@ def test_info_says_where_an_unbounded_light_is_cut_off(capsys, tmp_path):
     """Issue 17, item 9: a light without a range is bounded where its falloff ends; info says where."""
     import re
 
-    from viewer.render.lights import RANGE_CUTOFF
+    from viewer.render.lighting.lights import RANGE_CUTOFF
     from viewer.scene import gltf_writer, load_scene
 
     path = tmp_path / "lights.gltf"

@@ -9,7 +9,7 @@ import pytest
 from PIL import Image
 
 from viewer.cli import main
-from viewer.render.views import view_names
+from viewer.render.graph.views import view_names
 
 
 def test_render_every_view(tmp_path, capsys):
@@ -117,7 +117,7 @@ def test_plan_json(capsys):
 
 @pytest.mark.parametrize("demo", ["demo:atrium", "demo:cornell", "demo:spheres"])
 def test_plan_explains_every_pass_of_every_demo(capsys, demo):
-    from viewer.render.pipeline import standard_passes
+    from viewer.render.graph.pipeline import standard_passes
 
     assert main(["plan", demo]) == 0
     out = capsys.readouterr().out

@@ -26,7 +26,7 @@ from scipy import ndimage
 from scipy.spatial import cKDTree
 
 import codec_files as cf
-from viewer.render.export import gbuffer_arrays
+from viewer.render.gpu.export import gbuffer_arrays
 from viewer.render.settings import Settings
 from viewer.scene import load_scene
 from viewer.scene.gltf_builder import GltfBuilder

@@ -18,7 +18,7 @@ import codec_files
 from conftest import diff_image, save_failure, shared_asset
 from viewer.reference.gltf_eval import GltfEvaluation
 from viewer.reference.raycast import raycast_gbuffer
-from viewer.render.export import gbuffer_arrays
+from viewer.render.gpu.export import gbuffer_arrays
 from viewer.render.settings import Settings, without_filters
 from viewer.scene import gltf_builder, load_scene
 from viewer.scene.model import Camera

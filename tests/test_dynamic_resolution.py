@@ -75,7 +75,7 @@ def test_below_full_resolution_the_window_turns_the_ao_guard_band_off():
     below full size leave it out, the full-size frame after the view stops has it."""
     from conftest import scene
     from viewer.app.dynamic_resolution import settings_at_scale
-    from viewer.render.pipeline import plan
+    from viewer.render.graph.pipeline import plan
     from viewer.render.settings import Settings
 
     s = Settings()

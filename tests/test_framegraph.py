@@ -5,8 +5,8 @@ from __future__ import annotations
 import copy
 
 from conftest import scene
-from viewer.render.framegraph import DISABLED, NOT_CONSUMED, NOT_NEEDED
-from viewer.render.pipeline import plan
+from viewer.render.graph.framegraph import DISABLED, NOT_CONSUMED, NOT_NEEDED
+from viewer.render.graph.pipeline import plan
 from viewer.render.settings import Settings
 
 

@@ -10,7 +10,7 @@ from scipy import ndimage
 
 from conftest import save_failure, scene, shared_asset
 from viewer.reference.raycast import raycast_gbuffer
-from viewer.render.export import gbuffer_arrays
+from viewer.render.gpu.export import gbuffer_arrays
 from viewer.render.settings import Settings
 from viewer.scene.model import Camera
 

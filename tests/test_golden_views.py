@@ -15,7 +15,7 @@ from PIL import Image
 
 from conftest import diff_image, save_failure, scene
 from viewer.render.settings import Settings
-from viewer.render.views import view_names
+from viewer.render.graph.views import view_names
 
 GOLDEN = Path(__file__).resolve().parent / "golden"
 SIZE = (192, 108)
@@ -49,7 +49,7 @@ def test_view_matches_golden(make_renderer, view):
     inputs = {}
     if view in ("ao_reference", "ao_error"):
         from viewer.reference.ao import reference_ao
-        from viewer.render.ao_params import ssao_radius
+        from viewer.render.lighting.ao_params import ssao_radius
 
         cam = sc.default_camera(SIZE[0] / SIZE[1])
         inputs["ao_reference"] = reference_ao(sc, cam, SIZE, ssao_radius(sc, s), 64, use_cache=False, progress=False).ao

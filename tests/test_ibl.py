@@ -31,7 +31,7 @@ def test_prefiltered_levels_match_a_cpu_ggx_prefilter(make_renderer):
     """Each mip level of the GPU-prefiltered studio map against the same GGX lobe (N = V = R)
     integrated on the CPU from the full-resolution map: p95 within 7 %, no level biased."""
     from viewer.reference.ibl import _frame
-    from viewer.render.ibl import SPECULAR_SIZE, level_roughness, prefilter_levels
+    from viewer.render.lighting.ibl import SPECULAR_SIZE, level_roughness, prefilter_levels
 
     env = environment.studio().pixels.astype(np.float64)
     r = make_renderer((32, 32))

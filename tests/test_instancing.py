@@ -1,4 +1,4 @@
-"""Instanced draws (viewer/render/gpu_scene.py): one draw call per mesh and handedness whatever
+"""Instanced draws (viewer/render/gpu/gpu_scene.py): one draw call per mesh and handedness whatever
 the node count, instances outside the view culled on the CPU, mirrored instances drawn the right
 way round, and the same picture as drawing each instance on its own (the ray-cast oracle)."""
 
@@ -8,8 +8,8 @@ import numpy as np
 
 from conftest import scene
 from viewer.reference.raycast import raycast_gbuffer
-from viewer.render.export import gbuffer_arrays
-from viewer.render.gpu_scene import InstanceTable
+from viewer.render.gpu.export import gbuffer_arrays
+from viewer.render.gpu.gpu_scene import InstanceTable
 from viewer.render.settings import Settings
 from viewer.scene import shapes, transforms
 from viewer.scene.geometry import build_mesh

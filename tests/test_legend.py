@@ -45,7 +45,7 @@ def test_a_rendered_heat_map_carries_its_colour_bar_and_range(tmp_path, capsys):
 
 
 def legend_for_view(spec, view, size=(96, 54)):
-    from viewer.render.context import create_headless_context, release_context
+    from viewer.render.gpu.context import create_headless_context, release_context
     from viewer.render.renderer import Renderer
 
     ctx = create_headless_context()

@@ -12,7 +12,7 @@ import pytest
 from conftest import REPO, diff_image, save_failure, scene
 from viewer.render.settings import without_filters
 from viewer.bench.lights import overlap
-from viewer.render.lights import effective_range
+from viewer.render.lighting.lights import effective_range
 from viewer.render.settings import Settings
 from viewer.scene.lightset import ProceduralLights
 from viewer.scene.model import Light
@@ -154,7 +154,7 @@ def test_overlap_against_brute_force():
 def test_default_rig_overlap_is_in_range(make_renderer):
     """At 1,024 lights the atrium's default view has 4 to 8 lights in range per surface point
     (at the benchmark's 1280x720 it is 5.0; a coarser grid samples the same surfaces)."""
-    from viewer.render.export import gbuffer_arrays
+    from viewer.render.gpu.export import gbuffer_arrays
 
     sc = scene("demo:atrium?lights=1024")
     s = Settings()
@@ -246,7 +246,7 @@ def test_gltf_light_scene_renders_with_all_techniques(make_renderer, light_file)
 
 
 def test_plan_for_tiled_and_the_tiles_view():
-    from viewer.render.pipeline import plan
+    from viewer.render.graph.pipeline import plan
 
     s = Settings()
     s.lighting.technique = "tiled"

@@ -20,7 +20,7 @@ import pytest
 
 from conftest import diff_image, save_failure, scene
 from viewer.render import gbuffer
-from viewer.render.pipeline import plan
+from viewer.render.graph.pipeline import plan
 from viewer.render.settings import Settings, without_filters
 from viewer.scene import load_scene
 from viewer.scene.gltf_builder import GltfBuilder

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from viewer.render.export import gbuffer_arrays
+from viewer.render.gpu.export import gbuffer_arrays
 from viewer.render.settings import Settings
 from viewer.scene.geometry import build_mesh
 from viewer.scene.model import Camera, Instance, Material, Scene, Texture

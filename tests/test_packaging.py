@@ -46,7 +46,7 @@ def test_shader_dir_is_found_from_an_installed_layout(tmp_path):
     pkg = tmp_path / "viewer"
     shutil.copytree(REPO / "viewer", pkg)
     shutil.copytree(REPO / "shaders", pkg / "shaders")
-    code = "from viewer.render.shaders import shader_dir; print(shader_dir())"
+    code = "from viewer.render.gpu.shaders import shader_dir; print(shader_dir())"
     out = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=60)
     assert out.returncode == 0, out.stderr
     assert Path(out.stdout.strip()) == pkg / "shaders"

@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 
 from conftest import diff_image, save_failure, scene, shared_asset
-from viewer.render.brightness import ENV_BRDF_MAX, peak_radiance
-from viewer.render.diagnostics import gl_object_counts
-from viewer.render.framegraph import DISABLED, NOT_NEEDED
-from viewer.render.scene_traits import SceneTraits
-from viewer.render.pipeline import plan
+from viewer.render.lighting.brightness import ENV_BRDF_MAX, peak_radiance
+from viewer.render.graph.diagnostics import gl_object_counts
+from viewer.render.graph.framegraph import DISABLED, NOT_NEEDED
+from viewer.render.graph.scene_traits import SceneTraits
+from viewer.render.graph.pipeline import plan
 from viewer.render.settings import Settings
 from viewer.scene.model import Camera
 
@@ -132,7 +132,7 @@ def environment_weights(f0, c_diff, a, b):
 
 
 def test_environment_brdf_stays_under_its_bound():
-    from viewer.render.ibl import dfg_table
+    from viewer.render.lighting.ibl import dfg_table
 
     t = dfg_table().astype(np.float64)
     for f0, c_diff in ((0.04, 1.0), (0.04, 0.0), (1.0, 0.0), (0.5, 0.5)):
@@ -178,10 +178,10 @@ def test_the_guard_band_is_pruned_only_where_the_scene_is_all_on_screen():
     model): GTAO reads the band only off screen, where it would hold sky. A camera close up or
     turned away keeps it (the image staying the same is PRUNE_CASES' job)."""
     from viewer.render.camera import FrameCamera
-    from viewer.render.framegraph import plan_frame
-    from viewer.render.pipeline import standard_passes
-    from viewer.render.views import find_view
-    from viewer.render.scene_traits import bounds_on_screen
+    from viewer.render.graph.framegraph import plan_frame
+    from viewer.render.graph.pipeline import standard_passes
+    from viewer.render.graph.views import find_view
+    from viewer.render.graph.scene_traits import bounds_on_screen
     from viewer.scene.model import Camera
 
     sc = scene("demo:spheres")
@@ -273,7 +273,7 @@ def test_a_drag_keeps_the_motion_targets_and_still_frames_free_them_later(gl, ma
     """Frames of a drag alternate between moving and still (issue 17, item 17): the velocity and
     motion-blur targets the still frames drop are taken up again, not reallocated; after
     KEEP_FRAMES still frames they are released, and GL objects do not grow."""
-    from viewer.render.targets import KEEP_FRAMES
+    from viewer.render.graph.targets import KEEP_FRAMES
 
     sc = scene("demo:spheres")
     r = make_renderer((64, 36))
@@ -306,7 +306,7 @@ def test_viewer_plan_plans_the_frame_viewer_render_draws(make_renderer, tmp_path
     import json
 
     from viewer.cli import main
-    from viewer.render.pipeline import plan as make_plan
+    from viewer.render.graph.pipeline import plan as make_plan
     from viewer.scene import gltf_builder, load_scene
 
     path = tmp_path / "tube.gltf"

@@ -194,7 +194,7 @@ def test_gpu_instancing_draws_each_instance_in_one_call(make_renderer, tmp_path)
 def test_the_plan_bounds_animated_properties_over_the_clip(tmp_path):
     """Emission that starts at 0 and a light that starts dark: the plan keeps the emission term,
     bloom and the light volumes at every time (pruning never changes the image)."""
-    from viewer.render.pipeline import plan
+    from viewer.render.graph.pipeline import plan
 
     b = GltfBuilder()
     three_quads(b)

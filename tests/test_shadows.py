@@ -153,7 +153,7 @@ def test_below_full_resolution_one_scene_wide_map_is_drawn_once_and_stays_right(
 def test_scene_wide_fit_does_not_depend_on_the_camera():
     """Its light-space matrix, applied to camera-relative points, gives the same map coordinates
     from any camera position (the map can be kept), even 1e5 from the origin."""
-    from viewer.render.shadow_fit import fit_scene
+    from viewer.render.lighting.shadow_fit import fit_scene
 
     lo, hi = np.array([1e5 - 5.0, -1.0, 2.0]), np.array([1e5 + 7.0, 4.0, 9.0])
     anchor = 0.5 * (lo + hi)

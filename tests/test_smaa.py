@@ -10,13 +10,13 @@ from scipy import integrate
 
 from conftest import save_failure, scene
 from viewer.render.camera import FrameCamera
-from viewer.render.frame_context import FrameContext
-from viewer.render.fullscreen import ScreenResources
+from viewer.render.graph.frame_context import FrameContext
+from viewer.render.graph.fullscreen import ScreenResources
 from viewer.render.passes.antialias import AntialiasPass
 from viewer.render.settings import Settings, without_filters
-from viewer.render.shaders import ShaderLibrary
-from viewer.render.smaa_area import CODES, MAX_DISTANCE, SIDE_HEIGHT, area_table, pixel_areas
-from viewer.render.targets import TargetDesc, TargetPool
+from viewer.render.gpu.shaders import ShaderLibrary
+from viewer.render.gpu.smaa_area import CODES, MAX_DISTANCE, SIDE_HEIGHT, area_table, pixel_areas
+from viewer.render.graph.targets import TargetDesc, TargetPool
 from viewer.scene.model import Camera
 
 

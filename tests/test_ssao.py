@@ -16,7 +16,7 @@ from conftest import scene, shared_asset
 from viewer.bench.ao import ao_errors, ssao_frame
 from viewer.bench.views import ao_camera
 from viewer.reference.ao import reference_ao
-from viewer.render.ao_params import ssao_radius
+from viewer.render.lighting.ao_params import ssao_radius
 from viewer.render.settings import Settings
 from viewer.scene.geometry import build_mesh
 from viewer.scene.model import Camera, Instance, Material, Scene
@@ -177,7 +177,7 @@ def test_corner_matches_the_reference(make_renderer, references):
     r = make_renderer(SIZE)
     s = ao_settings("gtao", 16, True)
     frame = r.render(sc, cam, s)
-    from viewer.render.export import gbuffer_arrays
+    from viewer.render.gpu.export import gbuffer_arrays
 
     pos = gbuffer_arrays(frame)["position"]
     near = np.linalg.norm(pos - np.array([-1.0, 0.0, -1.0]), axis=-1) < 0.3

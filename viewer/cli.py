@@ -98,12 +98,12 @@ def available_memory() -> int | None:
 
 def check_fits(ctx, scene, settings, size) -> None:
     """Refuse, before any allocation, a size the GL cannot hold or whose targets the memory cannot."""
-    from viewer.render.pipeline import plan
+    from viewer.render.graph.pipeline import plan
 
     limit = min(int(ctx.info.get("GL_MAX_TEXTURE_SIZE", 16384)), int(ctx.info.get("GL_MAX_RENDERBUFFER_SIZE", 16384)))
     if max(size) > limit:
         raise ViewerError(f"--size {size[0]}x{size[1]}: this GL's textures are at most {limit} px a side")
-    from viewer.render.context import is_software
+    from viewer.render.gpu.context import is_software
 
     frame_plan = plan(scene, settings, size, software=is_software(ctx))
     name, desc = max(frame_plan.targets.items(), key=lambda kv: kv[1].bytes_at(size, size), default=(None, None))
@@ -166,8 +166,8 @@ def build_camera(args, scene, size):
 
 
 def cmd_render(args) -> int:
-    from viewer.render.context import create_headless_context, release_context
-    from viewer.render.export import write_gbuffer
+    from viewer.render.gpu.context import create_headless_context, release_context
+    from viewer.render.gpu.export import write_gbuffer
     from viewer.render.renderer import Renderer, refine_limit
     from viewer.scene import load_scene
 
@@ -224,8 +224,8 @@ def cmd_render(args) -> int:
             ao = frame.plan.resolve("ao")  # the AO lighting uses, where AO runs
             if not frame.plan.step("gbuffer").runs or (ao is not None and ao not in frame.plan.targets):
                 # Render the G-buffer (and the AO lighting uses) on their own, same camera and time.
-                from viewer.render.pipeline import plan
-                from viewer.render.views import view_showing
+                from viewer.render.graph.pipeline import plan
+                from viewer.render.graph.views import view_showing
 
                 gsettings = settings.copy()
                 gsettings.lighting.technique = "volumes"
@@ -256,8 +256,8 @@ def print_warnings(scene) -> None:
 
 def reference_inputs(scene, camera, size, settings, samples: int) -> dict:
     """The ray-traced AO for the views that show it (the renderer takes it as an input)."""
-    from viewer.render.ao_params import ssao_radius
-    from viewer.render.views import views_needing
+    from viewer.render.lighting.ao_params import ssao_radius
+    from viewer.render.graph.views import views_needing
 
     if settings.render.view not in views_needing("ao_reference"):
         return {}
@@ -333,7 +333,7 @@ def cmd_info(args) -> int:
     print(f"environment: {scene.environment} (what lighting.environment = auto lights it with)")
     rig = " (the viewer's key and fill: the file has no lights)" if scene.viewer_lights else ""
     print(f"lights: {len(scene.lights)}{rig}")
-    from viewer.render.lights import RANGE_CUTOFF, effective_range
+    from viewer.render.lighting.lights import RANGE_CUTOFF, effective_range
 
     for light in scene.lights:
         extra = f" range {light.range:g}" if light.type != "directional" else ""
@@ -374,8 +374,8 @@ def cmd_info(args) -> int:
 
 
 def cmd_plan(args) -> int:
-    from viewer.render.framegraph import format_plan
-    from viewer.render.pipeline import describe_frame, plan
+    from viewer.render.graph.framegraph import format_plan
+    from viewer.render.graph.pipeline import describe_frame, plan
     from viewer.scene import load_scene
 
     settings = build_settings(args)
@@ -424,7 +424,7 @@ def _common(p: argparse.ArgumentParser, scene=True, size="1280x720") -> None:
         p.add_argument("scene", nargs="?", default=DEFAULT_SCENE, help="a .gltf/.glb/.obj path or demo:NAME (default demo:atrium)")
     p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a setting, e.g. render.exposure=1.5")
     p.add_argument("--settings", metavar="FILE", help="a JSON settings file")
-    from viewer.render.views import view_names
+    from viewer.render.graph.views import view_names
 
     p.add_argument("--view", help="what to show: final (default) or a debug view (" + ", ".join(view_names()[1:]) + ")")
     p.add_argument("--size", default=size, help=f"WxH in pixels (default {size})")
@@ -435,7 +435,7 @@ def _common(p: argparse.ArgumentParser, scene=True, size="1280x720") -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from viewer.render.views import view_names
+    from viewer.render.graph.views import view_names
 
     parser = _Parser(prog="viewer", description="A deferred-shading viewer for glTF 2.0 and OBJ scenes.")
     sub = parser.add_subparsers(dest="command", parser_class=_Parser)

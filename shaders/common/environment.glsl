@@ -12,7 +12,7 @@
 uniform sampler2D u_dfg;        // (A, B) by (n.v, roughness), texel centres at (i + 0.5) / size
 uniform mat3 u_env_rotation;    // world -> environment axes, compiled in only when turned (ENV_ROTATED)
 #ifdef ENV_MAP
-uniform sampler2D u_env_specular;  // octahedral, GGX-prefiltered by roughness (viewer/render/ibl.py: level_roughness)
+uniform sampler2D u_env_specular;  // octahedral, GGX-prefiltered by roughness (viewer/render/lighting/ibl.py: level_roughness)
 uniform sampler2D u_env_irradiance;  // octahedral, irradiance / pi (shaders/ibl_irradiance.comp)
 uniform float u_env_max_lod;
 uniform float u_env_scale;      // the environment's intensity (the map is kept without it)

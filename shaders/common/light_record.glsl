@@ -1,4 +1,4 @@
-// One punctual light as the CPU packs it (viewer/render/lights.py, LightArrays.records).
+// One punctual light as the CPU packs it (viewer/render/lighting/lights.py, LightArrays.records).
 
 struct PunctualLight {
     vec4 pos_range;     // xyz: camera-relative position, w: range

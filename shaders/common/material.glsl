@@ -2,7 +2,7 @@
 // material extensions (their factors and textures where the scene uses them: MAT_* defines from
 // the frame plan; SPEC_GLOSS and UNLIT per material). Shared by the G-buffer pass and the forward
 // and transparent passes, so that all see the same surface. Each texture read is compiled in only
-// where the material has the texture (HAS_<SLOT>_TEX, set by viewer/render/gpu_scene.py): a
+// where the material has the texture (HAS_<SLOT>_TEX, set by viewer/render/gpu/gpu_scene.py): a
 // texture-less slot is its factor alone.
 
 uniform vec4 u_base_color;

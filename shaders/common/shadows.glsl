@@ -1,4 +1,4 @@
-// Shadows of the key directional light from its cascaded shadow map (viewer/render/shadow_fit.py,
+// Shadows of the key directional light from its cascaded shadow map (viewer/render/lighting/shadow_fit.py,
 // viewer/render/passes/shadows.py). Needs common/camera.glsl. Without SHADOWS everything is lit.
 //
 // Each cascade is one column of a depth atlas. A receiver picks its cascade by view depth (no

@@ -1,7 +1,7 @@
 // KHR_materials_sheen: a Charlie-distribution lobe (Estevez and Kulla 2017) for cloth, with the
 // visibility term the extension gives (its fitted Lambda), on top of the base. The base is scaled
 // by one minus the sheen's directional albedo E, looked up in u_sheen_albedo (by cos theta and
-// sheen roughness, computed in float64: viewer/render/sheen_table.py), so that the two together
+// sheen roughness, computed in float64: viewer/render/lighting/sheen_table.py), so that the two together
 // do not reflect more than comes in. The same fetch gives the visibility's Lambda, as
 // q = 1 / (1 + Lambda): shading a light costs two fetches and one pow(). Compiled in where the
 // scene has a sheen (MAT_SHEEN).

@@ -16,7 +16,7 @@ from imgui_bundle import imgui
 
 from viewer.errors import SettingsError
 from viewer.render.settings import Settings, set_value, walk
-from viewer.render.views import view_names
+from viewer.render.graph.views import view_names
 
 PANEL_WIDTH = 300  # a quarter of a 1280-px window; the scene is framed in the rest (window.py)
 VIEW_COLUMNS = 2

@@ -11,7 +11,7 @@ import threading
 
 import numpy as np
 
-from viewer.render.views import views_needing
+from viewer.render.graph.views import views_needing
 
 INTERACTIVE_SAMPLES = 64
 

@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from viewer.errors import SceneError, ViewerError, warning_lines
-from viewer.render.views import views_needing
+from viewer.render.graph.views import views_needing
 from viewer.render.renderer import Renderer, refine_limit
 from viewer.render.settings import Settings
 from viewer.scene import load_scene
@@ -371,7 +371,7 @@ class ViewerApp:
         imgui.render()
 
         from viewer.app.dynamic_resolution import settings_at_scale
-        from viewer.render.ao_params import ssao_radius
+        from viewer.render.lighting.ao_params import ssao_radius
 
         camera = self.current_camera()
         key = self._view_key(camera)

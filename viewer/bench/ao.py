@@ -12,7 +12,7 @@ import numpy as np
 
 from viewer.bench.common import Rows, figure, markdown_table, median_ms, pareto, plain_log_axis, progress, renderer_session, report
 from viewer.bench.views import ao_views
-from viewer.render.export import upsample_nearest
+from viewer.render.gpu.export import upsample_nearest
 
 METHODS = ("hemisphere", "gtao")
 SAMPLES = (4, 8, 16, 32, 64)
@@ -37,8 +37,8 @@ AO_PASSES = ("ssao", "ssao_blur", "ao_upsample")  # what the ms column times
 
 def ssao_frame(renderer, scene, camera, settings, frames: int, passes=AO_PASSES):
     """Median ms of the AO passes, and the AO that lighting used (row 0 = top)."""
-    from viewer.render.pipeline import plan
-    from viewer.render.views import view_showing
+    from viewer.render.graph.pipeline import plan
+    from viewer.render.graph.views import view_showing
 
     s = settings.copy()
     ao_target = plan(scene, s, renderer.size, software=renderer.software).resolve("ao")  # the AO lighting uses
@@ -53,7 +53,7 @@ def run(scene_specs, size=(1280, 720), methods=METHODS, samples=SAMPLES, blurs=(
         ref_samples: int = 256, resolutions=("full",), log=progress, baked: bool = True) -> list[dict]:
     """`baked`: also the row of ssao.baked for every still scene (which bakes it, seconds each)."""
     from viewer.reference.ao import reference_ao
-    from viewer.render.ao_params import ssao_radius
+    from viewer.render.lighting.ao_params import ssao_radius
     from viewer.render.settings import Settings
     from viewer.scene import load_scene
 
@@ -70,7 +70,7 @@ def run(scene_specs, size=(1280, 720), methods=METHODS, samples=SAMPLES, blurs=(
 def _view_rows(renderer, scene, view, camera, inside, size, methods, samples, blurs, frames, baked, ref_samples,
                resolutions, log) -> list[dict]:
     from viewer.reference.ao import reference_ao
-    from viewer.render.ao_params import ssao_radius
+    from viewer.render.lighting.ao_params import ssao_radius
     from viewer.render.settings import Settings
 
     radius = ssao_radius(scene, Settings())

@@ -40,7 +40,7 @@ def tune(size=(320, 180), ref_samples: int = 256, powers=POWERS, biases=BIASES, 
     """Rows (one per parameter pair: per-view ratios, held-in and held-out means) and the pick."""
     from viewer.bench.ao import ao_errors, ssao_frame, upsample_nearest
     from viewer.reference.ao import reference_ao
-    from viewer.render.ao_params import ssao_radius
+    from viewer.render.lighting.ao_params import ssao_radius
     from viewer.render.settings import Settings
 
     views = _views(HELD_IN + HELD_OUT)

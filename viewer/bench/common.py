@@ -18,7 +18,7 @@ def progress(message: str) -> None:
 
 @contextmanager
 def renderer_session(size):
-    from viewer.render.context import create_headless_context, release_context
+    from viewer.render.gpu.context import create_headless_context, release_context
     from viewer.render.renderer import Renderer
 
     ctx = create_headless_context()

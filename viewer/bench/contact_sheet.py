@@ -28,7 +28,7 @@ def scene_files(root: Path) -> list[tuple[str, Path]]:
 
 
 def render_sheet(root: Path, out: Path) -> Path:
-    from viewer.render.context import create_headless_context, release_context
+    from viewer.render.gpu.context import create_headless_context, release_context
     from viewer.render.renderer import Renderer
     from viewer.render.settings import Settings
     from viewer.scene import load_scene

@@ -30,7 +30,7 @@ BENCHES = [
 
 
 def machine() -> str:
-    from viewer.render.context import create_headless_context, release_context
+    from viewer.render.gpu.context import create_headless_context, release_context
 
     ctx = create_headless_context()
     try:

@@ -34,7 +34,7 @@ SHUTTER_SPEED = 0.015  # the camera slides so that the scene moves this fraction
 
 def edge_mask(frame) -> np.ndarray:
     """Geometric edges of a frame, from its G-buffer (CPU, independent of the shader's mask)."""
-    from viewer.render.export import gbuffer_arrays
+    from viewer.render.gpu.export import gbuffer_arrays
 
     g = gbuffer_arrays(frame)
     d = g["depth"]
@@ -172,7 +172,7 @@ def run(spec="demo:atrium", size=(1280, 720), frames=5, log=progress) -> list[di
     from viewer.scene import load_scene
 
     scene = load_scene(spec)
-    from viewer.render.context import create_headless_context, release_context
+    from viewer.render.gpu.context import create_headless_context, release_context
 
     camera = scene.default_camera(size[0] / size[1])
     ctx = create_headless_context()

@@ -201,7 +201,7 @@ def skinning_rows(sizes=((1280, 720), (320, 180)), frames: int = 7, log=progress
 
     rows = Rows()
     for size in sizes:
-        from viewer.render.context import create_headless_context, release_context
+        from viewer.render.gpu.context import create_headless_context, release_context
 
         ctx = create_headless_context()
         try:

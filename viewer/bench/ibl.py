@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from viewer.bench.common import Rows, figure, markdown_table, median_of, progress, renderer_session, write_json
-from viewer.render.export import decode_octahedral, srgb_to_linear
+from viewer.render.gpu.export import decode_octahedral, srgb_to_linear
 from viewer.render.settings import Settings, without_filters
 
 GRAZING_N_DOT_V = 0.1

@@ -31,7 +31,7 @@ def overlap(positions: np.ndarray, lights) -> float:
     p = positions[np.isfinite(positions[..., 0])].astype(np.float64)
     if len(p) == 0 or len(lights) == 0:
         return 0.0
-    from viewer.render.lights import effective_range
+    from viewer.render.lighting.lights import effective_range
 
     rng = effective_range((lights.color * lights.intensity[:, None]).max(axis=1), lights.range)
     tree = cKDTree(p)
@@ -59,7 +59,7 @@ def measure(renderer, scene, settings, frames: int, dt: float = 1.0 / 60.0) -> d
 
 
 def run(base: str = "demo:atrium", counts=COUNTS, size=(1280, 720), frames: int = 5, techniques=TECHNIQUES, log=progress):
-    from viewer.render.export import gbuffer_arrays
+    from viewer.render.gpu.export import gbuffer_arrays
     from viewer.render.settings import Settings
     from viewer.scene import load_scene
     from viewer.scene.demos import DEMO_OPTIONS

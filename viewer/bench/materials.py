@@ -12,7 +12,8 @@ what each costs.
   over a white Lambertian base, both; no pixel may reflect more than 1, and each stays within 2 %
   of the reference's own albedo at its view angle.
 - Cost: a frame filled by one material with the feature and without it, at two sizes: ms of the
-  G-buffer and the lighting passes (fenced medians), and the G-buffer's bytes per pixel.
+  G-buffer and the lighting passes (fenced medians of interleaved rounds; the ratio to the plain
+  frame paired round by round), and the G-buffer's bytes per pixel.
 """
 
 from __future__ import annotations
@@ -32,6 +33,8 @@ def row_label(material) -> str:
     """A demo:materials material's table row: its feature, or "core" for a row's base sphere."""
     feature, _, rest = material.name.partition(" ")
     return "core" if rest == "base" else feature
+
+
 LIGHTING_PASSES = ("screen_lighting", "light_volumes", "tiled_lighting")
 ERROR_FLOOR = 0.05  # relative errors are taken against max(reference, this): dark pixels count absolutely
 
@@ -450,11 +453,11 @@ def main(args) -> int:
 
 def plot(report: dict, maps: dict, path) -> None:
     with figure(path, 1, 3, figsize=(15, 4.2)) as (fig, (a, b, c)):
-        im = a.imshow(np.minimum(maps["error"], 0.2), cmap="magma", vmin=0.0, vmax=0.2)
+        im = a.imshow(np.minimum(maps["error"], 0.02), cmap="magma", vmin=0.0, vmax=0.02)
         for feature, (x, y) in maps["worst"].items():
             a.plot(x, y, "o", mfc="none", mec="cyan", ms=9)
             a.annotate(feature, (x, y), color="cyan", fontsize=7, xytext=(4, -4), textcoords="offset points")
-        a.set_title("direct light: |GPU - reference| / reference (circles: each row's worst pixel)")
+        a.set_title("direct light, |GPU - ref| / ref (0-2 %)\ncircles: each row's worst pixel", fontsize=10)
         a.set_xticks([]), a.set_yticks([])
         fig.colorbar(im, ax=a, fraction=0.03)
         names = [r["feature"] for r in report["direct"]]
@@ -469,6 +472,9 @@ def plot(report: dict, maps: dict, path) -> None:
         big = [r for r in report["cost"] if r["size"] == report["cost"][0]["size"]]
         c.barh([r["feature"] for r in big], [r["lighting_ms"] for r in big], label="lighting")
         c.barh([r["feature"] for r in big], [r["gbuffer_ms"] for r in big], left=[r["lighting_ms"] for r in big], label="G-buffer")
-        c.set_xlabel(f"ms at {big[0]['size']}")
+        for k, r in enumerate(big):
+            c.annotate(f"x{r['lighting_vs_none']:.2f}", (r["lighting_ms"], k), color="white", fontsize=8,
+                       ha="right", va="center", xytext=(-3, 0), textcoords="offset points")
+        c.set_xlabel(f"ms at {big[0]['size']} (lighting passes x the plain frame's, paired medians)")
         c.legend(fontsize=8)
         c.set_title("a frame filled by one material")

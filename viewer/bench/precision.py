@@ -19,7 +19,7 @@ import moderngl
 import numpy as np
 
 from viewer.bench.common import Rows, figure, markdown_table, progress, report
-from viewer.render.export import decode_octahedral
+from viewer.render.gpu.export import decode_octahedral
 
 GL_RGB10_A2 = 0x8059
 OFFSET = (1e5, 1e5, -1e5)
@@ -46,7 +46,7 @@ NORMAL_ROWS = [
 
 
 def _read(tex, components, dtype) -> np.ndarray:
-    from viewer.render.targets import FORMATS
+    from viewer.render.graph.targets import FORMATS
 
     np_type = FORMATS[dtype].numpy
     w, h = tex.size
@@ -57,12 +57,12 @@ def _read(tex, components, dtype) -> np.ndarray:
 def study_pass(ctx, scene, camera, size, reversed_z: bool) -> dict:
     """Render `scene` once into every candidate encoding; returns the decoded arrays (float64)."""
     from viewer.render.camera import FrameCamera
-    from viewer.render.gl_raw import clip_control, make_depth_float32
-    from viewer.render.gpu_scene import GpuScene
-    from viewer.render.gpu_scene import OPAQUE_MODES
+    from viewer.render.gpu.gl_raw import clip_control, make_depth_float32
+    from viewer.render.gpu.gpu_scene import GpuScene
+    from viewer.render.gpu.gpu_scene import OPAQUE_MODES
     from viewer.render.settings import Settings
-    from viewer.render.shaders import ShaderLibrary
-    from viewer.render.gpu_scene import set_uniforms
+    from viewer.render.gpu.shaders import ShaderLibrary
+    from viewer.render.gpu.gpu_scene import set_uniforms
 
     settings = Settings()
     settings.materials.normal_maps = False  # the oracle interpolates vertex normals
@@ -170,7 +170,7 @@ def measure(ctx, scene, camera, size) -> dict:
 
 def run(spec="demo:atrium", size=(640, 360), log=progress) -> list[dict]:
     from viewer.bench.stability import transformed
-    from viewer.render.context import create_headless_context, release_context
+    from viewer.render.gpu.context import create_headless_context, release_context
     from viewer.scene import load_scene
 
     scene = load_scene(spec)

@@ -2,7 +2,7 @@
 
 The scene's lights animate every frame; every `toggle_every` frames the next variant of the
 settings is applied (views, lighting techniques, effects on and off), and every `resize_every`
-frames the image changes size. GL objects (counted by the driver, viewer/render/diagnostics.py)
+frames the image changes size. GL objects (counted by the driver, viewer/render/graph/diagnostics.py)
 and the process's resident memory are sampled along the way. `start` is measured once every
 variant and size has been seen (shaders compiled, pools grown), in the first configuration;
 `end` after the last frame, back in that configuration. The drift must be 0 GL objects and
@@ -55,8 +55,8 @@ def settings_for(k: int):
 
 
 def run(spec="demo:atrium?lights=256", frames=10000, toggle_every=100, resize_every=500, log=progress) -> dict:
-    from viewer.render.context import create_headless_context, release_context
-    from viewer.render.diagnostics import gl_object_counts
+    from viewer.render.gpu.context import create_headless_context, release_context
+    from viewer.render.graph.diagnostics import gl_object_counts
     from viewer.render.renderer import Renderer
     from viewer.scene import load_scene
 

@@ -140,7 +140,7 @@ def _grazing_gbuffer(session):
 
 def _grazing_ssao(session):
     from viewer.reference.ao import reference_ao
-    from viewer.render.ao_params import ssao_radius
+    from viewer.render.lighting.ao_params import ssao_radius
     from viewer.render.settings import Settings
 
     sc = grazing_scene()
@@ -191,7 +191,7 @@ def _projection_gbuffer(projection: str):
 def _projection_ssao(projection: str):
     def measure(session):
         from viewer.reference.ao import reference_ao
-        from viewer.render.ao_params import ssao_radius
+        from viewer.render.lighting.ao_params import ssao_radius
         from viewer.render.settings import Settings
 
         sc, cam = room(ROOM_LIGHTS).build(), _room_camera(projection)
@@ -402,7 +402,7 @@ def run_case(session: Session, case: Case) -> Result:
 
 
 def run(names=None, log=progress) -> list[dict]:
-    from viewer.render.context import create_headless_context, release_context
+    from viewer.render.gpu.context import create_headless_context, release_context
 
     ctx = create_headless_context()
     session = Session(ctx)

@@ -62,7 +62,7 @@ def oracle_errors(session: Session, scene, camera, size=SIZE, **changes) -> dict
     """The G-buffer against the ray-cast one: p99 normal angle (degrees), p99 position error / depth,
     and the fraction of covered pixels where the two see surfaces more than 0.1 % of depth apart."""
     from viewer.reference.raycast import raycast_gbuffer
-    from viewer.render.export import gbuffer_arrays
+    from viewer.render.gpu.export import gbuffer_arrays
 
     s = without_filters(render__view="albedo", materials__normal_maps=False, **changes)
     g = gbuffer_arrays(session.render(scene, camera, s, size))

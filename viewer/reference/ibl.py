@@ -1,5 +1,5 @@
 """A float64 Monte Carlo reference for image-based lighting, sharing no code with the shaders or
-with viewer/render/ibl.py.
+with viewer/render/lighting/ibl.py.
 
 For surface points (normal, view direction, base colour, metallic, roughness, occlusion), the
 light reflected from an equirectangular environment, integrated directly:

@@ -144,3 +144,13 @@ class FrameCamera:
             return np.broadcast_to(self.forward, (self.size[1], self.size[0], 3)).copy()
         d = self.pixel_rays() @ self.view_rot  # view -> world is the transpose
         return d / np.linalg.norm(d, axis=-1, keepdims=True)
+
+
+def frustum_planes(view_proj: np.ndarray) -> np.ndarray:
+    """(6, 4) inward planes (a, b, c, d), normalised, from a clip matrix (Gribb & Hartmann)."""
+    m = view_proj
+    planes = np.array([m[3] + m[0], m[3] - m[0], m[3] + m[1], m[3] - m[1], m[3] + m[2], m[3] - m[2]])
+    norm = np.linalg.norm(planes[:, :3], axis=1, keepdims=True)
+    # A plane that rounding made degenerate (the far plane of near 1e-4, far 1e5 in float32) culls
+    # nothing: it becomes 0 x + 1 >= 0.
+    return np.where(norm > 0, planes / np.where(norm > 0, norm, 1.0), [[0.0, 0.0, 0.0, 1.0]])

@@ -43,8 +43,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from viewer.render.gl_raw import GL_DEPTH_COMPONENT32F
-from viewer.render.targets import TargetDesc
+from viewer.render.gpu.gl_raw import GL_DEPTH_COMPONENT32F
+from viewer.render.graph.targets import TargetDesc
 
 
 @dataclass(frozen=True)

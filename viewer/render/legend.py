@@ -56,7 +56,7 @@ class Legend:
 
 def legend_for(frame) -> Legend | None:
     """The legend of a rendered frame's view (viewer.render.renderer.Frame), or None for `final`."""
-    from viewer.render.views import overlay_views
+    from viewer.render.graph.views import overlay_views
 
     s = frame.settings
     view = s.render.view

@@ -19,22 +19,23 @@ import moderngl
 import numpy as np
 
 from viewer.errors import ViewerError
-from viewer.render import gbuffer, pipeline
+from viewer.render import gbuffer
+from viewer.render.graph import pipeline
 from viewer.render.camera import FrameCamera
-from viewer.render.context import is_software
-from viewer.render.frame_context import FrameContext, MotionState
-from viewer.render.framegraph import Plan, plan_frame
-from viewer.render.fullscreen import ScreenResources
-from viewer.render.gl_raw import clip_control, has_clip_control
-from viewer.render.gpu_scene import GpuScene
-from viewer.render.lighting_inputs import LightingInputs
-from viewer.render.lights import LightPacker, visible
-from viewer.render.scene_traits import SceneTraits, scale_between
+from viewer.render.gpu.context import is_software
+from viewer.render.graph.frame_context import FrameContext, MotionState
+from viewer.render.graph.framegraph import Plan, plan_frame
+from viewer.render.graph.fullscreen import ScreenResources
+from viewer.render.gpu.gl_raw import clip_control, has_clip_control
+from viewer.render.gpu.gpu_scene import GpuScene
+from viewer.render.lighting.lighting_inputs import LightingInputs
+from viewer.render.lighting.lights import LightPacker, visible
+from viewer.render.graph.scene_traits import SceneTraits, scale_between
 from viewer.render.settings import Settings
-from viewer.render.shaders import ShaderLibrary
-from viewer.render.targets import TargetPool, read_target
-from viewer.render.timing import PassTimer
-from viewer.render.views import find_view
+from viewer.render.gpu.shaders import ShaderLibrary
+from viewer.render.graph.targets import TargetPool, read_target
+from viewer.render.graph.timing import PassTimer
+from viewer.render.graph.views import find_view
 from viewer.scene import transforms
 from viewer.scene.environment import frame_environment
 from viewer.scene.model import Camera, Scene

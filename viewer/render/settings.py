@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import Any, Iterator
 
 from viewer.errors import SettingsError
-from viewer.render import views
+from viewer.render.graph import views
 
 
 def option(default, help: str, *, choices=None, lo=None, hi=None, log=False, check=None):

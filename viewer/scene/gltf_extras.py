@@ -4,7 +4,7 @@ Light units: KHR_lights_punctual gives point and spot intensity in candela (lm/s
 directional intensity in lux (lm/m^2). The renderer works in radiometric units, so both are
 divided by 683 lm/W, the luminous efficacy of 555 nm light at which the lumen is defined.
 A light without `range` is unbounded in the spec; the renderer bounds its volume where the
-inverse-square falloff drops below a cut-off (viewer.render.lights.RANGE_CUTOFF).
+inverse-square falloff drops below a cut-off (viewer.render.lighting.lights.RANGE_CUTOFF).
 
 A broken animation channel or light is skipped with one warning naming it by its JSON pointer;
 the others are read. A channel whose target has no node is ignored, as the spec says.

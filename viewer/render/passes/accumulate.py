@@ -9,11 +9,11 @@ finished picture from then on ("final")."""
 
 from __future__ import annotations
 
-from viewer.render.framegraph import Pass, Stage
-from viewer.render.fullscreen import ADDITIVE, draw_fullscreen
-from viewer.render.registry import register_pass
-from viewer.render.targets import TargetDesc
-from viewer.render.views import View
+from viewer.render.graph.framegraph import Pass, Stage
+from viewer.render.graph.fullscreen import ADDITIVE, draw_fullscreen
+from viewer.render.graph.registry import register_pass
+from viewer.render.graph.targets import TargetDesc
+from viewer.render.graph.views import View
 
 
 @register_pass

@@ -1,6 +1,6 @@
 """Post-process antialiasing on the tone-mapped image: FXAA everywhere, only where the G-buffer
 has a geometric edge (`aa.mode = mask`), or SMAA 1x (`aa.mode = smaa`, shaders/smaa.frag: luma
-edges, blend weights from the area texture of viewer/render/smaa_area.py, neighbourhood blending).
+edges, blend weights from the area texture of viewer/render/gpu/smaa_area.py, neighbourhood blending).
 
 The mask is a depth test, not a branch: software GL runs a shader whole whatever it branches on,
 but skips the pixels that fail an early depth test. So with the mask the pass turns the edges
@@ -15,13 +15,13 @@ from __future__ import annotations
 import moderngl
 import numpy as np
 
-from viewer.render.bindings import linear
-from viewer.render.framegraph import Stage
-from viewer.render.fullscreen import DepthMask, FullscreenPass, draw_fullscreen
-from viewer.render.registry import register_pass
-from viewer.render.smaa_area import MAX_DISTANCE
-from viewer.render.targets import TargetDesc
-from viewer.render.views import View
+from viewer.render.gpu.bindings import linear
+from viewer.render.graph.framegraph import Stage
+from viewer.render.graph.fullscreen import DepthMask, FullscreenPass, draw_fullscreen
+from viewer.render.graph.registry import register_pass
+from viewer.render.gpu.smaa_area import MAX_DISTANCE
+from viewer.render.graph.targets import TargetDesc
+from viewer.render.graph.views import View
 
 
 @register_pass
@@ -107,7 +107,7 @@ class AntialiasPass(FullscreenPass):
 
     def _area_texture(self, ctx) -> moderngl.Texture:
         if self._area is None:
-            from viewer.render.smaa_area import area_table
+            from viewer.render.gpu.smaa_area import area_table
 
             table = area_table(MAX_DISTANCE)
             self._area = ctx.texture(table.shape[1::-1], 2, np.ascontiguousarray(table, np.float16).tobytes(), dtype="f2")

@@ -15,9 +15,9 @@ import copy
 import moderngl
 import numpy as np
 
-from viewer.render.framegraph import Pass, Stage
-from viewer.render.registry import register_pass
-from viewer.render.targets import TargetDesc
+from viewer.render.graph.framegraph import Pass, Stage
+from viewer.render.graph.registry import register_pass
+from viewer.render.graph.targets import TargetDesc
 
 
 @register_pass

@@ -14,13 +14,13 @@ from __future__ import annotations
 import moderngl
 import numpy as np
 
-from viewer.render.ao_params import ssao_radius
-from viewer.render.bindings import Sampled
-from viewer.render.framegraph import Pass, Stage
-from viewer.render.fullscreen import draw_fullscreen
-from viewer.render.registry import register_pass
-from viewer.render.targets import TargetDesc
-from viewer.render.views import View
+from viewer.render.lighting.ao_params import ssao_radius
+from viewer.render.gpu.bindings import Sampled
+from viewer.render.graph.framegraph import Pass, Stage
+from viewer.render.graph.fullscreen import draw_fullscreen
+from viewer.render.graph.registry import register_pass
+from viewer.render.graph.targets import TargetDesc
+from viewer.render.graph.views import View
 from viewer.scene import transforms
 from viewer.scene.baked_ao import SAMPLES
 

@@ -9,13 +9,13 @@ upsample as it reads the image: the `hdr` target itself holds the light before t
 
 from __future__ import annotations
 
-from viewer.render.bindings import linear
-from viewer.render.brightness import peak_radiance
-from viewer.render.framegraph import Pass, Stage
-from viewer.render.fullscreen import ADDITIVE, draw_fullscreen
-from viewer.render.registry import register_pass
-from viewer.render.targets import TargetDesc
-from viewer.render.views import View
+from viewer.render.gpu.bindings import linear
+from viewer.render.lighting.brightness import peak_radiance
+from viewer.render.graph.framegraph import Pass, Stage
+from viewer.render.graph.fullscreen import ADDITIVE, draw_fullscreen
+from viewer.render.graph.registry import register_pass
+from viewer.render.graph.targets import TargetDesc
+from viewer.render.graph.views import View
 
 MAX_LEVELS = 10
 LEVELS = tuple(f"bloom_{k}" for k in range(MAX_LEVELS))

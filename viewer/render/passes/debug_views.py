@@ -1,21 +1,21 @@
 """Debug views of single targets, and the overlay that tiles them beside the final image.
 
 Which views exist, what each shows and how, is declared by the passes that make the targets
-(`Pass.views`, gathered by viewer/render/views.py); this module only draws them with
+(`Pass.views`, gathered by viewer/render/graph/views.py); this module only draws them with
 shaders/debug_view.frag."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from viewer.render.bindings import Sampled
-from viewer.render.framegraph import Pass, Stage
-from viewer.render.fullscreen import draw_fullscreen
+from viewer.render.gpu.bindings import Sampled
+from viewer.render.graph.framegraph import Pass, Stage
+from viewer.render.graph.fullscreen import draw_fullscreen
 from viewer.render.legend import overlay_tiles
 from viewer.render.passes.tonemap import TONEMAPS
-from viewer.render.registry import register_pass
-from viewer.render.targets import TargetDesc
-from viewer.render.views import View, find_view, overlay_views
+from viewer.render.graph.registry import register_pass
+from viewer.render.graph.targets import TargetDesc
+from viewer.render.graph.views import View, find_view, overlay_views
 
 # Display mode -> (bilinear sampling, stand-in where the target was not made). Modes that sample
 # with texture() read sources at another resolution (half-resolution AO, the bloom chain).

@@ -5,7 +5,7 @@ irradiance map (shaders/ibl_irradiance.comp).
 Both targets are persistent: the pass runs once per environment (its file, or the studio's
 size) and the renderer keeps them while `content_key` holds, so a frame pays nothing for them.
 A uniform environment (the demos' ambient colour) needs neither: the screen pass shades with
-its colour directly. The BRDF table is made on the CPU, in viewer/render/ibl.py, and bound by
+its colour directly. The BRDF table is made on the CPU, in viewer/render/lighting/ibl.py, and bound by
 the lighting inputs.
 """
 
@@ -16,11 +16,11 @@ from time import perf_counter
 import moderngl
 import numpy as np
 
-from viewer.render.framegraph import Pass, Stage
-from viewer.render.gpu_scene import set_uniforms
-from viewer.render.ibl import SPECULAR_SIZE, level_roughness, prefilter_levels
-from viewer.render.registry import register_pass
-from viewer.render.targets import TargetDesc
+from viewer.render.graph.framegraph import Pass, Stage
+from viewer.render.gpu.gpu_scene import set_uniforms
+from viewer.render.lighting.ibl import SPECULAR_SIZE, level_roughness, prefilter_levels
+from viewer.render.graph.registry import register_pass
+from viewer.render.graph.targets import TargetDesc
 from viewer.scene.environment import solid_angle_mips
 
 IRRADIANCE_SIZE = (32, 32)  # octahedral; irradiance is smooth: bilinear between 32 x 32 texels

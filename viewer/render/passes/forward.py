@@ -9,11 +9,11 @@ from __future__ import annotations
 import moderngl
 
 from viewer.render import gbuffer
-from viewer.render.bindings import mesh_binder
-from viewer.render.framegraph import Pass, Stage
-from viewer.render.gpu_scene import OPAQUE_MODES, set_uniforms
+from viewer.render.gpu.bindings import mesh_binder
+from viewer.render.graph.framegraph import Pass, Stage
+from viewer.render.gpu.gpu_scene import OPAQUE_MODES, set_uniforms
 from viewer.render.passes.screen_lighting import HDR
-from viewer.render.registry import register_pass
+from viewer.render.graph.registry import register_pass
 
 
 def punctual_count(frame) -> int:

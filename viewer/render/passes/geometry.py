@@ -5,10 +5,10 @@ from __future__ import annotations
 import moderngl
 
 from viewer.render import gbuffer
-from viewer.render.framegraph import Pass, Stage
-from viewer.render.gpu_scene import OPAQUE_MODES, set_uniforms
-from viewer.render.registry import register_pass
-from viewer.render.views import View
+from viewer.render.graph.framegraph import Pass, Stage
+from viewer.render.gpu.gpu_scene import OPAQUE_MODES, set_uniforms
+from viewer.render.graph.registry import register_pass
+from viewer.render.graph.views import View
 from viewer.scene import transforms
 
 

@@ -15,14 +15,14 @@ from time import perf_counter
 import moderngl
 import numpy as np
 
-from viewer.render import lights as light_data
-from viewer.render.bindings import mesh_binder
-from viewer.render.framegraph import Stage
-from viewer.render.gpu_scene import buffer_layout, set_uniforms
+from viewer.render.lighting import lights as light_data
+from viewer.render.gpu.bindings import mesh_binder
+from viewer.render.graph.framegraph import Stage
+from viewer.render.gpu.gpu_scene import buffer_layout, set_uniforms
 from viewer.render.passes.punctual import PunctualLightingPass
-from viewer.render.registry import register_pass
-from viewer.render.targets import TargetDesc
-from viewer.render.views import View
+from viewer.render.graph.registry import register_pass
+from viewer.render.graph.targets import TargetDesc
+from viewer.render.graph.views import View
 from viewer.scene import transforms
 
 GL_DEPTH_CLAMP = 0x864F

@@ -10,11 +10,11 @@ passes after it read the same target whether it ran or not.
 
 from __future__ import annotations
 
-from viewer.render.framegraph import Pass, Stage
-from viewer.render.fullscreen import draw_fullscreen
+from viewer.render.graph.framegraph import Pass, Stage
+from viewer.render.graph.fullscreen import draw_fullscreen
 from viewer.render.passes.screen_lighting import HDR
-from viewer.render.registry import register_pass
-from viewer.render.targets import TargetDesc
+from viewer.render.graph.registry import register_pass
+from viewer.render.graph.targets import TargetDesc
 
 TILE = 16
 

@@ -7,11 +7,11 @@ is the output."""
 
 from __future__ import annotations
 
-from viewer.render.bindings import linear
-from viewer.render.framegraph import OUTPUT, Stage
-from viewer.render.fullscreen import FullscreenPass, draw_fullscreen
-from viewer.render.registry import register_pass
-from viewer.render.targets import OUTPUT_SIZE, TargetDesc
+from viewer.render.gpu.bindings import linear
+from viewer.render.graph.framegraph import OUTPUT, Stage
+from viewer.render.graph.fullscreen import FullscreenPass, draw_fullscreen
+from viewer.render.graph.registry import register_pass
+from viewer.render.graph.targets import OUTPUT_SIZE, TargetDesc
 
 
 @register_pass

@@ -5,7 +5,7 @@ lighting is on, and have nothing to do in a scene without point or spot lights."
 from __future__ import annotations
 
 from viewer.render import gbuffer
-from viewer.render.framegraph import Pass
+from viewer.render.graph.framegraph import Pass
 
 GBUFFER_READS = ("albedo", "normal", "material", "vdepth")
 

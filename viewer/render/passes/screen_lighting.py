@@ -10,11 +10,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from viewer.render import gbuffer, lighting_inputs
-from viewer.render.framegraph import DISABLED, NOT_NEEDED, Pass, Stage
-from viewer.render.fullscreen import DepthMask, draw_fullscreen
-from viewer.render.registry import register_pass
-from viewer.render.targets import TargetDesc
+from viewer.render import gbuffer
+
+from viewer.render.lighting import lighting_inputs
+from viewer.render.graph.framegraph import DISABLED, NOT_NEEDED, Pass, Stage
+from viewer.render.graph.fullscreen import DepthMask, draw_fullscreen
+from viewer.render.graph.registry import register_pass
+from viewer.render.graph.targets import TargetDesc
 
 GBUFFER_READS = ("albedo", "normal", "material", "emissive", "vdepth")
 # Linear HDR radiance, in float32: additive blending of many bright lights would overflow fp16

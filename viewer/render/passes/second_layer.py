@@ -12,11 +12,11 @@ from __future__ import annotations
 
 import moderngl
 
-from viewer.render.ao_params import ssao_radius
-from viewer.render.framegraph import Pass, Stage
-from viewer.render.registry import register_pass
-from viewer.render.targets import TargetDesc
-from viewer.render.views import View
+from viewer.render.lighting.ao_params import ssao_radius
+from viewer.render.graph.framegraph import Pass, Stage
+from viewer.render.graph.registry import register_pass
+from viewer.render.graph.targets import TargetDesc
+from viewer.render.graph.views import View
 
 SEPARATION = 0.1  # of R: what lies closer behind the first surface is its own thickness
 

@@ -1,6 +1,6 @@
 """Directional shadows: a cascaded shadow map for the brightest directional light.
 
-Each frame the cascades are fitted to the view and the scene (viewer/render/shadow_fit.py) and
+Each frame the cascades are fitted to the view and the scene (viewer/render/lighting/shadow_fit.py) and
 the opaque meshes are drawn depth-only into one column of a DEPTH32F atlas per cascade, with the
 frame's depth convention (reversed Z where the G-buffer has it). The lighting passes then look
 the map up (shaders/common/shadows.glsl) through the lighting inputs. Alpha-blended meshes cast
@@ -18,14 +18,14 @@ from dataclasses import dataclass
 import moderngl
 import numpy as np
 
-from viewer.render.framegraph import Pass, Stage
-from viewer.render.fullscreen import draw_fullscreen
-from viewer.render.gl_raw import GL_DEPTH_COMPONENT32F
-from viewer.render.lighting_inputs import lit_directional, shadowed_light
-from viewer.render.registry import register_pass
-from viewer.render.shadow_fit import MAX_CASCADES, fit_cascades, fit_scene
-from viewer.render.targets import TargetDesc
-from viewer.render.views import View
+from viewer.render.graph.framegraph import Pass, Stage
+from viewer.render.graph.fullscreen import draw_fullscreen
+from viewer.render.gpu.gl_raw import GL_DEPTH_COMPONENT32F
+from viewer.render.lighting.lighting_inputs import lit_directional, shadowed_light
+from viewer.render.graph.registry import register_pass
+from viewer.render.lighting.shadow_fit import MAX_CASCADES, fit_cascades, fit_scene
+from viewer.render.graph.targets import TargetDesc
+from viewer.render.graph.views import View
 from viewer.scene import transforms
 
 TAPS = {"none": 1, "bilinear": 1, "pcf3": 4, "pcf4": 9}

@@ -17,12 +17,12 @@ import functools
 import moderngl
 import numpy as np
 
-from viewer.render.ao_params import ssao_radius
-from viewer.render.fullscreen import DepthMask, draw_fullscreen
-from viewer.render.framegraph import Pass, Stage
-from viewer.render.registry import register_pass
-from viewer.render.targets import TargetDesc
-from viewer.render.views import View
+from viewer.render.lighting.ao_params import ssao_radius
+from viewer.render.graph.fullscreen import DepthMask, draw_fullscreen
+from viewer.render.graph.framegraph import Pass, Stage
+from viewer.render.graph.registry import register_pass
+from viewer.render.graph.targets import TargetDesc
+from viewer.render.graph.views import View
 
 MAX_KERNEL = 64
 NOISE_SEED = 7

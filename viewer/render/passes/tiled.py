@@ -11,15 +11,15 @@ from __future__ import annotations
 
 import moderngl
 
-from viewer.render.bindings import SamplerBinder
-from viewer.render.framegraph import Pass, Stage
-from viewer.render.fullscreen import ADDITIVE, draw_fullscreen
-from viewer.render.gpu_scene import set_uniforms
-from viewer.render.lighting_inputs import grow_buffer
+from viewer.render.gpu.bindings import SamplerBinder
+from viewer.render.graph.framegraph import Pass, Stage
+from viewer.render.graph.fullscreen import ADDITIVE, draw_fullscreen
+from viewer.render.gpu.gpu_scene import set_uniforms
+from viewer.render.lighting.lighting_inputs import grow_buffer
 from viewer.render.passes.punctual import PunctualLightingPass
-from viewer.render.registry import register_pass
-from viewer.render.targets import TargetDesc
-from viewer.render.views import View
+from viewer.render.graph.registry import register_pass
+from viewer.render.graph.targets import TargetDesc
+from viewer.render.graph.views import View
 
 TILE = 16
 TILE_CAPACITY = 1024  # lights one tile can list; the count view shows the true number

@@ -4,12 +4,12 @@ last in the lit chain."""
 
 from __future__ import annotations
 
-from viewer.render.bindings import linear
-from viewer.render.framegraph import Stage
+from viewer.render.gpu.bindings import linear
+from viewer.render.graph.framegraph import Stage
 from viewer.render.passes.bloom import composite_uniforms
-from viewer.render.fullscreen import FullscreenPass
-from viewer.render.registry import register_pass
-from viewer.render.targets import TargetDesc
+from viewer.render.graph.fullscreen import FullscreenPass
+from viewer.render.graph.registry import register_pass
+from viewer.render.graph.targets import TargetDesc
 
 TONEMAPS = {"aces": 0, "reinhard": 1, "none": 2, "neutral": 3}
 

@@ -16,12 +16,12 @@ from __future__ import annotations
 
 import moderngl
 
-from viewer.render.bindings import mesh_binder
-from viewer.render.framegraph import Pass, Stage
-from viewer.render.gpu_scene import set_uniforms
+from viewer.render.gpu.bindings import mesh_binder
+from viewer.render.graph.framegraph import Pass, Stage
+from viewer.render.gpu.gpu_scene import set_uniforms
 from viewer.render.passes.forward import punctual_count
 from viewer.render.passes.tiled import DEFINES
-from viewer.render.registry import register_pass
+from viewer.render.graph.registry import register_pass
 
 BLEND_OVER = (moderngl.ONE, moderngl.ONE_MINUS_SRC_ALPHA, moderngl.ZERO, moderngl.ONE)  # alpha kept
 

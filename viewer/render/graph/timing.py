@@ -15,7 +15,7 @@ from contextlib import contextmanager
 
 import moderngl
 
-from viewer.render.context import is_software
+from viewer.render.gpu.context import is_software
 
 METHODS = ("auto", "fence", "query", "off")
 

@@ -13,8 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from viewer.render.brightness import material_bounds
-from viewer.render.shadow_fit import auto_cascades
+from viewer.render.lighting.brightness import material_bounds
+from viewer.render.lighting.shadow_fit import auto_cascades
 from viewer.scene.transforms import box_corners
 
 
@@ -26,7 +26,7 @@ class SceneTraits:
     emissive: bool = False
     blended: bool = False
     triangles: int = 0
-    # For the bloom bound (viewer/render/brightness.py): max-channel light and material extremes.
+    # For the bloom bound (viewer/render/lighting/brightness.py): max-channel light and material extremes.
     directional_irradiance: float = 0.0  # sum over directional lights of colour * intensity
     ambient_radiance: float = 0.0
     albedo_max: float = 0.0

@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-from viewer.render import registry
+from viewer.render.graph import registry
 from viewer.render.camera import FrameCamera
-from viewer.render.framegraph import Pass, Plan, plan_frame
-from viewer.render.scene_traits import SceneTraits, scale_between
-from viewer.render.views import find_view
+from viewer.render.graph.framegraph import Pass, Plan, plan_frame
+from viewer.render.graph.scene_traits import SceneTraits, scale_between
+from viewer.render.graph.views import find_view
 from viewer.scene.environment import frame_environment
 
 

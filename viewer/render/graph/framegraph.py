@@ -23,9 +23,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from viewer.render.scene_traits import SceneTraits
-from viewer.render.targets import TargetDesc
-from viewer.render.views import View
+from viewer.render.graph.scene_traits import SceneTraits
+from viewer.render.graph.targets import TargetDesc
+from viewer.render.graph.views import View
 
 DISABLED = "disabled"
 NOT_NEEDED = "not needed"

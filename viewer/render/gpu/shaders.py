@@ -22,7 +22,7 @@ _DRIVER_LINE = re.compile(r"(\d+)[:(](\d+)\)?")
 
 def shader_dir() -> Path:
     """The folder holding the GLSL sources, in a checkout or in an installed wheel."""
-    here = Path(__file__).resolve().parent.parent  # viewer/
+    here = Path(__file__).resolve().parents[2]  # viewer/ (this is viewer/render/gpu/shaders.py)
     for candidate in (here / "shaders", here.parent / "shaders"):
         if (candidate / "common").is_dir():
             return candidate

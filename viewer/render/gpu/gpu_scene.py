@@ -8,7 +8,7 @@ the fragment work of surfaces that would be hidden. A material's program has the
 it needs compiled in and no others (common/material.glsl): a 1x1 stand-in texture costs its
 fetch on software GL. Likewise its vertex program has only the vertex data the mesh has (a
 second UV set, colours). A skinned or morphed instance is moved once per frame by a compute
-pass (viewer/render/deform_buffers.py) and drawn on its own from the vertices it wrote.
+pass (viewer/render/gpu/deform_buffers.py) and drawn on its own from the vertices it wrote.
 """
 
 from __future__ import annotations
@@ -20,10 +20,9 @@ import moderngl
 import numpy as np
 
 from viewer.render import blend_order
-from viewer.render import gl_raw
-from viewer.render.camera import FrameCamera
-from viewer.render.deform_buffers import DEFORMED_ATTRIBUTES, DEFORMED_FORMAT, Deformer, influence_bytes, morph_delta_bytes
-from viewer.render.lights import frustum_planes
+from viewer.render.camera import FrameCamera, frustum_planes
+from viewer.render.gpu import gl_raw
+from viewer.render.gpu.deform_buffers import DEFORMED_ATTRIBUTES, DEFORMED_FORMAT, Deformer, influence_bytes, morph_delta_bytes
 from viewer.scene import transforms
 from viewer.scene.material_features import FEATURE_SLOTS
 from viewer.scene.model import Material, Scene, Texture
@@ -291,7 +290,7 @@ class GpuScene:
     def __init__(self, ctx: moderngl.Context, scene: Scene, shaders=None):
         self.ctx = ctx
         self.scene = scene
-        self.shaders = shaders  # viewer.render.shaders.ShaderLibrary: the deform pass's compute shader
+        self.shaders = shaders  # viewer.render.gpu.shaders.ShaderLibrary: the deform pass's compute shader
         self.meshes = [GpuMesh(ctx, m) for m in scene.meshes]
         self._textures: dict[tuple[int, bool], moderngl.Texture] = {}
         white = np.full((1, 1, 4), 255, np.uint8)

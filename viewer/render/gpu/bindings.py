@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import moderngl
 
 from viewer.render import gbuffer
-from viewer.render.gpu_scene import MATERIAL_UNITS, declares
+from viewer.render.gpu.gpu_scene import MATERIAL_UNITS, declares
 
 
 @dataclass(frozen=True)

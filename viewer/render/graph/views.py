@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from viewer.render import registry
+from viewer.render.graph import registry
 
 
 @dataclass(frozen=True)

@@ -19,9 +19,9 @@ from dataclasses import dataclass
 import moderngl
 import numpy as np
 
-from viewer.render.bindings import SamplerBinder
-from viewer.render.framegraph import Pass
-from viewer.render.gpu_scene import set_uniforms
+from viewer.render.gpu.bindings import SamplerBinder
+from viewer.render.graph.framegraph import Pass
+from viewer.render.gpu.gpu_scene import set_uniforms
 
 VERTEX = "fullscreen.vert"
 

@@ -16,9 +16,9 @@ import moderngl
 import numpy as np
 
 from viewer.render import gbuffer
-from viewer.render.bindings import Sampled, SamplerBinder, linear
-from viewer.render.gpu_scene import set_uniforms
-from viewer.render.ibl import SPECULAR_SIZE, dfg_table, prefilter_levels
+from viewer.render.gpu.bindings import Sampled, SamplerBinder, linear
+from viewer.render.gpu.gpu_scene import set_uniforms
+from viewer.render.lighting.ibl import SPECULAR_SIZE, dfg_table, prefilter_levels
 from viewer.scene import transforms
 from viewer.scene.environment import rotation_y
 
@@ -143,7 +143,7 @@ class LightingInputs:
         """The Charlie sheen's directional albedo by (cos theta, roughness), computed in float64 by
         the reference (viewer/reference/material_brdf.py) once per renderer; bilinear, clamped."""
         if self._sheen is None:
-            from viewer.render.sheen_table import sheen_albedo_table
+            from viewer.render.lighting.sheen_table import sheen_albedo_table
 
             table = np.ascontiguousarray(sheen_albedo_table(), dtype=np.float32)
             self._sheen = self.ctx.texture((table.shape[1], table.shape[0]), table.shape[2], table.tobytes(), dtype="f4")

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import moderngl
 import numpy as np
 
-from viewer.render.gl_raw import GL_DEPTH_COMPONENT32F, make_depth_float32
+from viewer.render.gpu.gl_raw import GL_DEPTH_COMPONENT32F, make_depth_float32
 
 KEEP_FRAMES = 8  # plans (frames) a dropped target stays allocated, ready to be taken up again
 

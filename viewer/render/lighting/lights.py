@@ -11,6 +11,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from viewer.render.camera import frustum_planes
+
 
 RECORD_FLOATS = 16
 MAX_CONE_DEG = 60.0  # wider spots are bounded by a sphere: a cone that wide is mostly base
@@ -113,16 +115,6 @@ def unit_directions(d) -> np.ndarray:
     d = np.asarray(d, np.float64)
     n = np.linalg.norm(d, axis=1, keepdims=True)
     return np.where(n > 0, d / np.where(n > 0, n, 1.0), [[0.0, 0.0, -1.0]])
-
-
-def frustum_planes(view_proj: np.ndarray) -> np.ndarray:
-    """(6, 4) inward planes (a, b, c, d), normalised, from a clip matrix (Gribb & Hartmann)."""
-    m = view_proj
-    planes = np.array([m[3] + m[0], m[3] - m[0], m[3] + m[1], m[3] - m[1], m[3] + m[2], m[3] - m[2]])
-    norm = np.linalg.norm(planes[:, :3], axis=1, keepdims=True)
-    # A plane that rounding made degenerate (the far plane of near 1e-4, far 1e5 in float32) culls
-    # nothing: it becomes 0 x + 1 >= 0.
-    return np.where(norm > 0, planes / np.where(norm > 0, norm, 1.0), [[0.0, 0.0, 0.0, 1.0]])
 
 
 def bounding_spheres(records: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import ctypes
 
-from viewer.render.gl_raw import libgl
+from viewer.render.gpu.gl_raw import libgl
 
 _KINDS = ("Texture", "Buffer", "Framebuffer", "VertexArray", "Program", "Query", "Renderbuffer", "Sampler")
 

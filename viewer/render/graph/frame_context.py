@@ -9,9 +9,9 @@ import moderngl
 import numpy as np
 
 from viewer.render.camera import FrameCamera
-from viewer.render.gpu_scene import GpuScene
-from viewer.render.shaders import ShaderLibrary
-from viewer.render.targets import TargetPool
+from viewer.render.gpu.gpu_scene import GpuScene
+from viewer.render.gpu.shaders import ShaderLibrary
+from viewer.render.graph.targets import TargetPool
 from viewer.scene.pose import Pose
 
 

@@ -113,6 +113,13 @@ def test_a_scene_without_features_keeps_the_core_gbuffer_and_one_with_them_lists
     assert gbuffer.bytes_per_pixel(Settings(), rich.live) == 28 + 4 + 16
     assert rich.traits.material_features == {"specular", "clearcoat", "sheen", "iridescence", "anisotropy",
                                              "spec_gloss", "unlit"}
+    # viewer plan says why each extra target is there; the plain scene's G-buffer needs no words
+    from viewer.render.graph.framegraph import format_plan
+
+    text = format_plan(rich)
+    assert "specular (RGBA8, 4 B/px) for spec_gloss, specular" in text
+    assert "layers (RGBA32UI, 16 B/px) for anisotropy, clearcoat, iridescence, sheen" in text
+    assert "gbuffer: runs" not in format_plan(plain)
 
 
 # ---- neutral values ------------------------------------------------------------------------------

@@ -72,9 +72,10 @@ vec3 coat_env_radiance(vec3 R, float roughness) {
 // A stretched lobe seen in the environment: four fetches along the stretch, at the quartile
 // midpoints of the GGX slope distribution's marginal along T (density (1 + x^2/at^2)^(-3/2),
 // quantile x = at u / sqrt(1 - u^2)), each prefiltered at the lobe's width across it. Against
-// Monte Carlo in the studio environment: p99 0.17 where one fetch along a bent normal (the
-// extension's implementation notes) gives 0.75 and no bending 0.25; eight or twelve taps gain
-// under 0.02 (bench materials).
+// Monte Carlo in the studio environment (bench materials): p99 0.23 on the anisotropic spheres,
+// where the isotropic ones' split sum alone errs by 0.15; one fetch along a bent normal (the
+// extension's implementation notes) gave 0.75, the unbent mirror direction 0.25, and eight or
+// twelve taps gained under 0.02.
 const int ANISO_TAPS = 4;
 
 vec3 aniso_environment_radiance(Surface s, vec3 N, vec3 V) {

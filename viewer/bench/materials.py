@@ -475,6 +475,6 @@ def plot(report: dict, maps: dict, path) -> None:
         for k, r in enumerate(big):
             c.annotate(f"x{r['lighting_vs_none']:.2f}", (r["lighting_ms"], k), color="white", fontsize=8,
                        ha="right", va="center", xytext=(-3, 0), textcoords="offset points")
-        c.set_xlabel(f"ms at {big[0]['size']} (lighting passes x the plain frame's, paired medians)")
+        c.set_xlabel(f"ms at {big[0]['size']}; x: lighting vs none")
         c.legend(fontsize=8)
         c.set_title("a frame filled by one material")

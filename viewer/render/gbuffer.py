@@ -24,7 +24,9 @@ The material extensions' targets exist only in a frame whose drawn materials use
 framebuffer at most 8 colour attachments (llvmpipe's GL_MAX_DRAW_BUFFERS), and the core with
 velocity takes 6, so the extensions get two:
 - specular (KHR_materials_specular, _ior, spec-gloss): RGBA8, the dielectric's F0 square-rooted
-  (8 bits then step by 1.6 % of F0 at the usual 0.04, not 10 %) and F90; 4 B/px.
+  (8 bits then step by 1.6 % of F0 at the usual 0.04, not 10 %) and F90 over the alpha's codes
+  0-254; its top code 255 marks specular-glossiness (F90 = 1, the diffuse weighted by 1 - F per
+  channel where KHR_materials_specular takes 1 - max(F)), so no target is needed for it; 4 B/px.
 - layers (clearcoat, sheen, iridescence, anisotropy, any of them): RGBA32UI, 128 bits packed by
   hand (shaders/common/gbuffer_features.glsl): coat factor, coat roughness (square-rooted: a
   mirror's 0.05 then steps by 0.07 %, not 8 %, which moved its highlight by 3/255), sheen roughness
@@ -85,6 +87,21 @@ def feature_targets(features) -> tuple[str, ...]:
     """The G-buffer targets a set of material features needs, in table order."""
     wanted = {FEATURE_TARGETS[f] for f in features if f in FEATURE_TARGETS}
     return tuple(t.name for t in GBUFFER if t.name in wanted)
+
+
+def describe_features(features) -> str | None:
+    """For `viewer plan`: the drawn materials' features and the target each extra one needs."""
+    if not features:
+        return None
+    parts = []
+    for t in GBUFFER:
+        users = sorted(f for f in features if FEATURE_TARGETS.get(f) == t.name)
+        if users:
+            parts.append(f"{t.name} ({t.desc.format_name}, {t.desc.bytes_per_pixel} B/px) for {', '.join(users)}")
+    rest = sorted(f for f in features if f not in FEATURE_TARGETS)
+    text = "the drawn materials use " + ", ".join(sorted(features))
+    text += ("; extra targets: " + "; ".join(parts)) if parts else "; no extra target"
+    return text + (f" ({', '.join(rest)}: no target of its own)" if rest else "")
 
 
 def feature_defines(features) -> dict:

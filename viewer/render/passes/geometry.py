@@ -44,7 +44,9 @@ class GBufferPass(Pass):
     def why_runs(self, traits, settings):
         # Not skipped without triangles: lighting, light volumes and the edge mask read (and
         # depth-test against) the G-buffer, so it is cleared to sky, which costs only the clear.
-        return "the scene has no triangles: the targets are only cleared, to sky" if traits.triangles == 0 else None
+        if traits.triangles == 0:
+            return "the scene has no triangles: the targets are only cleared, to sky"
+        return gbuffer.describe_features(traits.material_features)
 
     def execute(self, frame) -> None:
         names = tuple(t.name for t in gbuffer.active_targets(frame.settings, frame.live))

@@ -13,7 +13,8 @@ uniform sampler2D u_bloom;  // linear filtering
 uniform vec2 u_bloom_texel;
 uniform float u_bloom_scale;
 #endif
-uniform int u_tonemap;  // 0 aces, 1 reinhard, 2 none, 3 neutral
+// TONEMAP: the operator, 0 aces, 1 reinhard, 2 none, 3 neutral: compiled in, so that the frame
+// pays for one curve (as a uniform, llvmpipe evaluated every curve at every pixel)
 
 out vec4 out_color;
 
@@ -25,5 +26,5 @@ void main() {
 #endif
     // The HDR target is float32 and may hold sums of many clamped lights; 1e18 keeps the tone
     // curve's v * v inside float range, far beyond where every curve is white.
-    out_color = vec4(srgb_encode(tonemap(finite_clamp(finite_clamp(hdr, 3.0e38) * u_exposure, 1.0e18), u_tonemap)), 1.0);
+    out_color = vec4(srgb_encode(tonemap(finite_clamp(finite_clamp(hdr, 3.0e38) * u_exposure, 1.0e18), TONEMAP)), 1.0);
 }

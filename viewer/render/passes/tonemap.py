@@ -32,7 +32,7 @@ class TonemapPass(FullscreenPass):
         return {"final": "ldr"}
 
     def defines(self, frame):
-        return {"BLOOM": 1} if frame.alias("bloom") else {}
+        return {"TONEMAP": TONEMAPS[frame.settings.render.tonemap], **({"BLOOM": 1} if frame.alias("bloom") else {})}
 
     def inputs(self, frame):
         glow = frame.alias("bloom")  # the bloom chain's top level, where bloom ran
@@ -41,5 +41,4 @@ class TonemapPass(FullscreenPass):
     def uniforms(self, frame):
         r = frame.settings.render
         glow = frame.alias("bloom")
-        return {"u_exposure": float(r.exposure), "u_tonemap": TONEMAPS[r.tonemap],
-                **(composite_uniforms(frame, glow) if glow else {})}
+        return {"u_exposure": float(r.exposure), **(composite_uniforms(frame, glow) if glow else {})}

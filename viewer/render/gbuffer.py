@@ -69,7 +69,7 @@ GBUFFER: tuple[GBufferTarget, ...] = (
     GBufferTarget("velocity", TargetDesc(2, "f2"), "vec2", "rg: screen motion since the last frame, pixels",
                   on_demand=True),
     GBufferTarget("position", TargetDesc(4, "f4"), "vec4", "xyz: camera-relative world position", "gbuffer.position_target"),
-    GBufferTarget("specular", TargetDesc(4, "f1"), "vec4", "rgb: sqrt of the dielectric F0, a: its F90", feature="specular"),
+    GBufferTarget("specular", TargetDesc(4, "f1"), "vec4", "rgb: sqrt of the dielectric F0, a: its F90 (255: spec-gloss)", feature="specular"),
     GBufferTarget("layers", TargetDesc(4, "u4"), "uvec4", "clearcoat, sheen, iridescence, anisotropy, bit-packed",
                   feature="layers"),
 )

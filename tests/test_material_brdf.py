@@ -281,6 +281,31 @@ def test_sheen_albedo_against_monte_carlo_table_and_lookup():
         np.testing.assert_allclose(mb._sheen_albedo_lookup(mu, np.full(301, r)), mb.sheen_albedo(mu, r), atol=1e-4)
 
 
+def test_the_renderers_sheen_table_is_the_references():
+    """viewer/render/lighting/sheen_table.py, what the shaders look up, against the reference:
+    E at its columns (cos theta = i / 31) and rows (roughness (j + 0.5) / 32) within 1.2e-3, the
+    visibility's q = 1 / (1 + Lambda) with the reference's own Lambda, and the Lambertian term as
+    the cosine-weighted mean of max(E(v), E(l)) by the reference's own E."""
+    from viewer.render.lighting import sheen_table
+
+    table = sheen_table.sheen_albedo_table()
+    size = table.shape[1]
+    cos_v, rough = sheen_table.columns(size), (np.arange(size) + 0.5) / size
+    assert cos_v[0] == 0.0 and cos_v[-1] == 1.0
+    for j in (0, 3, 16, 31):
+        e = mb.sheen_albedo(np.maximum(cos_v, 1e-4), rough[j])
+        np.testing.assert_allclose(table[j, :, 0], e, atol=1.2e-3, rtol=4e-3)  # 0.3 % at the grazing corner, E = 11.7
+        q = 1.0 / (1.0 + mb.sheen_lambda(np.maximum(cos_v, 1e-4), rough[j]))
+        np.testing.assert_allclose(table[j, 1:, 2], q[1:], rtol=1e-5)  # at cos 0 both are ~e^-17
+        assert table[j, 0, 2] < 1e-6
+        x, w = np.polynomial.legendre.leggauss(64)
+        mu = 0.5 * (x + 1.0)
+        e_l = mb.sheen_albedo(mu, rough[j])
+        for i in (0, 10, 31):
+            want = np.sum(0.5 * w * 2.0 * mu * np.maximum(e[i], e_l))
+            assert table[j, i, 1] == pytest.approx(want, abs=2e-3, rel=4e-3), (j, i)
+
+
 def test_the_specs_sheen_gains_energy_at_grazing_low_roughness():
     """The spec's Charlie sheen (its fitted Lambda, sheenRoughness^2 as alpha_g) is not energy
     conserving at grazing view for sheenRoughness below about 0.27: E(N.V 0.02) is 1.63 at

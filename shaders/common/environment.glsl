@@ -56,9 +56,10 @@ vec3 env_radiance(vec3 R, float roughness) {
 }
 
 #ifdef MAT_CLEARCOAT
-// The coat's reflection: the nearest prefiltered level, not a blend of two. A coat's roughness is
-// one number per material, mostly near 0 (level 0 either way); in bench materials' frame filled by
-// a clearcoat this halves the cost its reflection adds to the lighting pass.
+// The coat's reflection: the nearest prefiltered level, not a blend of two: half a trilinear fetch
+// (in bench materials' frame filled by a clearcoat, 0.07 of the plain frame's lighting). A coat
+// smoother than about 0.07 reads level 0 either way; a rougher one, or one whose roughness varies
+// across a texture, steps between levels (its error: the clearcoat row of bench materials).
 vec3 coat_env_radiance(vec3 R, float roughness) {
 #ifdef ENV_MAP
     return prefiltered_radiance(u_env_specular_coat, R, roughness);

@@ -21,8 +21,8 @@ float d_charlie(float n_dot_h, float a) {
 // The table at a cosine (E, the Lambertian term, q). Under environment light, E(n.v) and the
 // Lambertian term: the cosine-weighted mean of max(E(v), E(l)) over light directions, so that
 // 1 - max3(colour) * that is what a Lambertian base keeps (exact for one, and the extension's
-// reciprocal scaling integrated, which 1 - E(n.v) alone is not).
-// its columns hold cos theta = i / (size - 1), grazing and normal at its ends.
+// reciprocal scaling integrated, which 1 - E(n.v) alone is not). The table's columns hold
+// cos theta = i / (size - 1), grazing and normal at its ends.
 vec3 sheen_lookup(float cos_theta, float roughness) {
     float size = float(textureSize(u_sheen_albedo, 0).x);
     float u = (clamp(cos_theta, 0.0, 1.0) * (size - 1.0) + 0.5) / size;

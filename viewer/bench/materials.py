@@ -202,8 +202,26 @@ def model_environment_terms(sub, V, radiance_fn, samples: int) -> np.ndarray:
     w_model = np.maximum(1 - left - fms_ems, 0.0)
     c_diff = sub.base_color * (1 - m)
     under_coat = 1.0 - np.where(sub.clearcoat > 0, mb.clearcoat_weight(sub, V), 0.0)
-    delta = (fms_ems + c_diff * (w_model - w_brdf)) * irradiance * under_coat[:, None]
+    delta = (fms_ems + c_diff * (w_model - w_brdf)) * irradiance * under_coat[:, None] * sheen_kept(sub, V)[:, None]
     return np.where(sub.unlit[:, None], 0.0, delta)
+
+
+def sheen_kept(sub, V, order: int = 24) -> np.ndarray:
+    """What a base keeps under a sheen in a uniform light, 1 - max(colour) x the cosine-weighted
+    mean over light directions of max(E(v), E(l)), from the reference's own E (1 without a sheen):
+    the renderer's model terms lie in the base, so the sheen scales them as it scales the base."""
+    from viewer.reference import material_brdf as mb
+
+    c = sub.sheen_color.max(axis=1)
+    out = np.ones(len(sub))
+    for k in np.flatnonzero(c > 0):
+        nv = float(np.clip(np.dot(sub.normal[k], V[k]), 1e-4, 1.0))
+        x, w = np.polynomial.legendre.leggauss(order)
+        mu = 0.5 * (x + 1.0)
+        e_v = mb.sheen_albedo(nv, sub.sheen_roughness[k])
+        e_l = mb.sheen_albedo(mu, np.full(order, sub.sheen_roughness[k]))
+        out[k] = max(1.0 - c[k] * np.sum(0.5 * w * 2.0 * mu * np.maximum(e_v, e_l)), 0.0)
+    return out
 
 
 def environment_rows(renderer, scene, camera, pixels: int = 120, samples: int = 4096, seed: int = 0) -> list[dict]:

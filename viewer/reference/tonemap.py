@@ -24,9 +24,10 @@ def neutral(c: np.ndarray) -> np.ndarray:
     c = c - np.where(x < 0.08, x - 6.25 * x * x, 0.04)
     peak = c.max(axis=-1, keepdims=True)
     d = 1.0 - start
-    new_peak = 1.0 - d * d / (peak + d - start)
-    scaled = c * new_peak / np.maximum(peak, 1e-300)
-    g = 1.0 - 1.0 / (desaturation * (peak - new_peak) + 1.0)
+    rolling = np.maximum(peak, start)  # the rolloff is taken only at or above start (np.where computes both sides)
+    new_peak = 1.0 - d * d / (rolling + d - start)
+    scaled = c * new_peak / rolling
+    g = 1.0 - 1.0 / (desaturation * (rolling - new_peak) + 1.0)
     rolled = scaled * (1 - g) + new_peak * g
     return np.clip(np.where(peak < start, c, rolled), 0.0, 1.0)
 

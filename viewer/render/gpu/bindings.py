@@ -77,5 +77,5 @@ class SamplerBinder:
 
 
 def mesh_binder(frame, program) -> SamplerBinder:
-    """A binder for programs that also sample material textures (units 0-4, gpu_scene)."""
+    """A binder for programs that also sample material textures (their units come first: gpu_scene.MATERIAL_UNITS)."""
     return SamplerBinder(frame, program, first_unit=len(MATERIAL_UNITS))

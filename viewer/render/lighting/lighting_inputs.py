@@ -134,14 +134,16 @@ class LightingInputs:
 
     def nearest_mip(self) -> moderngl.Sampler:
         """Bilinear within the nearest mip level: half a trilinear fetch, for the clearcoat's
-        reflection (a coat's roughness is one number per material, mostly near 0)."""
+        reflection (shaders/common/environment.glsl: coat_env_radiance). It wraps in x and clamps
+        in y as the map's own filtering does (viewer/render/passes/environment.py)."""
         if self._nearest_mip is None:
-            self._nearest_mip = self.ctx.sampler(filter=(moderngl.LINEAR_MIPMAP_NEAREST, moderngl.LINEAR), repeat_x=False, repeat_y=False)
+            self._nearest_mip = self.ctx.sampler(filter=(moderngl.LINEAR_MIPMAP_NEAREST, moderngl.LINEAR), repeat_x=True, repeat_y=False)
         return self._nearest_mip
 
     def sheen_albedo(self) -> moderngl.Texture:
-        """The Charlie sheen's directional albedo by (cos theta, roughness), computed in float64 by
-        the reference (viewer/reference/material_brdf.py) once per renderer; bilinear, clamped."""
+        """The sheen table by (cos theta, roughness): E, the Lambertian base's term and the
+        visibility's q (viewer/render/lighting/sheen_table.py, float64 quadrature once per
+        process), uploaded once per renderer; bilinear, clamped."""
         if self._sheen is None:
             from viewer.render.lighting.sheen_table import sheen_albedo_table
 

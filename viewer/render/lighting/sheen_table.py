@@ -6,14 +6,14 @@ fifth of the base's cost).
 
 E is the integral over the hemisphere of the KHR_materials_sheen lobe (Charlie distribution,
 the extension's visibility) times cos theta_l, for a white sheen colour: computed here in numpy
-by a product Gauss-Legendre quadrature in (cos theta_l, phi), once per process (0.3 s). Columns
+by a product Gauss-Legendre quadrature in (cos theta_l, phi), once per process (about 1.3 s, at the first frame with a sheen). Columns
 are cos theta = i / (size - 1), so that the table's first and last texels are the grazing and
 the normal view (the shader maps cos theta onto them); rows are roughness (j + 0.5) / size.
 The visibility is stored as q = 1 / (1 + Lambda): Lambda itself grows as e^17 towards grazing
 and interpolates badly, q is nearly linear there and bounded by 0 and 1, and the visibility is
 q_v q_l / (q_v + q_l - q_v q_l) / (4 n.v n.l). The extension's fitted Lambda makes E exceed 1 at grazing views of
-a smooth sheen (up to 3.2 in the table's corner); the shaders clamp what the base keeps at 0. The float64 reference (viewer/reference/material_brdf.py) computes the same
-integral its own way; a test compares the two.
+a smooth sheen (up to 11.7 in the table's grazing corner, cos theta 0 at roughness 1/64); the shaders clamp what the base keeps at 0. The float64 reference (viewer/reference/material_brdf.py) computes the same
+integral its own way; tests/test_material_brdf.py compares the two, and q with the reference's Lambda.
 """
 
 from __future__ import annotations
@@ -71,15 +71,17 @@ def sheen_albedo(cos_v, roughness, order: int = ORDER) -> np.ndarray:
     return np.sum(_charlie(n_dot_h, a) * vis * cl * weights, axis=(-2, -1))
 
 
-def lambertian_scaling(table: np.ndarray, order: int = ORDER) -> np.ndarray:
+def lambertian_scaling(table: np.ndarray, roughness: np.ndarray, order: int = ORDER) -> np.ndarray:
     """What a white Lambertian base keeps of a uniform environment under a white sheen, as one
     minus this: the cosine-weighted mean over light directions of max(E(v), E(l)) (the extension's
     scaling min(1 - c E(v), 1 - c E(l)) is 1 - c max(E(v), E(l)), linear in the sheen colour c).
-    table: E by (roughness row, cos theta column) at texel centres."""
-    centres = columns(table.shape[1])
+    table: E by (roughness row, cos theta column); E(l) is computed at the quadrature's own nodes
+    (interpolating the table there overestimated it near grazing, where E falls from 11.7 to 0.8
+    within a column, by 2.5e-3)."""
     x, w = np.polynomial.legendre.leggauss(order)
     cos_l = 0.5 * (x + 1.0)
-    e_l = np.stack([np.interp(cos_l, centres, row) for row in table])  # (roughness, light)
+    e_l = sheen_albedo(np.broadcast_to(cos_l, (len(roughness), order)),
+                       np.broadcast_to(np.asarray(roughness, np.float64)[:, None], (len(roughness), order)), order=24)
     # the cosine-weighted mean over the hemisphere: integral of 2 cos sin dtheta = integral of 2 mu dmu
     weights = 0.5 * w * 2.0 * cos_l
     return np.einsum("rvl,l->rv", np.maximum(table[:, :, None], e_l[:, None, :]), weights)
@@ -92,4 +94,4 @@ def sheen_albedo_table(size: int = SIZE) -> np.ndarray:
     than 12-byte ones); row j is roughness (j + 0.5) / size, column i cos theta i / (size - 1)."""
     cos_v, rough = np.meshgrid(columns(size), (np.arange(size) + 0.5) / size)
     e = sheen_albedo(cos_v, rough)
-    return np.stack([e, lambertian_scaling(e), visibility_q(cos_v, rough), np.zeros_like(e)], axis=-1).astype(np.float32)
+    return np.stack([e, lambertian_scaling(e, rough[:, 0]), visibility_q(cos_v, rough), np.zeros_like(e)], axis=-1).astype(np.float32)

@@ -37,9 +37,14 @@ def timed_frames(renderer, scene, camera, settings, frames: int, warmup: int = 1
     return out[warmup:]
 
 
+def summed_ms(frame, passes=None) -> float:
+    """One frame's ms of `passes` together (all passes if None)."""
+    return sum(frame.timings.get(p, 0.0) for p in passes) if passes else frame.total_ms
+
+
 def median_of(frames: list, passes=None) -> float:
     """Median over frames of the summed ms of `passes` (all passes if None)."""
-    return float(np.median([sum(f.timings.get(p, 0.0) for p in passes) if passes else f.total_ms for f in frames]))
+    return float(np.median([summed_ms(f, passes) for f in frames]))
 
 
 class Session:

@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
-from viewer.bench.common import Rows, figure, markdown_table, plain_log_axis, progress, renderer_session, report
+from viewer.bench.common import Rows, figure, markdown_table, plain_log_axis, progress, renderer_session, report, summed_ms
 from viewer.errors import ViewerError
 
 TECHNIQUES = ("volumes", "tiled", "forward")
@@ -53,7 +53,7 @@ def measure(renderer, scene, settings, frames: int, dt: float = 1.0 / 60.0) -> d
         frame = renderer.render(scene, None, settings, time=i * dt)
         if i:
             totals.append(frame.total_ms)
-            lighting.append(sum(frame.timings.get(p, 0.0) for p in LIGHTING_PASSES))
+            lighting.append(summed_ms(frame, LIGHTING_PASSES))
             cpu.append(frame.stats.get("light_cpu_ms", 0.0))
     return {"frame_ms": float(np.median(totals)), "lighting_ms": float(np.median(lighting)), "cpu_ms": float(np.median(cpu))}
 

@@ -22,7 +22,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from viewer.bench.common import Rows, figure, markdown_table, median_of, progress, renderer_session, timed_frames
+from viewer.bench.common import Rows, figure, markdown_table, median_of, progress, renderer_session, summed_ms, timed_frames
 from viewer.render.settings import Settings, without_filters
 
 FEATURES = ("clearcoat", "sheen", "specular", "iridescence", "anisotropy", "spec_gloss", "unlit")
@@ -214,13 +214,14 @@ def sheen_kept(sub, V, order: int = 24) -> np.ndarray:
 
     c = sub.sheen_color.max(axis=1)
     out = np.ones(len(sub))
-    for k in np.flatnonzero(c > 0):
-        nv = float(np.clip(np.dot(sub.normal[k], V[k]), 1e-4, 1.0))
+    k = np.flatnonzero(c > 0)
+    if len(k):
         x, w = np.polynomial.legendre.leggauss(order)
         mu = 0.5 * (x + 1.0)
-        e_v = mb.sheen_albedo(nv, sub.sheen_roughness[k])
-        e_l = mb.sheen_albedo(mu, np.full(order, sub.sheen_roughness[k]))
-        out[k] = max(1.0 - c[k] * np.sum(0.5 * w * 2.0 * mu * np.maximum(e_v, e_l)), 0.0)
+        r = sub.sheen_roughness[k]
+        e_v = mb.sheen_albedo(np.clip(np.einsum("ij,ij->i", sub.normal[k], V[k]), 1e-4, 1.0), r)
+        e_l = mb.sheen_albedo(np.broadcast_to(mu, (len(k), order)), np.broadcast_to(r[:, None], (len(k), order)))
+        out[k] = np.maximum(1.0 - c[k] * (np.maximum(e_v[:, None], e_l) @ (0.5 * w * 2.0 * mu)), 0.0)
     return out
 
 
@@ -397,15 +398,12 @@ def cost_rows(renderer, frames: int) -> list[dict]:
     for _ in range(frames):  # interleaved: the machine's drift falls on every row alike
         for name, sc in scenes.items():
             timed[name] += timed_frames(renderer, sc, None, s, 1, warmup=1 if not timed[name] else 0)
-    def lighting_of(frame):
-        return sum(frame.timings.get(p, 0.0) for p in LIGHTING_PASSES)
-
-    plain = [lighting_of(f) for f in timed["none"]]
+    plain = [summed_ms(f, LIGHTING_PASSES) for f in timed["none"]]
     rows = []
     for name, frames_ in timed.items():
         # the ratio paired round by round (one round's frames ran within a second of each other),
         # then its median: what the machine's slow swings do to both sides cancels
-        paired = [lighting_of(f) / max(p, 1e-9) for f, p in zip(frames_, plain)]
+        paired = [summed_ms(f, LIGHTING_PASSES) / max(p, 1e-9) for f, p in zip(frames_, plain)]
         rows.append({"feature": name, "size": f"{renderer.size[0]}x{renderer.size[1]}",
                      "bytes_per_pixel": gbuffer.bytes_per_pixel(s, frames_[-1].plan.live),
                      "gbuffer_ms": median_of(frames_, ("gbuffer",)), "lighting_ms": median_of(frames_, LIGHTING_PASSES),

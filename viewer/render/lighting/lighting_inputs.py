@@ -188,16 +188,9 @@ class LightingInputs:
         return n if count is None else min(n, count)
 
     def release(self) -> None:
-        if self._dfg is not None:
-            self._dfg.release()
-            self._dfg = None
-        if self._sheen is not None:
-            self._sheen.release()
-            self._sheen = None
-        if self._nearest_mip is not None:
-            self._nearest_mip.release()
-            self._nearest_mip = None
-        if self.records is not None:
-            self.records.release()
-            self.records = None
+        for name in ("_dfg", "_sheen", "_nearest_mip", "records"):
+            obj = getattr(self, name)
+            if obj is not None:
+                obj.release()
+                setattr(self, name, None)
         self._filled_for = None

@@ -223,6 +223,57 @@ def test_deferred_tiled_and_forward_agree_on_every_feature(make_renderer):
     assert d.max() <= 2 and (d > 1).mean() < 2e-4, (d.max(), int((d > 1).sum()))
 
 
+def test_the_feature_mask_lights_each_pixel_with_its_own_program_and_changes_no_pixel(make_renderer):
+    """Where the drawn materials mix features and none, the G-buffer pass writes a stencil bit (1
+    where the material has a lighting feature) and every lighting path draws twice, stencil-tested:
+    the core program on 0, the features' on 1. The stencil follows the materials (demo:materials'
+    first column is the base material), the image is the one-program image for the screen pass, the
+    light volumes and the tiled pass (additive: a pixel lit by both programs would be lit twice),
+    and the plan says so. Where every drawn material has a feature, or none has, there is no
+    stencil."""
+    from viewer.bench.materials import COST, filled_scene
+    from viewer.render.gpu.gl_raw import read_stencil
+    from viewer.render.graph.framegraph import format_plan
+    from viewer.scene import material_features as mf
+    from viewer.scene.model import Light
+
+    sc = scene("demo:materials")
+    sc.lights = list(sc.lights) + [Light("point", (1.0, 0.8, 0.6), 6.0, position=(x, y, 1.2), range=2.5)
+                                   for x in (-2.0, 0.0, 2.0) for y in (-1.5, 1.5)]
+    cam = sc.default_camera(SIZE[0] / SIZE[1])
+    for technique in ("volumes", "tiled"):
+        s = without_filters()
+        s.lighting.technique = technique
+        r = make_renderer(SIZE)
+        split = r.render(sc, cam, s)
+        assert split.plan.targets["depth"].stencil
+        if technique == "volumes":
+            assert split.stats["light_volume_draws"] == 2  # the spheres' one instanced draw, per program
+        text = format_plan(split.plan)
+        assert "screen_lighting: runs: in two programs" in text
+        assert f"{'light_volumes' if technique == 'volumes' else 'tiled_lighting'}: runs: in two programs" in text
+        stencil = read_stencil(r.pool.framebuffer(("hdr",), "depth"), SIZE)[::-1]
+        covered = split.target("vdepth") > 0
+        assert set(np.unique(stencil[~covered])) == {0}
+        ys, xs = np.nonzero(covered)
+        first_column = covered & (np.arange(SIZE[0])[None, :] < xs.min() + (xs.max() - xs.min()) / 6)
+        assert (stencil[first_column] == 0).all() and (stencil[covered & ~first_column] == 1).mean() > 0.99
+        one = s.copy()
+        one.materials.feature_mask = False
+        whole = make_renderer(SIZE).render(sc, cam, one)  # a renderer of its own: a plan of its own
+        assert not whole.plan.targets["depth"].stencil and "two programs" not in format_plan(whole.plan)
+        a, b = split.image()[..., :3].astype(int), whole.image()[..., :3].astype(int)
+        if np.abs(a - b).max() > 1:
+            save_failure(f"feature_mask_{technique}", split=a.astype(np.uint8), whole=b.astype(np.uint8), diff=diff_image(a, b))
+        assert np.abs(a - b).max() <= 1 and a.std() > 20.0
+    base = dict(base_color=(0.6, 0.3, 0.2, 1.0), roughness=0.5)
+    coat = {**base, **COST["clearcoat"](mf)}
+    assert not plan(filled_scene(coat), Settings(), (64, 48)).targets["depth"].stencil  # every pixel has it
+    assert not plan(filled_scene(base, plain_half=base), Settings(), (64, 48)).targets["depth"].stencil  # none has
+    half = plan(filled_scene(coat, plain_half=base), Settings(), (64, 48))
+    assert half.targets["depth"].stencil and gbuffer.bytes_per_pixel(Settings(), half.live, half.traits) == 28 + 16 + 4
+
+
 def test_an_unlit_surface_is_its_base_colour_whatever_the_light(make_renderer, tmp_path):
     path = sphere_file(tmp_path, {"KHR_materials_unlit": {}})
     sc = load_scene(str(path))

@@ -278,11 +278,11 @@ def print_stats(renderer, frame, settings, timed: list) -> None:
     print(f"  {'first frame':<18} {frame.total_ms:8.2f} ms")
     w, h = frame.size
     print(f"G-buffer at {w}x{h}:")
-    live = frame.plan.live
-    for row in gbuffer.layout_table(settings, frame.size, live):
+    live, traits = frame.plan.live, frame.plan.traits
+    for row in gbuffer.layout_table(settings, frame.size, live, traits):
         print(f"  {row['target']:<10} {row['format']:<8} {row['bytes_per_pixel']:2d} B/px  {row['bytes'] / 2**20:8.2f} MiB  {row['channels']}")
-    total = renderer.gbuffer_bytes(settings, live)
-    print(f"  {'total':<10} {'':<8} {gbuffer.bytes_per_pixel(settings, live):2d} B/px  {total / 2**20:8.2f} MiB")
+    total = renderer.gbuffer_bytes(settings, live, traits)
+    print(f"  {'total':<10} {'':<8} {gbuffer.bytes_per_pixel(settings, live, traits):2d} B/px  {total / 2**20:8.2f} MiB")
     print(f"all targets of this frame's plan: {frame.plan.total_bytes / 2**20:.2f} MiB")
     print("stats: " + ", ".join(f"{k}={v:.3g}" if isinstance(v, float) else f"{k}={v}" for k, v in frame.stats.items()))
 

@@ -352,14 +352,19 @@ def furnace_rows(renderer, pixels: int = 200, samples: int = 4096) -> list[dict]
 
 # ---- cost --------------------------------------------------------------------------------------------------
 
-def filled_scene(material: dict):
-    """A frame filled by one material: a quad across the whole view, and the key light."""
+def filled_scene(material: dict, plain_half: dict | None = None):
+    """A frame filled by one material: a quad across the whole view, and the key light; with
+    `plain_half`, the left half of the frame is that material instead (the feature mask's case)."""
     from viewer.scene import shapes
     from viewer.scene.demos import SceneBuilder
     from viewer.scene.model import Camera, Light
 
     b = SceneBuilder("filled")
-    b.add(b.material("wall", **material), shapes.quad((-4, -3, 0), (8, 0, 0), (0, 6, 0), 1, (1, 1)))
+    if plain_half is None:
+        b.add(b.material("wall", **material), shapes.quad((-4, -3, 0), (8, 0, 0), (0, 6, 0), 1, (1, 1)))
+    else:
+        b.add(b.material("plain", **plain_half), shapes.quad((-4, -3, 0), (4, 0, 0), (0, 6, 0), 1, (1, 1)))
+        b.add(b.material("wall", **material), shapes.quad((0, -3, 0), (4, 0, 0), (0, 6, 0), 1, (1, 1)))
     scene = b.build()
     scene.lights = [Light("directional", (1.0, 0.97, 0.92), 2.0, direction=(-0.3, -0.4, -0.87))]
     scene.environment = "studio"
@@ -386,18 +391,29 @@ def cost_rows(renderer, frames: int) -> list[dict]:
     from viewer.scene import material_features as mf
 
     base = dict(base_color=(0.6, 0.3, 0.2, 1.0), metallic=0.0, roughness=0.5)
-    scenes = {name: filled_scene({**base, **make(mf)}) for name, make in COST.items()}
     s = Settings()
     s.profile.fence = True
     # The passes after lighting read its output whatever the material: off, so that more frames
     # fit the same time and the machine's noise averages out (the lighting pass reads a white AO).
     s.ssao.enabled = s.bloom.enabled = False
     s.aa.mode = "none"
+    one_program = s.copy()
+    one_program.materials.feature_mask = False
+    # A renderer of its own for the one-program rows: the two settings plan the depth target apart.
+    second = type(renderer)(renderer.ctx, renderer.size)
+    scenes = {name: (filled_scene({**base, **make(mf)}), s, renderer) for name, make in COST.items()}
+    for name in ("clearcoat", "sheen"):  # half the frame: with the feature mask, its program runs there alone
+        half = filled_scene({**base, **COST[name](mf)}, plain_half=base)
+        scenes[f"{name}, half the frame"] = (half, s, renderer)
+        scenes[f"{name}, half the frame, one program"] = (half, one_program, second)
     frames = 3 * frames
     timed = {name: [] for name in scenes}
-    for _ in range(frames):  # interleaved: the machine's drift falls on every row alike
-        for name, sc in scenes.items():
-            timed[name] += timed_frames(renderer, sc, None, s, 1, warmup=1 if not timed[name] else 0)
+    try:
+        for _ in range(frames):  # interleaved: the machine's drift falls on every row alike
+            for name, (sc, settings, r) in scenes.items():
+                timed[name] += timed_frames(r, sc, None, settings, 1, warmup=1 if not timed[name] else 0)
+    finally:
+        second.release()
     plain = [summed_ms(f, LIGHTING_PASSES) for f in timed["none"]]
     rows = []
     for name, frames_ in timed.items():
@@ -405,7 +421,7 @@ def cost_rows(renderer, frames: int) -> list[dict]:
         # then its median: what the machine's slow swings do to both sides cancels
         paired = [summed_ms(f, LIGHTING_PASSES) / max(p, 1e-9) for f, p in zip(frames_, plain)]
         rows.append({"feature": name, "size": f"{renderer.size[0]}x{renderer.size[1]}",
-                     "bytes_per_pixel": gbuffer.bytes_per_pixel(s, frames_[-1].plan.live),
+                     "bytes_per_pixel": gbuffer.bytes_per_pixel(scenes[name][1], frames_[-1].plan.live, frames_[-1].plan.traits),
                      "gbuffer_ms": median_of(frames_, ("gbuffer",)), "lighting_ms": median_of(frames_, LIGHTING_PASSES),
                      "lighting_vs_none": float(np.median(paired)),
                      "lighting_vs_none_iqr": [float(q) for q in np.percentile(paired, [25, 75])]})

@@ -39,11 +39,19 @@ velocity takes 6, so the extensions get two:
   (0.18 degrees), in a basis made from the stored normal (the lobe is the same both ways); 16 B/px.
   Each feature's fields are written and read only where the scene compiles it in.
 An unlit surface needs no target: the emissive target's alpha, 1 elsewhere, is 0 there.
+
+The feature mask: where the drawn materials mix features and none, the depth target carries 8
+stencil bits (DEPTH32F_STENCIL8, stored in 8 bytes; DEPTH24_STENCIL8 in 4), and the G-buffer pass
+writes 1 where the visible surface's material has a lighting feature, 0 elsewhere. The lighting
+passes then draw twice, stencil-tested: the core program on 0, the feature program on 1, so that a
+pixel pays only for what its material has (on llvmpipe only an early depth or stencil test saves
+shading; a branch does not). A classification pass that wrote a mask from the G-buffer cost 15 ms of
+the 25 it saved; the stencil comes with the G-buffer's own depth test.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from viewer.render.gpu.gl_raw import GL_DEPTH_COMPONENT32F
 from viewer.render.graph.targets import TargetDesc
@@ -113,8 +121,22 @@ DEPTH_FORMATS = {  # gbuffer.depth -> the depth target (both 4 bytes per pixel)
 }
 
 
-def depth_desc(settings) -> TargetDesc:
-    return DEPTH_FORMATS[settings.gbuffer.depth]
+def depth_desc(settings, traits=None) -> TargetDesc:
+    desc = DEPTH_FORMATS[settings.gbuffer.depth]
+    return replace(desc, stencil=True) if splits_by_feature(settings, traits) else desc
+
+
+def lighting_features(material_features) -> frozenset:
+    """The features that change the lighting programs (all but none: each has a MAT_* define)."""
+    return frozenset(f for f in material_features if f in FEATURE_DEFINES)
+
+
+def splits_by_feature(settings, traits) -> bool:
+    """Whether lighting runs in two stencil-split programs (see the module docstring): deferred,
+    the drawn materials have lighting features and some drawn material has none. Where every
+    drawn material has one, a split would only cost a second draw."""
+    return (traits is not None and settings.materials.feature_mask and settings.lighting.technique != "forward"
+            and bool(lighting_features(traits.material_features)) and traits.featureless_materials)
 
 BY_NAME = {t.name: t for t in GBUFFER + (DEPTH,)}
 
@@ -140,8 +162,8 @@ def active_targets(settings, live: set | None = None) -> list[GBufferTarget]:
     return out
 
 
-def bytes_per_pixel(settings, live: set | None = frozenset()) -> int:
-    return sum(t.desc.bytes_per_pixel for t in active_targets(settings, live)) + depth_desc(settings).bytes_per_pixel
+def bytes_per_pixel(settings, live: set | None = frozenset(), traits=None) -> int:
+    return sum(t.desc.bytes_per_pixel for t in active_targets(settings, live)) + depth_desc(settings, traits).bytes_per_pixel
 
 
 def glsl_outputs(settings, live: set | None = None) -> str:
@@ -161,11 +183,12 @@ def glsl_samplers() -> str:
     return "\n".join(lines) + "\n"
 
 
-def layout_table(settings, size: tuple[int, int], live: set | None = frozenset()) -> list[dict]:
-    """Rows for the memory report: name, format, bytes per pixel, bytes at `size`."""
+def layout_table(settings, size: tuple[int, int], live: set | None = frozenset(), traits=None) -> list[dict]:
+    """Rows for the memory report: name, format, bytes per pixel, bytes at `size` (the depth
+    target's stencil follows the scene's `traits`)."""
     rows = []
     for t in active_targets(settings, live) + [DEPTH]:
-        desc = depth_desc(settings) if t is DEPTH else t.desc
+        desc = depth_desc(settings, traits) if t is DEPTH else t.desc
         rows.append({
             "target": t.name,
             "format": desc.format_name,

@@ -264,8 +264,8 @@ class Renderer:
             self._plan_key = None
         return self._gpu
 
-    def gbuffer_bytes(self, settings: Settings, live=frozenset()) -> int:
-        return sum(r["bytes"] for r in gbuffer.layout_table(settings, self.render_size, live))
+    def gbuffer_bytes(self, settings: Settings, live=frozenset(), traits=None) -> int:
+        return sum(r["bytes"] for r in gbuffer.layout_table(settings, self.render_size, live, traits))
 
     def release(self) -> None:
         for p in self.passes:

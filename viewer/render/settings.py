@@ -195,6 +195,9 @@ class MaterialSettings:
     spec_gloss_diffuse: str = option("extension", "specular-glossiness diffuse: extension = diffuse x (1 - max(specular)) as "
                                      "the extension defines it; sample-viewer = the diffuse alone, as the Khronos Sample "
                                      "Viewer (1.1) draws it", choices=("extension", "sample-viewer"))
+    feature_mask: bool = option(True, "light the pixels of materials with extensions and those without in two programs, "
+                                "split by a stencil bit the G-buffer pass writes (off: one program pays for the "
+                                "features on every pixel)")
 
 
 @settings_group("gbuffer")

@@ -1,7 +1,7 @@
 """The few GL calls moderngl does not wrap, made through ctypes on libGL (GLVND dispatches them
 to whichever context is current, EGL or GLX): glClipControl for reversed-Z, glTexImage2D to give
-a depth texture a 32-bit float format, glTexParameteri for the wrap modes moderngl lacks, and glIs*
-for the object census."""
+a depth texture a 32-bit float format (or a packed depth-stencil one), glTexParameteri for the wrap
+modes moderngl lacks, the stencil state (the feature mask), and glIs* for the object census."""
 
 from __future__ import annotations
 
@@ -66,3 +66,87 @@ def texture_wrap(texture, wrap_s: int, wrap_t: int) -> None:
     fn.argtypes = [ctypes.c_uint, ctypes.c_uint, ctypes.c_int]
     fn(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, int(wrap_s))
     fn(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, int(wrap_t))
+
+
+# ---- stencil (moderngl has no stencil API) -------------------------------------------------
+GL_FRAMEBUFFER = 0x8D40
+GL_DEPTH_STENCIL_ATTACHMENT = 0x821A
+GL_DEPTH_STENCIL = 0x84F9
+GL_DEPTH24_STENCIL8 = 0x88F0
+GL_DEPTH32F_STENCIL8 = 0x8CAD
+GL_UNSIGNED_INT_24_8 = 0x84FA
+GL_FLOAT_32_UNSIGNED_INT_24_8_REV = 0x8DAD
+GL_STENCIL_TEST = 0x0B90
+GL_STENCIL_BUFFER_BIT = 0x0400
+GL_ALWAYS, GL_EQUAL = 0x0207, 0x0202
+GL_KEEP, GL_REPLACE = 0x1E00, 0x1E01
+
+
+def _fn(name: str, *argtypes):
+    fn = getattr(libgl(), name)
+    fn.argtypes = list(argtypes)
+    return fn
+
+
+def make_depth_stencil(texture, float32: bool) -> None:
+    """Re-specify a moderngl depth texture as a packed depth-stencil one, same size: the depth
+    reads and samples as before, and 8 stencil bits come with it."""
+    texture.use(0)
+    w, h = texture.size
+    u, i = ctypes.c_uint, ctypes.c_int
+    fmt, kind = (GL_DEPTH32F_STENCIL8, GL_FLOAT_32_UNSIGNED_INT_24_8_REV) if float32 else (GL_DEPTH24_STENCIL8, GL_UNSIGNED_INT_24_8)
+    _fn("glTexImage2D", u, i, i, i, i, i, u, u, ctypes.c_void_p)(GL_TEXTURE_2D, 0, fmt, w, h, 0, GL_DEPTH_STENCIL, kind, None)
+
+
+def attach_depth_stencil(fbo, texture) -> None:
+    """Attach `texture` (already fbo's depth attachment, as moderngl made it) as its stencil too.
+    Leaves fbo bound, through moderngl, so that moderngl's idea of the bound framebuffer holds."""
+    fbo.use()
+    u = ctypes.c_uint
+    _fn("glFramebufferTexture2D", u, u, u, u, ctypes.c_int)(GL_FRAMEBUFFER, GL_DEPTH_STENCIL_ATTACHMENT, GL_TEXTURE_2D,
+                                                            texture.glo, 0)
+
+
+def clear_stencil(fbo, value: int = 0) -> None:
+    fbo.use()
+    _fn("glStencilMask", ctypes.c_uint)(0xFF)
+    _fn("glClearStencil", ctypes.c_int)(value)
+    _fn("glClear", ctypes.c_uint)(GL_STENCIL_BUFFER_BIT)
+
+
+def stencil_write(ref: int) -> None:
+    """Stencil test on, always passing; where the depth test passes, write `ref`."""
+    u = ctypes.c_uint
+    _fn("glEnable", u)(GL_STENCIL_TEST)
+    _fn("glStencilMask", u)(0xFF)
+    _fn("glStencilFunc", u, ctypes.c_int, u)(GL_ALWAYS, ref, 0xFF)
+    _fn("glStencilOp", u, u, u)(GL_KEEP, GL_KEEP, GL_REPLACE)
+
+
+def stencil_equal(ref: int) -> None:
+    """Stencil test on: only pixels whose stencil is `ref` are drawn (and shaded: the test is
+    early, as the depth test is); the stencil is left as it is."""
+    u = ctypes.c_uint
+    _fn("glEnable", u)(GL_STENCIL_TEST)
+    _fn("glStencilMask", u)(0)
+    _fn("glStencilFunc", u, ctypes.c_int, u)(GL_EQUAL, ref, 0xFF)
+    _fn("glStencilOp", u, u, u)(GL_KEEP, GL_KEEP, GL_KEEP)
+
+
+def stencil_off() -> None:
+    _fn("glStencilMask", ctypes.c_uint)(0xFF)
+    _fn("glDisable", ctypes.c_uint)(GL_STENCIL_TEST)
+
+
+def read_stencil(fbo, size: tuple[int, int]):
+    """The stencil values of a framebuffer that attaches a depth-stencil target, (H, W) uint8,
+    row 0 = the bottom row, as GL stores it (for tests and the debug view)."""
+    import numpy as np
+
+    fbo.use()
+    w, h = size
+    out = np.zeros((h, w), np.uint8)
+    u, i = ctypes.c_uint, ctypes.c_int
+    _fn("glPixelStorei", u, i)(0x0D05, 1)  # GL_PACK_ALIGNMENT
+    _fn("glReadPixels", i, i, i, i, u, u, ctypes.c_void_p)(0, 0, w, h, 0x1901, 0x1401, out.ctypes.data)  # STENCIL_INDEX, UNSIGNED_BYTE
+    return out

@@ -444,12 +444,13 @@ class GpuScene:
     # ---- drawing ------------------------------------------------------------------------
     def draw(self, programs: Programs, camera: FrameCamera, settings, pose: Pose, alpha_modes=("OPAQUE", "MASK", "BLEND"),
              previous: Pose | None = None, prepare: Callable[[moderngl.Program], None] | None = None,
-             cull: bool = True) -> int:
+             cull: bool = True, per_material: Callable[[Material], None] | None = None) -> int:
         """Draw every instance in `pose` whose material's alpha mode is listed and that is in view;
         returns the draw calls. `programs(defines)` gives the pass's program for a material's
         texture defines; `prepare(program)` sets what a pass sets once per program; `previous` is
         the pose one frame ago, for the velocity target. `cull=False` draws back faces of
-        single-sided materials too (a shadow caster blocks light from either side)."""
+        single-sided materials too (a shadow caster blocks light from either side). `per_material(mat)`
+        sets what a pass sets per material before its draws (the G-buffer's stencil value)."""
         table = self.instance_table(camera, pose, previous)
         if self.deform is not None:
             self.deform.run(self.shaders, pose, previous, camera.position)
@@ -467,6 +468,8 @@ class GpuScene:
             if not cull:
                 self.ctx.disable(moderngl.CULL_FACE)
             self.bind_material(program, mat, settings)
+            if per_material is not None:
+                per_material(mat)
             if not gmesh.deforms:
                 buf = self._instance_buffer((mesh, mirrored), table, ks)
                 gmesh.vao(program, buf).render(moderngl.TRIANGLES, vertices=gmesh.count, instances=len(ks))

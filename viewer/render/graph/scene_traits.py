@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from viewer.render.gbuffer import lighting_features
 from viewer.render.lighting.brightness import material_bounds
 from viewer.render.lighting.shadow_fit import auto_cascades
 from viewer.scene.transforms import box_corners
@@ -45,6 +46,7 @@ class SceneTraits:
     environment_map: bool = False  # the distant light varies with direction (needs a prefiltered map)
     environment_size: tuple = (1, 1)  # its texels, as the source texture holds them
     material_features: frozenset = frozenset()  # the drawn materials' extensions (Material.features())
+    featureless_materials: bool = False  # some drawn material has no lighting feature (gbuffer.splits_by_feature)
 
     @property
     def moving(self) -> bool:
@@ -125,6 +127,7 @@ def material_traits(scene) -> dict:
 
         cached = (key, {"emissive": any(m.is_emissive for m in used), "blended": any(m.alpha_mode == "BLEND" for m in used),
                         "material_features": frozenset(f for m in used for f in m.features()),
+                        "featureless_materials": any(not lighting_features(m.features()) for m in used if m.alpha_mode != "BLEND"),
                         "albedo_max": albedo, "roughness_min": rough, "shadow_cascades": auto_cascades(scene),
                         "bakeable": bakeable(scene)})
         _MATERIAL_TRAITS[scene] = cached

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import moderngl
 import numpy as np
 
-from viewer.render.gpu.gl_raw import GL_DEPTH_COMPONENT32F, make_depth_float32
+from viewer.render.gpu.gl_raw import GL_DEPTH_COMPONENT32F, attach_depth_stencil, make_depth_float32, make_depth_stencil
 
 KEEP_FRAMES = 8  # plans (frames) a dropped target stays allocated, ready to be taken up again
 
@@ -63,19 +63,21 @@ class TargetDesc:
     layers: int = 1  # > 1: a 2D array texture
     mips: int = 1  # mip levels, base included
     persistent: bool = False  # contents kept across frames (see TargetPool.is_current)
+    stencil: bool = False  # a depth target with 8 stencil bits packed in (the feature mask)
 
     @property
     def bytes_per_pixel(self) -> int:
         if self.bytes_override is not None:
             return self.bytes_override
-        if self.depth:
-            return 4  # DEPTH_COMPONENT24 is stored in 32 bits, as is DEPTH_COMPONENT32F
+        if self.depth:  # DEPTH_COMPONENT24 is stored in 32 bits, as is DEPTH_COMPONENT32F; with a
+            # stencil, 24 + 8 bits, and float 32 + 8 stored in 64 (as drivers keep it)
+            return 8 if self.stencil and self.internal_format == GL_DEPTH_COMPONENT32F else 4
         return self.components * FORMATS[self.dtype].bytes
 
     @property
     def format_name(self) -> str:
         if self.depth:
-            return "DEPTH32F" if self.internal_format == GL_DEPTH_COMPONENT32F else "DEPTH24"
+            return ("DEPTH32F" if self.internal_format == GL_DEPTH_COMPONENT32F else "DEPTH24") + ("_STENCIL8" if self.stencil else "")
         return "RGBA"[: self.components] + FORMATS[self.dtype].suffix
 
     def follows(self) -> str | None:
@@ -181,7 +183,9 @@ class TargetPool:
         if desc.depth:
             tex = self.ctx.depth_texture(size)
             tex.compare_func = ""  # sample it as plain values, not as a shadow comparison
-            if desc.internal_format == GL_DEPTH_COMPONENT32F:
+            if desc.stencil:
+                make_depth_stencil(tex, float32=desc.internal_format == GL_DEPTH_COMPONENT32F)
+            elif desc.internal_format == GL_DEPTH_COMPONENT32F:
                 make_depth_float32(tex)
         elif desc.layers > 1:
             tex = self.ctx.texture_array((*size, desc.layers), desc.components, dtype=desc.dtype)
@@ -199,6 +203,8 @@ class TargetPool:
         fbo = self._fbos.get(key)
         if fbo is None:
             fbo = self.ctx.framebuffer([self.texture(n) for n in colors], self.texture(depth) if depth else None)
+            if depth and self._textures[depth][0].stencil:  # moderngl attaches depth only
+                attach_depth_stencil(fbo, self.texture(depth))
             self._fbos[key] = fbo
         return fbo
 

@@ -29,7 +29,7 @@ class ForwardPass(Pass):
     order = Stage.LIGHTING + 40
 
     def targets(self, settings, traits):
-        return {"hdr": HDR, "depth": gbuffer.depth_desc(settings)}
+        return {"hdr": HDR, "depth": gbuffer.depth_desc(settings, traits)}
 
     def io(self, settings):
         return ("@environment", "@shadow_map"), ("hdr", "depth")

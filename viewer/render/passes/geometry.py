@@ -6,7 +6,9 @@ import moderngl
 
 from viewer.render import gbuffer
 from viewer.render.graph.framegraph import Pass, Stage
+from viewer.render.gpu.gl_raw import stencil_write
 from viewer.render.gpu.gpu_scene import OPAQUE_MODES, set_uniforms
+from viewer.render.passes import feature_split
 from viewer.render.graph.registry import register_pass
 from viewer.render.graph.views import View
 from viewer.scene import transforms
@@ -30,7 +32,7 @@ class GBufferPass(Pass):
     )
 
     def targets(self, settings, traits):
-        return {**{t.name: t.desc for t in gbuffer.GBUFFER}, "depth": gbuffer.depth_desc(settings)}
+        return {**{t.name: t.desc for t in gbuffer.GBUFFER}, "depth": gbuffer.depth_desc(settings, traits)}
 
     def io(self, settings):
         return (), tuple(t.name for t in gbuffer.active_targets(settings)) + ("depth",)
@@ -46,7 +48,11 @@ class GBufferPass(Pass):
         # depth-test against) the G-buffer, so it is cleared to sky, which costs only the clear.
         if traits.triangles == 0:
             return "the scene has no triangles: the targets are only cleared, to sky"
-        return gbuffer.describe_features(traits.material_features)
+        text = gbuffer.describe_features(traits.material_features)
+        if text and gbuffer.splits_by_feature(settings, traits):
+            text += ("; the depth target carries a stencil bit, 1 where the material has a lighting feature, so "
+                     "that lighting runs each program on its own pixels")
+        return text
 
     def execute(self, frame) -> None:
         names = tuple(t.name for t in gbuffer.active_targets(frame.settings, frame.live))
@@ -68,7 +74,9 @@ class GBufferPass(Pass):
         uniforms = {"u_cam_forward": tuple(frame.camera.forward), "u_viewport": tuple(float(v) for v in frame.size)}
         if velocity:
             uniforms["u_prev_view_proj"] = transforms.gl_bytes(frame.motion.previous_view_proj_rel)
-        frame.stats["gbuffer_draws"] = frame.gpu.draw(
-            lambda textures: frame.shaders.program("mesh.vert", "gbuffer.frag", {**defines, **textures}),
-            frame.camera, frame.settings, frame.pose, OPAQUE_MODES,
-            previous=frame.motion.previous_pose if velocity else None, prepare=lambda p: set_uniforms(p, uniforms))
+        with feature_split.stencil_written(frame, fbo) as marking:  # the feature mask, where the frame splits
+            frame.stats["gbuffer_draws"] = frame.gpu.draw(
+                lambda textures: frame.shaders.program("mesh.vert", "gbuffer.frag", {**defines, **textures}),
+                frame.camera, frame.settings, frame.pose, OPAQUE_MODES,
+                previous=frame.motion.previous_pose if velocity else None, prepare=lambda p: set_uniforms(p, uniforms),
+                per_material=(lambda mat: stencil_write(feature_split.stencil_ref(mat))) if marking else None)

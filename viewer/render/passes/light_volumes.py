@@ -19,6 +19,7 @@ from viewer.render.lighting import lights as light_data
 from viewer.render.gpu.bindings import mesh_binder
 from viewer.render.graph.framegraph import Stage
 from viewer.render.gpu.gpu_scene import buffer_layout, set_uniforms
+from viewer.render.passes import feature_split
 from viewer.render.passes.punctual import PunctualLightingPass
 from viewer.render.graph.registry import register_pass
 from viewer.render.graph.targets import TargetDesc
@@ -123,9 +124,12 @@ class LightVolumePass(PunctualLightingPass):
 
     def execute(self, frame) -> None:
         self.meshes = self.meshes or VolumeMeshes(frame.ctx)
-        program = frame.shaders.program("light_volume.vert", "light_volume.frag", frame.lighting.defines(frame))
         fbo = frame.pool.framebuffer(("hdr",), "depth")
-        frame.stats["light_volume_draws"] = draw_volumes(frame, program, self.meshes, fbo)
+        frame.stats["light_volume_draws"] = 0
+        for defines, stencil in feature_split.lighting_draws(frame, frame.lighting.defines(frame)):
+            program = frame.shaders.program("light_volume.vert", "light_volume.frag", defines)
+            with feature_split.stencil_equal(stencil):
+                frame.stats["light_volume_draws"] += draw_volumes(frame, program, self.meshes, fbo)
         frame.stats["lights_drawn"] = len(frame.light_records)
 
     def release(self) -> None:

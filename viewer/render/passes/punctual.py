@@ -25,7 +25,12 @@ class PunctualLightingPass(Pass):
         return None if settings.lighting.punctual else "lighting.punctual = false"
 
     def traits_io(self, traits, settings):
-        return gbuffer.feature_targets(traits.material_features), ()
+        stencil = ("depth",) if gbuffer.splits_by_feature(settings, traits) else ()  # the feature mask
+        return gbuffer.feature_targets(traits.material_features) + stencil, ()
+
+    def why_runs(self, traits, settings):
+        return ("in two programs, split by the G-buffer's stencil bit (materials.feature_mask)"
+                if gbuffer.splits_by_feature(settings, traits) else None)
 
     def not_needed(self, traits, settings):
         return "the scene has no point or spot lights" if traits.punctual_lights == 0 else None

@@ -17,11 +17,14 @@ from viewer.render.graph.framegraph import DISABLED, NOT_NEEDED, Pass, Stage
 from viewer.render.graph.fullscreen import DepthMask, draw_fullscreen
 from viewer.render.graph.registry import register_pass
 from viewer.render.graph.targets import TargetDesc
+from viewer.render.passes import feature_split
 
 GBUFFER_READS = ("albedo", "normal", "material", "emissive", "vdepth")
 # Linear HDR radiance, in float32: additive blending of many bright lights would overflow fp16
 # to Inf, and dim scenes (1e-6) would fall into its subnormals (see viewer bench stability).
 HDR = TargetDesc(4, "f4")
+SPLIT_WHY = ("in two programs, split by the G-buffer's stencil bit: the material extensions' on the pixels "
+             "of materials that have them, the core one elsewhere (materials.feature_mask)")
 
 
 @register_pass
@@ -38,6 +41,9 @@ class ScreenLightingPass(Pass):
 
     def traits_io(self, traits, settings):
         return gbuffer.feature_targets(traits.material_features), ()
+
+    def why_runs(self, traits, settings):
+        return SPLIT_WHY if gbuffer.splits_by_feature(settings, traits) else None
 
     def disabled(self, settings):
         t = settings.lighting.technique
@@ -69,9 +75,11 @@ class ScreenLightingPass(Pass):
             mask = DepthMask("depth", frame.camera.depth_farther, frame.camera.depth_clear)  # in front of the clear: geometry
         else:  # no G-buffer (a scene without triangles): the shader finds no geometry anywhere
             fbo, mask = frame.pool.framebuffer(("hdr",)), None
-        draw_fullscreen(frame, "screen_lighting.frag", defines=defines, fbo=fbo, mask=mask,
-                        uniforms={"u_background": background},
-                        binder_hook=lambda binder: frame.lighting.bind(frame, binder))
+        for draw_defines, stencil in feature_split.lighting_draws(frame, defines):
+            with feature_split.stencil_equal(stencil):
+                draw_fullscreen(frame, "screen_lighting.frag", defines=draw_defines, fbo=fbo, mask=mask,
+                                uniforms={"u_background": background},
+                                binder_hook=lambda binder: frame.lighting.bind(frame, binder))
         if "background" in on and mask is not None and lighting_inputs.environment_map(frame):
             self._draw_background(frame, fbo)
 

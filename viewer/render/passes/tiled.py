@@ -15,6 +15,7 @@ from viewer.render.gpu.bindings import SamplerBinder
 from viewer.render.graph.framegraph import Pass, Stage
 from viewer.render.graph.fullscreen import ADDITIVE, draw_fullscreen
 from viewer.render.gpu.gpu_scene import set_uniforms
+from viewer.render.passes import feature_split
 from viewer.render.lighting.lighting_inputs import grow_buffer
 from viewer.render.passes.punctual import PunctualLightingPass
 from viewer.render.graph.registry import register_pass
@@ -142,5 +143,9 @@ class TiledShadingPass(PunctualLightingPass):
             frame.lighting.bind(frame, binder, ao=frame.settings.ssao.direct)
             bins.bind(frame)
 
-        draw_fullscreen(frame, "tiled_lighting.frag", defines=DEFINES | frame.lighting.defines(frame), outputs=("hdr",), blend=ADDITIVE,
-                        uniforms={"u_tiles_x": bins.tiles[0]}, binder_hook=bind)
+        split = feature_split.splits(frame)  # the stencil test needs the depth-stencil attached
+        fbo = frame.pool.framebuffer(("hdr",), "depth" if split else None)
+        for defines, stencil in feature_split.lighting_draws(frame, DEFINES | frame.lighting.defines(frame)):
+            with feature_split.stencil_equal(stencil):
+                draw_fullscreen(frame, "tiled_lighting.frag", defines=defines, fbo=fbo, blend=ADDITIVE,
+                                uniforms={"u_tiles_x": bins.tiles[0]}, binder_hook=bind)

@@ -34,6 +34,9 @@ out vec2 v_uv1;
 out vec4 v_color;  // without colours the fragment shaders use white: no interpolant to pay for
 #endif
 out vec4 v_tangent;
+#ifdef VOLUME
+out vec3 v_model_scale;  // a volume's thickness is in the mesh's units (common/transmission.glsl)
+#endif
 out vec4 v_prev_clip;  // velocity: where the vertex was; where it is now is gl_FragCoord
 
 // The normal matrix, inverse(transpose(m)) up to a positive scale (normals are renormalised):
@@ -53,12 +56,18 @@ void main() {
     vec4 world = vec4(in_position, 1.0);
     v_normal = in_normal;
     v_tangent = in_tangent;
+#ifdef VOLUME
+    v_model_scale = vec3(1.0);  // (deformed vertices arrive in world units; a skin's scale is in its joints)
+#endif
 #else
     vec4 world = in_model * vec4(in_position, 1.0);
     // Unit length per vertex, as the float64 references have them: under a non-uniform scale the
     // normal matrix stretches each vertex's normal by another amount, which would bias the blend.
     v_normal = unit_or_zero(normal_matrix(mat3(in_model)) * in_normal);
     v_tangent = vec4(unit_or_zero(mat3(in_model) * in_tangent.xyz), in_tangent.w);
+#ifdef VOLUME
+    v_model_scale = vec3(length(in_model[0].xyz), length(in_model[1].xyz), length(in_model[2].xyz));
+#endif
 #endif
     v_position = world.xyz;
     v_uv = in_uv;

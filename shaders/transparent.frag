@@ -1,6 +1,7 @@
 #version 430 core
 // Alpha-BLEND surfaces, forward-shaded after the deferred composite and blended `over` it with
-// premultiplied alpha (viewer/render/passes/transparent.py). Same material code, BRDF and light
+// premultiplied alpha (viewer/render/passes/transparent.py); and, with TRANSMISSION, transmissive
+// surfaces, opaque in alpha, that look through the copy of the opaque frame (common/transmission.glsl). Same material code, BRDF and light
 // records as every other path. Point and spot lights come from
 //   TILE_LISTS: the fragment's tile list built by light_tiles.comp for transparent surfaces;
 //   ALL_LIGHTS: every light (lighting.technique = forward, the reference);
@@ -12,6 +13,9 @@
 #include "common/lights.glsl"
 #include "common/environment.glsl"
 #include "common/material.glsl"
+#ifdef TRANSMISSION
+#include "common/transmission.glsl"
+#endif
 
 #if defined(TILE_LISTS) || defined(ALL_LIGHTS)
 layout(std430, binding = 0) readonly buffer LightList { PunctualLight lights[]; };
@@ -48,6 +52,12 @@ void main() {
 #ifdef ALL_LIGHTS
     for (int i = 0; i < u_light_count; ++i) color += shade_punctual(lights[i], s, P, N, V);
 #endif
+#ifdef TRANSMISSION
+    color += transmission_light(s, N, V, P);
+    if (alpha_discarded(s.alpha)) discard;  // MASK: cut out, else opaque (a transmissive surface is drawn here)
+    float alpha = u_alpha_mode == 2 ? clamp(s.alpha, 0.0, 1.0) : 1.0;
+#else
     float alpha = clamp(s.alpha, 0.0, 1.0);
+#endif
     out_color = vec4(finite_clamp(color, u_hdr_clamp) * alpha, alpha);
 }

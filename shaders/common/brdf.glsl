@@ -31,6 +31,8 @@ struct Surface {
     float iridescence_ior;
     float anisotropy;
     vec3 anisotropy_direction;    // world space, in the tangent plane
+    float transmission;           // KHR_materials_transmission: the part of the diffuse that goes through
+    float thickness;              // KHR_materials_volume, in the mesh's units (0: thin-walled)
     // What depends on the view alone, made once per pixel by surface_view, not once per light:
     float coat_below;             // 1 - clearcoat * F_c(n_c . v): what reaches the eye from below the coat
     vec3 sheen_view;              // the sheen table at n . v (common/sheen.glsl)
@@ -52,6 +54,8 @@ void neutral_features(inout Surface s) {
     s.iridescence_ior = 1.3;
     s.anisotropy = 0.0;
     s.anisotropy_direction = vec3(1.0, 0.0, 0.0);
+    s.transmission = 0.0;
+    s.thickness = 0.0;
     s.coat_below = 1.0;
     s.sheen_view = vec3(0.0, 0.0, 1.0);
 }
@@ -146,6 +150,9 @@ vec3 brdf_cos(Surface s, vec3 N, vec3 V, vec3 L) {
     vec3 F, diffuse_weight;
     base_fresnel(s, v_dot_h, n_dot_v, F, diffuse_weight);
     vec3 diffuse = (1.0 - s.metallic) * diffuse_weight * s.base_color / PI;
+#ifdef TRANSMISSION
+    diffuse *= 1.0 - s.transmission;  // the rest goes through (common/transmission.glsl)
+#endif
 #ifdef MAT_ANISOTROPY
     float dv = s.anisotropy > 0.0 ? aniso_dv(s, N, V, L, H, a, n_dot_v, n_dot_l, n_dot_h)
                                   : d_ggx(n_dot_h, a) * v_smith_ggx_correlated(n_dot_v, n_dot_l, a);
@@ -158,6 +165,9 @@ vec3 brdf_cos(Surface s, vec3 N, vec3 V, vec3 L) {
     vec3 F = f_schlick(f0, v_dot_h);
     vec3 c_diff = mix(s.base_color, vec3(0.0), s.metallic);
     vec3 diffuse = (1.0 - F) * c_diff / PI;
+#ifdef TRANSMISSION
+    diffuse *= 1.0 - s.transmission;  // the rest goes through (common/transmission.glsl)
+#endif
     vec3 specular = F * d_ggx(n_dot_h, a) * v_smith_ggx_correlated(n_dot_v, n_dot_l, a);
     vec3 result = (diffuse + specular) * n_dot_l;
 #endif

@@ -94,7 +94,18 @@ vec3 aniso_environment_radiance(Surface s, vec3 N, vec3 V) {
 }
 #endif
 
-vec3 environment_light(Surface s, vec3 N, vec3 V, float ao) {
+// The split sum's lobes at a surface: the single- and multiple-scattering specular energy, and
+// what they leave the diffuse (`left`, so that k_d = c_diff * left). Transmission takes its light
+// from the same `left` (common/transmission.glsl): the reflected and the transmitted light share
+// one Fresnel, and add up to what arrives (the transmission furnace).
+struct EnvLobes {
+    float rough;
+    vec3 fss_ess;
+    vec3 fms_ems;
+    vec3 left;
+};
+
+EnvLobes env_lobes(Surface s, vec3 N, vec3 V) {
     float n_dot_v = clamp(dot(N, V), 1e-4, 1.0);
     float rough = max(s.roughness, MIN_ROUGHNESS);
 #ifdef MAT_ANISOTROPY
@@ -119,13 +130,23 @@ vec3 environment_light(Surface s, vec3 N, vec3 V, float ao) {
     vec3 f0 = mix(vec3(0.04), s.base_color, s.metallic);
     vec3 fss_ess = f0 * dfg.x + dfg.y;
 #endif
-    vec3 c_diff = s.base_color * (1.0 - s.metallic);
     vec3 f_avg = f0 + (1.0 - f0) / 21.0;
     vec3 fms_ems = fss_ess * f_avg / (1.0 - (1.0 - e_ss) * f_avg) * (1.0 - e_ss);
 #ifdef MAT_LAYERED_BASE
-    vec3 k_d = c_diff * max(diffuse_left(s, dielectric_ss) - fms_ems, vec3(0.0));
+    vec3 left = max(diffuse_left(s, dielectric_ss) - fms_ems, vec3(0.0));
 #else
-    vec3 k_d = c_diff * max(1.0 - fss_ess - fms_ems, vec3(0.0));
+    vec3 left = max(1.0 - fss_ess - fms_ems, vec3(0.0));
+#endif
+    return EnvLobes(rough, fss_ess, fms_ems, left);
+}
+
+vec3 environment_light(Surface s, vec3 N, vec3 V, float ao) {
+    EnvLobes lobes = env_lobes(s, N, V);
+    float rough = lobes.rough;
+    vec3 fss_ess = lobes.fss_ess, fms_ems = lobes.fms_ems;
+    vec3 k_d = s.base_color * (1.0 - s.metallic) * lobes.left;
+#ifdef TRANSMISSION
+    k_d *= 1.0 - s.transmission;  // the rest of the diffuse is light through the surface
 #endif
     // The lobe's dominant direction leans from the mirror direction towards N as the lobe widens
     // (Lagarde and de Rousiers 2014): what the split sum's N = V = R prefilter misses. Against

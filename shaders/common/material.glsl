@@ -37,6 +37,8 @@ uniform float u_anisotropy;
 uniform vec2 u_anisotropy_rotation;    // cos, sin of the rotation in the tangent plane
 uniform vec3 u_sg_specular;           // KHR_materials_pbrSpecularGlossiness
 uniform float u_sg_glossiness;
+uniform float u_transmission;         // KHR_materials_transmission
+uniform float u_thickness;            // KHR_materials_volume, mesh units
 uniform sampler2D u_clearcoat_tex;            // 5: r
 uniform sampler2D u_clearcoat_roughness_tex;  // 6: g
 uniform sampler2D u_clearcoat_normal_tex;     // 7
@@ -48,12 +50,14 @@ uniform sampler2D u_iridescence_tex;          // 12: r
 uniform sampler2D u_iridescence_thickness_tex;  // 13: g
 uniform sampler2D u_anisotropy_tex;           // 14: rg direction, b strength
 uniform sampler2D u_specular_glossiness_tex;  // 15: rgb specular (sRGB), a glossiness
+uniform sampler2D u_transmission_tex;         // 16: r
+uniform sampler2D u_thickness_tex;            // 17: g
 
 // Per texture slot (0 base colour, 1 metallic-roughness, 2 normal, 3 occlusion, 4 emissive,
 // then the extensions' as above): the UV set it reads (glTF texCoord) and its
 // KHR_texture_transform, identity when absent.
-uniform int u_uv_set[16];
-uniform mat3 u_uv_transform[16];
+uniform int u_uv_set[18];
+uniform mat3 u_uv_transform[18];
 
 in vec3 v_position;   // camera-relative world position
 in vec3 v_normal;
@@ -155,6 +159,20 @@ void sample_features(inout Surface s, vec3 T, vec3 B, vec3 geometric_normal) {
     d -= s.normal * dot(s.normal, d);  // in the plane of the (normal-mapped) normal
     s.anisotropy_direction = dot(d, d) > 1e-20 ? normalize(d) : T;
     s.anisotropy = clamp(s.anisotropy, 0.0, 1.0);
+#endif
+#ifdef TRANSMISSION  // KHR_materials_transmission and _volume (common/transmission.glsl)
+    s.transmission = u_transmission;
+#ifdef HAS_TRANSMISSION_TEX
+    s.transmission *= texture(u_transmission_tex, slot_uv(16)).r;
+#endif
+    s.transmission = clamp(s.transmission, 0.0, 1.0);
+#ifdef VOLUME
+    s.thickness = u_thickness;
+#ifdef HAS_THICKNESS_TEX
+    s.thickness *= texture(u_thickness_tex, slot_uv(17)).g;
+#endif
+    s.thickness = max(s.thickness, 0.0);
+#endif
 #endif
 #ifdef UNLIT  // KHR_materials_unlit: the base colour alone, no light and no emission
     s.lit = 0.0;

@@ -97,8 +97,13 @@ def feature_targets(features) -> tuple[str, ...]:
     return tuple(t.name for t in GBUFFER if t.name in wanted)
 
 
+# Features of surfaces drawn forward, after the opaque frame, which the G-buffer never holds.
+FORWARD_FEATURES = frozenset({"transmission", "volume"})
+
+
 def describe_features(features) -> str | None:
     """For `viewer plan`: the drawn materials' features and the target each extra one needs."""
+    features = frozenset(features) - FORWARD_FEATURES
     if not features:
         return None
     parts = []

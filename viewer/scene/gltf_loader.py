@@ -69,6 +69,9 @@ SUPPORTED_EXTENSIONS = {
     "KHR_materials_anisotropy": "anisotropic GGX along a rotated tangent direction",
     "KHR_materials_unlit": "the base colour alone, no light",
     "KHR_materials_pbrSpecularGlossiness": "the specular-glossiness workflow",
+    "KHR_materials_transmission": "light through thin surfaces, drawn over a mip-mapped copy of the opaque frame",
+    "KHR_materials_volume": "refraction through a medium of a thickness, with Beer-Lambert attenuation",
+    "KHR_materials_dispersion": "a per-channel ior from the Abbe number, through a volume",
     "KHR_materials_variants": "material variants (viewer render --variant NAME, the panel, viewer info)",
     "KHR_xmp_json_ld": "metadata: title, creator and licence in viewer info",
 }

@@ -17,7 +17,7 @@ from viewer.scene.gltf_checks import Broken, number, numbers, obj
 from viewer.scene.gltf_json import GltfDocument
 from viewer.scene.image_codecs import ImageProblem, decode_image, image_format
 from viewer.scene.material_features import (FEATURE_SLOTS, Anisotropy, Clearcoat, Iridescence, Sheen, Specular,
-                                            SpecularGlossiness)
+                                            SpecularGlossiness, Transmission, Volume)
 from viewer.scene.model import Material, Sampler, Scene, Texture
 from viewer.scene.placeholders import PLACEHOLDERS
 from viewer.scene.texture_transform import uv_matrix
@@ -175,7 +175,8 @@ class Materials:
         ext = m.get("extensions", {})
         readers = (("KHR_materials_pbrSpecularGlossiness", self._spec_gloss), ("KHR_materials_clearcoat", self._clearcoat),
                    ("KHR_materials_sheen", self._sheen), ("KHR_materials_iridescence", self._iridescence),
-                   ("KHR_materials_anisotropy", self._anisotropy))
+                   ("KHR_materials_anisotropy", self._anisotropy), ("KHR_materials_transmission", self._transmission),
+                   ("KHR_materials_volume", self._volume))
         for name, read in readers:
             if name in ext:
                 where = f"/materials/{index}/extensions/{name}"
@@ -193,6 +194,13 @@ class Materials:
                                      f"them): {exc}")
         if "KHR_materials_unlit" in ext:
             mat.unlit = True
+        if "KHR_materials_dispersion" in ext and mat.volume is not None:  # it applies to a volume only
+            where = f"/materials/{index}/extensions/KHR_materials_dispersion"
+            try:
+                mat.volume.dispersion = number(f"{where}/dispersion", obj(where, ext["KHR_materials_dispersion"], False)
+                                               .get("dispersion", 0.0), 0.0)
+            except Broken as exc:
+                self.warnings.append(f"{where} skipped (drawn without it): {exc}")
 
     def _texture_of(self, mat: Material, e: dict, where: str, key: str, slot: str) -> None:
         if key in e:
@@ -240,6 +248,27 @@ class Materials:
         mat.anisotropy = Anisotropy(strength=number(f"{where}/anisotropyStrength", e.get("anisotropyStrength", 0.0), 0.0, 1.0),
                                     rotation=number(f"{where}/anisotropyRotation", e.get("anisotropyRotation", 0.0)))
         self._texture_of(mat, e, where, "anisotropyTexture", "anisotropy")
+
+    def _transmission(self, mat: Material, e: dict, where: str) -> None:
+        mat.transmission = Transmission(factor=number(f"{where}/transmissionFactor", e.get("transmissionFactor", 0.0), 0.0, 1.0))
+        self._texture_of(mat, e, where, "transmissionTexture", "transmission")
+
+    def _volume(self, mat: Material, e: dict, where: str) -> None:
+        """A bad thickness refuses the volume (thin-walled); a bad attenuation distance (the
+        extension wants it positive) is repaired to none, with a warning."""
+        volume = Volume(thickness=number(f"{where}/thicknessFactor", e.get("thicknessFactor", 0.0), 0.0),
+                        attenuation_color=tuple(numbers(f"{where}/attenuationColor", e.get("attenuationColor", [1.0, 1.0, 1.0]),
+                                                        3, 0.0, 1.0)))
+        if "attenuationDistance" in e:
+            try:
+                distance = number(f"{where}/attenuationDistance", e["attenuationDistance"], 0.0)
+                if distance <= 0.0:
+                    raise Broken(f"{where}/attenuationDistance", f"{distance} is not positive")
+                volume.attenuation_distance = distance
+            except Broken as exc:
+                self.warnings.append(f"{exc}: drawn without attenuation")
+        mat.volume = volume
+        self._texture_of(mat, e, where, "thicknessTexture", "thickness")
 
     def _spec_gloss(self, mat: Material, e: dict, where: str) -> None:
         """The specular-glossiness workflow: its diffuse takes the base colour's place (factor and

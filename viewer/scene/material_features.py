@@ -19,10 +19,17 @@ the core material exactly, and the frame plan gives them no G-buffer channel.
 - KHR_materials_unlit: the base colour alone, no light.
 - KHR_materials_pbrSpecularGlossiness: the older specular workflow: diffuse colour, specular
   colour (F0) and glossiness (1 - roughness), shaded as the extension defines it.
+- KHR_materials_transmission: the part of the diffuse lobe that is light through the surface;
+  such a surface is drawn after the opaque frame and looks through a copy of it.
+- KHR_materials_volume (and KHR_materials_dispersion): the surface bounds a medium, of a
+  thickness in the mesh's own units, absorbing by Beer-Lambert over an attenuation distance in
+  world units, refracting by the material's ior (per channel, from the Abbe number, with
+  dispersion).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 
@@ -88,12 +95,38 @@ class SpecularGlossiness:
         return True
 
 
-FEATURES = ("specular", "clearcoat", "sheen", "iridescence", "anisotropy", "spec_gloss", "unlit")
+@dataclass(eq=False)
+class Transmission:
+    factor: float = 0.0
+
+    def active(self, textures: dict) -> bool:
+        return self.factor > 0.0
+
+
+@dataclass(eq=False)
+class Volume:
+    thickness: float = 0.0  # in the mesh's units: the node's scale applies
+    attenuation_distance: float = math.inf  # in world units; inf: no absorption
+    attenuation_color: tuple = (1.0, 1.0, 1.0)  # linear: what is left after attenuation_distance
+    dispersion: float = 0.0  # KHR_materials_dispersion: 20 / the Abbe number, 0: none
+
+    def active(self, textures: dict) -> bool:
+        return self.thickness > 0.0
+
+    def absorption(self) -> tuple:
+        """Beer-Lambert's coefficient per world unit, per channel: -ln(colour) / distance."""
+        if not math.isfinite(self.attenuation_distance):
+            return (0.0, 0.0, 0.0)
+        return tuple(-math.log(max(float(c), 1e-6)) / self.attenuation_distance for c in self.attenuation_color)
+
+
+FEATURES = ("specular", "clearcoat", "sheen", "iridescence", "anisotropy", "spec_gloss", "unlit", "transmission", "volume")
 
 # The textures the features add: name -> (glTF extension, textureInfo key, colour texture?). Their
 # channels are the extensions': clearcoat R, clearcoat roughness G, sheen colour RGB, sheen
 # roughness A, specular A, specular colour RGB, iridescence R, thickness G, anisotropy RG
-# direction and B strength, specular-glossiness RGB specular and A glossiness.
+# direction and B strength, specular-glossiness RGB specular and A glossiness, transmission R,
+# volume thickness G.
 FEATURE_SLOTS = {
     "clearcoat": ("KHR_materials_clearcoat", "clearcoatTexture", False),
     "clearcoat_roughness": ("KHR_materials_clearcoat", "clearcoatRoughnessTexture", False),
@@ -106,4 +139,6 @@ FEATURE_SLOTS = {
     "iridescence_thickness": ("KHR_materials_iridescence", "iridescenceThicknessTexture", False),
     "anisotropy": ("KHR_materials_anisotropy", "anisotropyTexture", False),
     "specular_glossiness": ("KHR_materials_pbrSpecularGlossiness", "specularGlossinessTexture", True),
+    "transmission": ("KHR_materials_transmission", "transmissionTexture", False),
+    "thickness": ("KHR_materials_volume", "thicknessTexture", False),
 }

@@ -92,6 +92,8 @@ class Material:
     anisotropy: object = None
     spec_gloss: object = None  # KHR_materials_pbrSpecularGlossiness
     unlit: bool = False
+    transmission: object = None  # KHR_materials_transmission: drawn after the opaque frame, through it
+    volume: object = None  # KHR_materials_volume (with KHR_materials_dispersion)
     feature_textures: dict = field(default_factory=dict)
 
     SLOTS = ("base_color", "metallic_roughness", "normal", "occlusion", "emissive")
@@ -103,7 +105,23 @@ class Material:
                if getattr(self, name) is not None and getattr(self, name).active(self.feature_textures)]
         if self.unlit:
             out.append("unlit")
+        if self.transmissive:
+            out.append("transmission")
+            if self.volume is not None and self.volume.active(self.feature_textures):
+                out.append("volume")
         return tuple(out)
+
+    @property
+    def transmissive(self) -> bool:
+        return self.transmission is not None and self.transmission.active(self.feature_textures)
+
+    @property
+    def draw_mode(self) -> str:
+        """Where the material is drawn: OPAQUE and MASK in the G-buffer; BLEND, and TRANSMIT (a
+        transmissive surface, over the finished opaque frame) in the sorted forward pass."""
+        if self.alpha_mode != "BLEND" and self.transmissive:
+            return "TRANSMIT"
+        return self.alpha_mode
 
     def uv_set(self, slot: str) -> int:
         return int(self.uv_sets.get(slot, 0))

@@ -54,7 +54,7 @@ def feature_uniforms(mat: Material) -> dict:
     """common/material.glsl's uniforms of the material extensions: the material's, or the
     neutral values where it has none (a scene's programs read them wherever any material has the
     feature; set_uniforms skips those a program does not have)."""
-    from viewer.scene.material_features import Anisotropy, Clearcoat, Iridescence, Sheen, Specular
+    from viewer.scene.material_features import Anisotropy, Clearcoat, Iridescence, Sheen, Specular, Transmission, Volume
 
     spec = mat.specular or Specular()
     coat = mat.clearcoat or Clearcoat()
@@ -72,6 +72,12 @@ def feature_uniforms(mat: Material) -> dict:
         "u_anisotropy": float(aniso.strength),
         "u_anisotropy_rotation": (float(np.cos(aniso.rotation)), float(np.sin(aniso.rotation))),
     }
+    if mat.transmissive:
+        volume = mat.volume or Volume()
+        ior = spec.ior if spec.ior >= 1.0 else 1.0  # an ior of 0 (F0 = 1) reflects everything: no bending to do
+        out.update(u_transmission=float((mat.transmission or Transmission()).factor), u_thickness=float(volume.thickness),
+                   u_absorption=tuple(float(c) for c in volume.absorption()), u_ior=float(ior),
+                   u_dispersion=float(volume.dispersion))
     if mat.spec_gloss is not None:
         out.update(u_sg_specular=tuple(float(c) for c in mat.spec_gloss.specular),
                    u_sg_glossiness=float(mat.spec_gloss.glossiness))
@@ -314,9 +320,10 @@ class GpuScene:
 
     @property
     def mesh_alpha(self) -> np.ndarray:
-        """Each mesh's material's alpha mode, for the variant selected now."""
+        """Each mesh's material's draw mode (Material.draw_mode: its alpha mode, or TRANSMIT), for
+        the variant selected now."""
         if self._alpha[0] != self.scene.variant:
-            self._alpha = (self.scene.variant, np.array([self.scene.materials[m.material].alpha_mode
+            self._alpha = (self.scene.variant, np.array([self.scene.materials[m.material].draw_mode
                                                          for m in self.scene.meshes], dtype=object))
         return self._alpha[1]
 
@@ -361,6 +368,12 @@ class GpuScene:
                 out["SPEC_GLOSS_WHOLE_DIFFUSE"] = 1
         if mat.unlit:
             out["UNLIT"] = 1
+        if mat.draw_mode == "TRANSMIT":  # the transparent pass's program looks through the opaque frame
+            out["TRANSMISSION"] = 1
+            if mat.volume is not None and mat.volume.active(mat.feature_textures):
+                out["VOLUME"] = 1
+                if mat.volume.dispersion > 0.0:
+                    out["DISPERSION"] = 1
         return out
 
     def bind_material(self, program: moderngl.Program, mat: Material, settings) -> None:
@@ -515,14 +528,14 @@ class GpuScene:
 
     def draw_blended(self, programs: Programs, camera: FrameCamera, settings, pose: Pose,
                      prepare: Callable[[moderngl.Program], None] | None = None) -> dict:
-        """Draw the alpha-BLEND instances of `pose` back to front, one by one, each small mesh's
-        triangles too. Returns counts for the frame's stats."""
+        """Draw the alpha-BLEND and the transmissive instances of `pose` back to front, one by one,
+        each small mesh's triangles too. Returns counts for the frame's stats."""
         table = self.instance_table(camera, pose, None)
         if self.deform is not None:
             self.deform.run(self.shaders, pose, None, camera.position)
         picked = [k for k, inst in enumerate(self.scene.instances)
                   if self.meshes[inst.mesh].drawable and table.visible[k]
-                  and self.scene.materials[self.meshes[inst.mesh].material].alpha_mode == "BLEND"]
+                  and self.scene.materials[self.meshes[inst.mesh].material].draw_mode in ("BLEND", "TRANSMIT")]
         stats = {"blended_draws": len(picked), "blended_sorted": 0}
         if not picked:
             return stats

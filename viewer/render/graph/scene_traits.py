@@ -26,6 +26,7 @@ class SceneTraits:
     directional_lights: int = 0
     emissive: bool = False
     blended: bool = False
+    transmissive: bool = False  # a drawn material lets light through (KHR_materials_transmission)
     triangles: int = 0
     # For the bloom bound (viewer/render/lighting/brightness.py): max-channel light and material extremes.
     directional_irradiance: float = 0.0  # sum over directional lights of colour * intensity
@@ -126,8 +127,9 @@ def material_traits(scene) -> dict:
         from viewer.scene.baked_ao import bakeable
 
         cached = (key, {"emissive": any(m.is_emissive for m in used), "blended": any(m.alpha_mode == "BLEND" for m in used),
+                        "transmissive": any(m.draw_mode == "TRANSMIT" for m in used),
                         "material_features": frozenset(f for m in used for f in m.features()),
-                        "featureless_materials": any(not lighting_features(m.features()) for m in used if m.alpha_mode != "BLEND"),
+                        "featureless_materials": any(not lighting_features(m.features()) for m in used if m.draw_mode in ("OPAQUE", "MASK")),
                         "albedo_max": albedo, "roughness_min": rough, "shadow_cascades": auto_cascades(scene),
                         "bakeable": bakeable(scene)})
         _MATERIAL_TRAITS[scene] = cached

@@ -1,6 +1,8 @@
 """Transparency, which classic deferred shading cannot do: alpha-BLEND materials are left out of
 the G-buffer and drawn here, after the deferred composite, forward-shaded and composited `over`
-the lit image (premultiplied alpha).
+the lit image (premultiplied alpha). Transmissive materials (KHR_materials_transmission) are
+drawn here too, in the same order: opaque in alpha, they look through the copy of the opaque frame
+that transmission_source made (passes/transmission.py).
 
 * Order: instances back to front, and each small mesh's triangles too (viewer/render/blend_order.py).
 * Depth: tested against the G-buffer depth, never written, so blended surfaces behind opaque ones
@@ -16,7 +18,7 @@ from __future__ import annotations
 
 import moderngl
 
-from viewer.render.gpu.bindings import mesh_binder
+from viewer.render.gpu.bindings import Sampled, mesh_binder
 from viewer.render.graph.framegraph import Pass, Stage
 from viewer.render.gpu.gpu_scene import set_uniforms
 from viewer.render.passes.forward import punctual_count
@@ -40,8 +42,11 @@ class TransparentPass(Pass):
         lists = ("transparent_lists",) if uses_tile_lists(settings) else ()
         return ("hdr", "depth", "@environment", "@shadow_map") + lists, ("hdr",)
 
+    def traits_io(self, traits, settings):
+        return ("transmission_source",) if traits.transmissive else (), ()
+
     def not_needed(self, traits, settings):
-        return None if traits.blended else "no material is alpha BLEND"
+        return None if traits.blended or traits.transmissive else "no material is alpha BLEND or transmissive"
 
     def execute(self, frame) -> None:
         settings = frame.settings
@@ -67,6 +72,10 @@ class TransparentPass(Pass):
         def prepare(program):
             binders.append(mesh_binder(frame, program))
             frame.lighting.bind(frame, binders[-1], ao=False)  # AO is of the opaque surfaces
+            if frame.pool.has("transmission_source"):
+                binders[-1].bind("u_transmission_source", Sampled("transmission_source",
+                                                                  sampler=frame.resources["transmission_sampler"]))
+                set_uniforms(program, {"u_transmission_width": float(frame.pool.texture("transmission_source").size[0])})
             set_uniforms(program, extra)
             set_uniforms(program, frame.camera.uniforms())  # view_direction() of common/camera.glsl
 

@@ -1,0 +1,155 @@
+"""Light through surfaces (KHR_materials_transmission, _volume, _dispersion), drawn after the
+opaque frame over a mip-mapped copy of it (viewer/render/passes/transmission.py).
+
+- The transmission furnace: in a uniform environment that is also the background, clear glass
+  vanishes whatever its ior, because what it reflects and what it lets through share one Fresnel
+  and add up to the background: within 2/255 on average and 12/255 at p99 (the issue's bound; the
+  Khronos Sample Viewer gets 0.8 and 8).
+- Beer-Lambert with the extension's units: thickness in the mesh's units (a node scaled 2x with
+  thickness d is the unscaled mesh with 2d), attenuation distance in world units, and the
+  transmittance of twice the path the square of once.
+- A scene without transmissive materials plans none of it; bad values are refused or repaired
+  with one line, and no target holds a NaN.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from conftest import diff_image, save_failure
+from test_material_features import sphere_file
+from viewer.bench.ibl import environment_only
+from viewer.render.graph.framegraph import format_plan
+from viewer.render.graph.pipeline import plan
+from viewer.render.settings import Settings
+from viewer.scene import load_scene
+from viewer.scene.model import Camera
+
+SIZE = (128, 128)
+GLASS = {"KHR_materials_transmission": {"transmissionFactor": 1.0}}
+
+
+def glass_scene(tmp_path, extensions, name="glass.gltf", scale=None, **pbr):
+    path = sphere_file(tmp_path, extensions, name, **{"baseColorFactor": [1, 1, 1, 1], "roughnessFactor": 0.0, **pbr})
+    if scale is not None:
+        tree = json.loads(path.read_text())
+        tree["nodes"][0]["scale"] = [scale] * 3
+        path.write_text(json.dumps(tree))
+    sc = load_scene(str(path))
+    sc.lights = []
+    sc.ambient_color, sc.ambient_intensity = (1.0, 1.0, 1.0), 1.0
+    sc.camera = Camera(position=(0.0, 0.0, 3.2 * (scale or 1.0)), target=(0.0, 0.0, 0.0), fov_y=45.0, near=0.05, far=20.0)
+    return sc
+
+
+def furnace_settings():
+    """Only the uniform environment's light, and the environment drawn as the background."""
+    return environment_only("uniform", lighting__environment_background=True)
+
+
+def sphere_mask(make_renderer, tmp_path, scale=None):
+    """The sphere's pixels: the same file drawn opaque (into the G-buffer), by its depth."""
+    sc = glass_scene(tmp_path, None, "opaque.gltf", scale=scale)
+    return make_renderer(SIZE).render(sc, None, furnace_settings()).target("vdepth") > 0
+
+
+@pytest.mark.parametrize("ior", [1.0, 1.5, 2.4])
+def test_clear_glass_vanishes_in_the_transmission_furnace(make_renderer, tmp_path, ior):
+    sc = glass_scene(tmp_path, {**GLASS, "KHR_materials_ior": {"ior": ior}})
+    frame = make_renderer(SIZE).render(sc, None, furnace_settings())
+    assert "transmission_source" in frame.plan.targets
+    image = frame.image()[..., :3].astype(int)
+    inside = sphere_mask(make_renderer, tmp_path)
+    assert inside.mean() > 0.2
+    background = np.median(image[~inside], axis=0)
+    d = np.abs(image[inside] - background).max(axis=-1)
+    if d.mean() > 2 or np.percentile(d, 99) > 12:
+        save_failure(f"transmission_furnace_{ior}", glass=image.astype(np.uint8),
+                     diff=diff_image(image, np.broadcast_to(background, image.shape)))
+    assert d.mean() <= 2.0 and np.percentile(d, 99) <= 12.0, (d.mean(), np.percentile(d, 99), d.max())
+    assert np.isfinite(frame.target("hdr")).all()
+
+
+def centre_hdr(make_renderer, tmp_path, volume, name, scale=None):
+    sc = glass_scene(tmp_path, {**GLASS, "KHR_materials_volume": volume}, name, scale=scale)
+    hdr = make_renderer(SIZE).render(sc, None, furnace_settings()).target("hdr")
+    c = SIZE[1] // 2
+    return hdr[c - 1:c + 1, SIZE[0] // 2 - 1:SIZE[0] // 2 + 1, :3].astype(np.float64).mean(axis=(0, 1))
+
+
+def test_a_volume_attenuates_by_beer_lambert_in_the_extensions_units(make_renderer, tmp_path):
+    """Head-on at the sphere's centre the refracted ray goes straight through, `thickness` long (in
+    the mesh's units, times the node's scale): what the attenuation takes is left * (1 - T), T =
+    colour ** (path / distance), so that B - A(2d) = (B - A(d)) * (1 + T(d)), B without attenuation."""
+    colour, distance = [0.2, 0.5, 1.0], 2.0
+    attenuated = {"attenuationColor": colour, "attenuationDistance": distance}
+    clear = centre_hdr(make_renderer, tmp_path, {"thicknessFactor": 0.8}, "clear.gltf")
+    once = centre_hdr(make_renderer, tmp_path, {"thicknessFactor": 0.8, **attenuated}, "once.gltf")
+    twice = centre_hdr(make_renderer, tmp_path, {"thicknessFactor": 1.6, **attenuated}, "twice.gltf")
+    t = np.asarray(colour) ** (0.8 / distance)
+    assert once[2] == pytest.approx(clear[2], abs=2e-3)  # blue is kept
+    assert (once[:2] < clear[:2] - 0.05).all() and (twice[:2] < once[:2]).all()  # red and green are not
+    np.testing.assert_allclose((clear - twice)[:2], ((clear - once) * (1.0 + t))[:2], rtol=0.03)
+    # The same mesh scaled 2x, thickness 0.8, is the unscaled mesh with 1.6 (the attenuation
+    # distance is in world units): a thickness read in world units would give `once` instead.
+    scaled = centre_hdr(make_renderer, tmp_path, {"thicknessFactor": 0.8, **attenuated}, "scaled.gltf", scale=2.0)
+    np.testing.assert_allclose(scaled, twice, atol=4e-3)
+    assert np.abs(scaled - once)[:2].min() > 0.02
+
+
+def test_a_thick_volume_that_keeps_only_blue_turns_the_object_blue_a_thin_one_less(make_renderer, tmp_path):
+    """Attenuation distance a tenth of the thickness: red and green fall to 0.02 ** 10 of what
+    enters; through a hundredth of it they keep 0.02 ** 0.1 = 0.68."""
+    blue = {"attenuationColor": [0.02, 0.02, 1.0], "attenuationDistance": 0.1}
+    thick = centre_hdr(make_renderer, tmp_path, {"thicknessFactor": 1.0, **blue}, "thick.gltf")
+    thin = centre_hdr(make_renderer, tmp_path, {"thicknessFactor": 0.01, **blue}, "thin.gltf")
+    assert thick[2] > 0.8 and thick[0] < 0.1 and thick[1] < 0.1  # only the reflection is left in red and green
+    assert thin[0] > thick[0] + 0.3 and thin[2] == pytest.approx(thick[2], abs=2e-3)
+
+
+def test_the_extensions_are_read_and_a_scene_without_them_plans_no_copy(tmp_path, capsys):
+    from viewer.cli import main
+
+    path = sphere_file(tmp_path, {**GLASS, "KHR_materials_volume": {"thicknessFactor": 0.5, "attenuationDistance": 3.0,
+                                                                     "attenuationColor": [0.9, 0.5, 0.2]},
+                                  "KHR_materials_dispersion": {"dispersion": 0.3}},
+                       textures={("KHR_materials_transmission", "transmissionTexture"): np.full((3, 5, 4), 200, np.uint8)})
+    m = load_scene(str(path)).materials[0]
+    assert m.draw_mode == "TRANSMIT" and m.features()[-2:] == ("transmission", "volume")
+    assert (m.volume.thickness, m.volume.attenuation_distance, m.volume.dispersion) == (0.5, 3.0, 0.3)
+    assert "transmission" in m.feature_textures
+    assert main(["info", str(path)]) == 0
+    out = capsys.readouterr()
+    assert "features: transmission, volume" in out.out and "not implemented" not in out.out + out.err
+    p = plan(load_scene("demo:spheres"), Settings(), (64, 48))
+    assert "transmission_source" not in p.targets
+    step = next(st for st in p.steps if st.name == "transmission_source")
+    assert not step.runs and step.reason in ("not needed", "not consumed")  # (nothing else reads the frame's copy)
+    assert "transmission_source" in format_plan(p)
+
+
+BAD = {
+    "negative thickness": ({"KHR_materials_volume": {"thicknessFactor": -1.0}}, "thicknessFactor"),
+    "NaN thickness": ({"KHR_materials_volume": {"thicknessFactor": float("nan")}}, "thicknessFactor"),
+    "attenuation distance 0": ({"KHR_materials_volume": {"thicknessFactor": 1.0, "attenuationDistance": 0.0}},
+                               "attenuationDistance"),
+    "ior below 1": ({"KHR_materials_ior": {"ior": 0.5}}, "ior"),
+    "NaN ior": ({"KHR_materials_ior": {"ior": float("nan")}}, "ior"),
+}
+
+
+@pytest.mark.parametrize("case", list(BAD))
+def test_bad_transmission_input_is_repaired_or_refused_with_one_line(make_renderer, tmp_path, case):
+    ext, key = BAD[case]
+    path = sphere_file(tmp_path, {**GLASS, **ext})
+    text = path.read_text().replace("NaN", "NaN")  # json.dumps writes NaN, as a broken exporter would
+    path.write_text(text)
+    sc = load_scene(str(path))
+    lines = [w for w in sc.warnings if key in w]
+    assert len(lines) == 1 and "\n" not in lines[0], sc.warnings
+    frame = make_renderer((64, 64)).render(sc, None, furnace_settings())
+    for name in ("hdr", "transmission_source"):
+        assert np.isfinite(frame.target(name)).all(), name

@@ -153,3 +153,54 @@ def test_bad_transmission_input_is_repaired_or_refused_with_one_line(make_render
     frame = make_renderer((64, 64)).render(sc, None, furnace_settings())
     for name in ("hdr", "transmission_source"):
         assert np.isfinite(frame.target(name)).all(), name
+
+
+# ---- against the float64 ray tracer (viewer/reference/transmission.py) ----------------------------
+
+def test_the_ray_tracer_refracts_through_the_real_geometry():
+    """The reference's own checks, without the renderer: straight through an untilted slab (its
+    path is the slab's thickness, Beer-Lambert over it), and a glass ball is a lens that turns
+    the backdrop over (a ray right of the centre sees the backdrop left of it)."""
+    import trimesh
+
+    from viewer.bench.transmission import case_scene
+    from viewer.reference.transmission import Glass, transmitted_radiance
+
+    _, sphere, backdrop = case_scene("sphere", 0.0, True)
+    slab = Glass(trimesh.creation.box((2.0, 2.0, 0.5)), ior=1.5, thin=False, absorption=(0.4, 0.0, 0.0), flat=True)
+    origin = np.array([[0.3, 0.2, 4.0]])
+    down = np.array([[0.0, 0.0, -1.0]])
+    hit, through = transmitted_radiance(slab, backdrop, origin, down)
+    thin = Glass(slab.mesh, ior=1.5, thin=True, flat=True)
+    _, straight = transmitted_radiance(thin, backdrop, origin, down)
+    assert hit[0]
+    np.testing.assert_allclose(through[0], straight[0] * [np.exp(-0.4 * 0.5), 1.0, 1.0], rtol=1e-9)
+    # The ball: which backdrop point a ray 0.3 right of the centre sees, found by probing the
+    # backdrop along straight rays from the eye-side exit: its colour matches a point left of centre.
+    eye = np.array([[0.0, 0.0, 4.0]])
+    right = np.array([[0.3, 0.0, -4.0]]) / np.linalg.norm([0.3, 0.0, -4.0])
+    _, seen = transmitted_radiance(sphere, backdrop, eye, right)
+    left_of_centre = backdrop.radiance(np.array([[-0.6, 0.0, 0.0]]), down)
+    right_of_centre = backdrop.radiance(np.array([[0.6, 0.0, 0.0]]), down)
+    assert np.abs(seen / seen.sum() - left_of_centre / left_of_centre.sum()).sum() < \
+        np.abs(seen / seen.sum() - right_of_centre / right_of_centre.sum()).sum()
+
+
+# Bounds of |GPU - ref| / max(ref, 0.05) at 300 sampled interior pixels at 320x180 (bench
+# transmission prints every case; measured 0.3 % / 0.9 %, 3.0 % at roughness 0.1, 8 % for the slab).
+GPU_BOUNDS = {("sphere, thin", 0.0): ("p99", 0.03), ("slab, thin", 0.0): ("p99", 0.03),
+              ("sphere, thin", 0.1): ("p50", 0.06), ("slab, volume", 0.0): ("p50", 0.15)}
+
+
+def test_screen_space_transmission_against_the_ray_tracer(make_renderer):
+    from viewer.bench.transmission import error_rows
+
+    only = {}
+    for label, rough in GPU_BOUNDS:
+        only.setdefault(label, []).append(rough)
+    rows = error_rows(make_renderer((320, 180)), pixels=200, samples=32, only=only)
+    assert len(rows) == len(GPU_BOUNDS)
+    for r in rows:
+        stat, bound = GPU_BOUNDS[(r["case"], r["roughness"])]
+        assert r[stat] <= bound, r
+        assert abs(r["mean_gpu"] - r["mean_ref"]) < 0.03, r  # and no light is lost or made on average

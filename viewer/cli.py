@@ -519,6 +519,7 @@ def build_parser() -> argparse.ArgumentParser:
                     "demo:spheres, shared:CornellBox/CornellBox-Original.obj)")
     _bench_parser(bsub, "ibl", "image-based lighting: white furnace, Monte Carlo reference, ms")
     _bench_parser(bsub, "materials", "the material extensions against their float64 reference: error, furnace, ms")
+    _bench_parser(bsub, "transmission", "light through surfaces against a float64 ray tracer, by roughness; ms of the copy")
     st = _bench_parser(bsub, "stability", "the numerically hard cases: finiteness and error against each bound")
     st.add_argument("cases", nargs="*", help="case names (default: all)")
     return parser

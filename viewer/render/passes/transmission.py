@@ -13,6 +13,8 @@ surface; the copy clamps to fp16's largest finite value, so that no Inf reaches 
 
 from __future__ import annotations
 
+from time import perf_counter
+
 import moderngl
 
 from viewer.render.graph.framegraph import Pass, Stage
@@ -43,7 +45,14 @@ class TransmissionSourcePass(Pass):
 
     def execute(self, frame) -> None:
         draw_fullscreen(frame, "transmission_copy.frag", inputs={"u_source": "hdr"}, outputs=("transmission_source",))
+        fenced = frame.settings.profile.fence  # (bench transmission: the mips apart from the copy)
+        if fenced:
+            frame.ctx.finish()
+        t0 = perf_counter()
         frame.pool.texture("transmission_source").build_mipmaps(0, SOURCE.mips - 1)
+        if fenced:
+            frame.ctx.finish()
+            frame.stats["transmission_mips_ms"] = (perf_counter() - t0) * 1e3
         if self.sampler is None:  # trilinear across the chain, for this pass's readers only
             self.sampler = frame.ctx.sampler(filter=(moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR),
                                              repeat_x=False, repeat_y=False)

@@ -21,7 +21,11 @@ void main() {
     gb_material = vec2(s.metallic, s.roughness);
     gb_emissive = vec4(finite_clamp(s.emissive, 65504.0), s.lit);  // alpha: 0 for an unlit surface
 #ifdef GB_HAS_SPECULAR
+#ifdef MAT_DIFFUSE_TRANSMISSION
+    gb_specular = pack_translucency(encode_specular(s), s);
+#else
     gb_specular = encode_specular(s);
+#endif
 #endif
 #ifdef GB_HAS_LAYERS
     gb_layers = encode_layers(s);

@@ -288,12 +288,12 @@ def test_an_unknown_required_extension_is_refused_and_a_used_one_warned(tmp_path
     from viewer.cli import main
 
     tree = json.loads(quad_file(tmp_path).read_text())
-    tree["extensionsUsed"] = ["KHR_materials_diffuse_transmission", "KHR_texture_transform"]
+    tree["extensionsUsed"] = ["KHR_materials_made_up_used", "KHR_texture_transform"]
     used = write(tmp_path, tree, "used.gltf")
     assert main(["info", str(used)]) == 0
     captured = capsys.readouterr()
-    assert "extensions used: KHR_materials_diffuse_transmission (ignored), KHR_texture_transform (supported)" in captured.out
-    assert sum("KHR_materials_diffuse_transmission" in line for line in captured.out.splitlines() if line.startswith("warning")) == 1
+    assert "extensions used: KHR_materials_made_up_used (ignored), KHR_texture_transform (supported)" in captured.out
+    assert sum("KHR_materials_made_up_used" in line for line in captured.out.splitlines() if line.startswith("warning")) == 1
     tree["extensionsRequired"] = ["KHR_materials_made_up"]
     required = write(tmp_path, tree, "required.gltf")
     assert main(["info", str(required)]) == 2

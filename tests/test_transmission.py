@@ -26,7 +26,9 @@ from viewer.render.graph.framegraph import format_plan
 from viewer.render.graph.pipeline import plan
 from viewer.render.settings import Settings
 from viewer.scene import load_scene
+from viewer.scene.gltf_builder import GltfBuilder
 from viewer.scene.model import Camera
+from viewer.render.settings import without_filters
 
 SIZE = (128, 128)
 GLASS = {"KHR_materials_transmission": {"transmissionFactor": 1.0}}
@@ -204,3 +206,96 @@ def test_screen_space_transmission_against_the_ray_tracer(make_renderer):
         stat, bound = GPU_BOUNDS[(r["case"], r["roughness"])]
         assert r[stat] <= bound, r
         assert abs(r["mean_gpu"] - r["mean_ref"]) < 0.03, r  # and no light is lost or made on average
+
+
+# ---- diffuse transmission (KHR_materials_diffuse_transmission) ------------------------------------
+
+def leaf_scene(tmp_path, dt: dict | None, name="leaf.gltf", behind=True, **pbr):
+    """A quad facing the camera, a white directional light of irradiance pi from behind it (or in
+    front), nothing else."""
+    from viewer.scene import shapes
+    from viewer.scene.model import Light
+
+    b = GltfBuilder()
+    p, n, uv, f = shapes.quad((-1, -1, 0), (2, 0, 0), (0, 2, 0), 1.0, (1, 1))
+    ext = {"KHR_materials_diffuse_transmission": dt} if dt is not None else None
+    material = {"pbrMetallicRoughness": {"baseColorFactor": [0.6, 0.5, 0.4, 1.0], "metallicFactor": 0.0, "roughnessFactor": 0.6,
+                                         **pbr}}
+    if ext:
+        material["extensions"] = ext
+    mesh = b.mesh([{"attributes": {"POSITION": b.accessor(p), "NORMAL": b.accessor(n), "TEXCOORD_0": b.accessor(uv)},
+                    "indices": b.indices(f), "material": b.material(**material)}])
+    b.node(root=True, mesh=mesh)
+    tree = b.tree()
+    if ext:
+        tree["extensionsUsed"] = sorted(ext)
+    path = tmp_path / name
+    path.write_text(json.dumps(tree))
+    sc = load_scene(str(path))
+    sc.lights = [Light("directional", (1.0, 1.0, 1.0), float(np.pi), direction=(0.0, 0.0, 1.0 if behind else -1.0))]
+    sc.ambient_color, sc.ambient_intensity = (0.0, 0.0, 0.0), 0.0
+    sc.camera = Camera(position=(0.0, 0.0, 3.0), target=(0.0, 0.0, 0.0), fov_y=40.0, near=0.1, far=10.0)
+    return sc
+
+
+def lit_settings(technique="volumes"):
+    s = without_filters(lighting__environment="uniform", shadows__enabled=False)
+    s.lighting.technique = technique
+    return s
+
+
+def test_a_thin_surface_lit_from_behind_shows_its_diffuse_transmission(make_renderer, tmp_path):
+    """Head-on, the light straight behind: the BTDF c_dt / pi times the irradiance pi, after the
+    interface's Fresnel at normal incidence (1 - 0.04), for the part dt of the diffuse; the
+    front-lit diffuse keeps 1 - dt of itself. Without the extension no light comes through."""
+    colour, dt = [0.2, 0.8, 0.3], 0.7
+    ext = {"diffuseTransmissionFactor": dt, "diffuseTransmissionColorFactor": colour}
+    c = (SIZE[1] // 2, SIZE[0] // 2)
+    back = make_renderer(SIZE).render(leaf_scene(tmp_path, ext), None, lit_settings()).target("hdr")[c][:3]
+    np.testing.assert_allclose(back, dt * 0.96 * np.asarray(colour), rtol=0.01)
+    none = make_renderer(SIZE).render(leaf_scene(tmp_path, None, "plain.gltf"), None, lit_settings()).target("hdr")[c][:3]
+    assert np.abs(none).max() == 0.0
+    front = make_renderer(SIZE).render(leaf_scene(tmp_path, ext, "front.gltf", behind=False), None, lit_settings()).target("hdr")[c][:3]
+    plain = make_renderer(SIZE).render(leaf_scene(tmp_path, None, "plain_front.gltf", behind=False), None,
+                                       lit_settings()).target("hdr")[c][:3]
+    diffuse = 0.96 * np.array([0.6, 0.5, 0.4])  # (the GGX highlight adds the same to both)
+    np.testing.assert_allclose(plain - front, dt * diffuse, rtol=0.02)
+
+
+@pytest.mark.parametrize("technique", ["tiled", "forward"])
+def test_diffuse_transmission_is_the_same_in_every_lighting_path(make_renderer, tmp_path, technique):
+    """Light volumes, the tiled pass and the forward pass agree on a leaf lit from behind by point
+    lights and the environment (the G-buffer's packed specular target carries it)."""
+    from viewer.scene.model import Light
+
+    ext = {"diffuseTransmissionFactor": 0.8, "diffuseTransmissionColorFactor": [0.3, 0.9, 0.2]}
+    images = {}
+    for t in ("volumes", technique):
+        sc = leaf_scene(tmp_path, ext, f"leaf_{t}.gltf")
+        sc.lights += [Light("point", (1.0, 0.9, 0.8), 4.0, position=(x, 0.3, -0.8), range=3.0) for x in (-0.6, 0.6)]
+        sc.ambient_color, sc.ambient_intensity = (0.2, 0.3, 0.4), 1.0
+        frame = make_renderer(SIZE).render(sc, None, lit_settings(t))
+        if t == "volumes":
+            assert frame.plan.targets["specular"].format_name == "RGBA16"
+        images[t] = frame.image()[..., :3].astype(int)
+    d = np.abs(images["volumes"] - images[technique]).max(axis=-1)
+    if d.max() > 1:
+        save_failure(f"diffuse_transmission_{technique}", deferred=images["volumes"].astype(np.uint8),
+                     other=images[technique].astype(np.uint8), diff=diff_image(images["volumes"], images[technique]))
+    assert d.max() <= 1 and images["volumes"].std() > 5
+
+
+def test_diffuse_transmission_keeps_the_white_furnace(make_renderer, tmp_path):
+    """Radiance 1 from everywhere: a white surface that transmits all its diffuse (colour white)
+    reflects and transmits what a plain white one reflects, and no pixel exceeds 1."""
+    ext = {"KHR_materials_diffuse_transmission": {"diffuseTransmissionFactor": 1.0}}
+    s = environment_only("uniform")
+    frames = {}
+    for name, e in (("through", ext), ("plain", None)):
+        sc = glass_scene(tmp_path, e, f"{name}.gltf", roughnessFactor=0.5)
+        frame = make_renderer(SIZE).render(sc, None, s)
+        frames[name] = frame.target("hdr")[..., :3]
+        inside = frame.target("vdepth") > 0
+    assert inside.mean() > 0.2
+    assert frames["through"].max() <= 1.001
+    np.testing.assert_allclose(frames["through"][inside], frames["plain"][inside], atol=2e-3)

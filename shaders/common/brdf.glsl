@@ -33,6 +33,8 @@ struct Surface {
     vec3 anisotropy_direction;    // world space, in the tangent plane
     float transmission;           // KHR_materials_transmission: the part of the diffuse that goes through
     float thickness;              // KHR_materials_volume, in the mesh's units (0: thin-walled)
+    float diffuse_transmission;   // KHR_materials_diffuse_transmission: the part of the diffuse lit from behind
+    vec3 diffuse_transmission_color;
     // What depends on the view alone, made once per pixel by surface_view, not once per light:
     float coat_below;             // 1 - clearcoat * F_c(n_c . v): what reaches the eye from below the coat
     vec3 sheen_view;              // the sheen table at n . v (common/sheen.glsl)
@@ -56,6 +58,8 @@ void neutral_features(inout Surface s) {
     s.anisotropy_direction = vec3(1.0, 0.0, 0.0);
     s.transmission = 0.0;
     s.thickness = 0.0;
+    s.diffuse_transmission = 0.0;
+    s.diffuse_transmission_color = vec3(1.0);
     s.coat_below = 1.0;
     s.sheen_view = vec3(0.0, 0.0, 1.0);
 }
@@ -98,7 +102,7 @@ void surface_view(inout Surface s, vec3 V) {
 #endif
 }
 
-#if defined(MAT_SPECULAR) || defined(MAT_IRIDESCENCE) || defined(MAT_ANISOTROPY)
+#if defined(MAT_SPECULAR) || defined(MAT_IRIDESCENCE) || defined(MAT_ANISOTROPY) || defined(MAT_DIFFUSE_TRANSMISSION)
 #define MAT_LAYERED_BASE 1  // the base lobe as the extensions define it (below); else the core's
 #endif
 
@@ -125,6 +129,23 @@ void base_fresnel(Surface s, float v_dot_h, float n_dot_v, out vec3 F, out vec3 
 }
 #endif
 
+#ifdef MAT_DIFFUSE_TRANSMISSION
+// Light from behind a thin surface (n.l < 0), scattered through it: the diffuse BTDF,
+// c_dt / pi, for the part of the diffuse the material transmits, after the interface's Fresnel
+// at the light mirrored to the front (KHR_materials_diffuse_transmission).
+vec3 diffuse_transmitted_cos(Surface s, vec3 N, vec3 V, vec3 L, float n_dot_l) {
+    vec3 mirrored = L - 2.0 * n_dot_l * N;
+    vec3 H = normalize(mirrored + V);
+    vec3 F, diffuse_weight;
+    base_fresnel(s, clamp(dot(V, H), 0.0, 1.0), clamp(dot(N, V), 1e-4, 1.0), F, diffuse_weight);
+    float through = (1.0 - s.metallic) * s.diffuse_transmission;
+#ifdef TRANSMISSION
+    through *= 1.0 - s.transmission;
+#endif
+    return through * diffuse_weight * s.diffuse_transmission_color / PI * -n_dot_l;
+}
+#endif
+
 // BRDF times cos(theta_l) for light arriving from direction L.
 vec3 brdf_cos(Surface s, vec3 N, vec3 V, vec3 L) {
 #ifdef MAT_UNLIT
@@ -136,10 +157,19 @@ vec3 brdf_cos(Surface s, vec3 N, vec3 V, vec3 L) {
     float below = s.coat_below;
 #endif
     float n_dot_l = dot(N, L);
+#ifdef MAT_DIFFUSE_TRANSMISSION
+    vec3 back = n_dot_l < 0.0 ? diffuse_transmitted_cos(s, N, V, L, n_dot_l) : vec3(0.0);
+#ifdef MAT_CLEARCOAT
+    if (n_dot_l <= 0.0) return coat + back * below;
+#else
+    if (n_dot_l <= 0.0) return back;
+#endif
+#else
 #ifdef MAT_CLEARCOAT
     if (n_dot_l <= 0.0) return coat;
 #else
     if (n_dot_l <= 0.0) return vec3(0.0);
+#endif
 #endif
     float n_dot_v = clamp(dot(N, V), 1e-4, 1.0);
     float n_dot_h = clamp(dot(N, H), 0.0, 1.0);
@@ -152,6 +182,9 @@ vec3 brdf_cos(Surface s, vec3 N, vec3 V, vec3 L) {
     vec3 diffuse = (1.0 - s.metallic) * diffuse_weight * s.base_color / PI;
 #ifdef TRANSMISSION
     diffuse *= 1.0 - s.transmission;  // the rest goes through (common/transmission.glsl)
+#endif
+#ifdef MAT_DIFFUSE_TRANSMISSION
+    diffuse *= 1.0 - s.diffuse_transmission;  // the rest is lit from behind (diffuse_transmitted_cos)
 #endif
 #ifdef MAT_ANISOTROPY
     float dv = s.anisotropy > 0.0 ? aniso_dv(s, N, V, L, H, a, n_dot_v, n_dot_l, n_dot_h)

@@ -148,6 +148,14 @@ vec3 environment_light(Surface s, vec3 N, vec3 V, float ao) {
 #ifdef TRANSMISSION
     k_d *= 1.0 - s.transmission;  // the rest of the diffuse is light through the surface
 #endif
+#ifdef MAT_DIFFUSE_TRANSMISSION
+    // The diffuse part lit from behind: the irradiance of the other hemisphere, through c_dt.
+    vec3 k_dt = (1.0 - s.metallic) * lobes.left * s.diffuse_transmission * s.diffuse_transmission_color;
+#ifdef TRANSMISSION
+    k_dt *= 1.0 - s.transmission;
+#endif
+    k_d *= 1.0 - s.diffuse_transmission;
+#endif
     // The lobe's dominant direction leans from the mirror direction towards N as the lobe widens
     // (Lagarde and de Rousiers 2014): what the split sum's N = V = R prefilter misses. Against
     // the Monte Carlo reference it halves the p99 error in smooth skies (7 % -> 4.4 %).
@@ -160,6 +168,9 @@ vec3 environment_light(Surface s, vec3 N, vec3 V, float ao) {
     vec3 specular_light = env_radiance(R, rough);
 #endif
     vec3 light = fss_ess * specular_light + (fms_ems + k_d) * irradiance;
+#ifdef MAT_DIFFUSE_TRANSMISSION
+    light += k_dt * env_irradiance(-N);
+#endif
 #ifdef MAT_SHEEN
     // The Charlie lobe is broad: its environment light is taken as its albedo times the irradiance
     // (exact in a uniform environment; bench materials measures it against Monte Carlo).

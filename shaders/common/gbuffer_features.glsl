@@ -17,6 +17,24 @@ void decode_specular(vec4 e, inout Surface s) {
     s.specular_f90 = min(e.a / SPECULAR_F90_TOP, 1.0);
 }
 
+// Diffuse transmission shares the specular target, widened to 16 bits a channel: the specular's
+// 8-bit code in the high byte (the same code an RGBA8 target would hold), the translucency's in
+// the low byte (its colour square-rooted, its factor in alpha).
+vec4 pack_translucency(vec4 specular, Surface s) {
+    vec4 high = floor(clamp(specular, 0.0, 1.0) * 255.0 + 0.5);
+    vec4 low = floor(clamp(vec4(sqrt(s.diffuse_transmission_color), s.diffuse_transmission), 0.0, 1.0) * 255.0 + 0.5);
+    return (high * 256.0 + low) / 65535.0;
+}
+
+vec4 unpack_translucency(vec4 e, inout Surface s) {
+    vec4 code = floor(e * 65535.0 + 0.5);
+    vec4 high = floor(code / 256.0);
+    vec4 low = (code - high * 256.0) / 255.0;
+    s.diffuse_transmission_color = low.rgb * low.rgb;
+    s.diffuse_transmission = low.a;
+    return high / 255.0;  // the specular's code, as decode_specular reads it
+}
+
 const float MAX_FILM_NM = 2000.0;  // iridescence thickness: 12 bits over 0..2000 nm
 
 uint quantise(float v, uint bits) {

@@ -22,7 +22,12 @@ Surface gbuffer_surface(ivec2 px) {
 #ifdef MAT_UNLIT
     s.lit = texelFetch(gb_emissive_tex, px, 0).a;
 #endif
+#ifdef MAT_DIFFUSE_TRANSMISSION
+    vec4 specular = unpack_translucency(texelFetch(gb_specular_tex, px, 0), s);
 #ifdef MAT_SPECULAR
+    decode_specular(specular, s);
+#endif
+#elif defined(MAT_SPECULAR)
     decode_specular(texelFetch(gb_specular_tex, px, 0), s);
 #endif
 #if defined(MAT_CLEARCOAT) || defined(MAT_SHEEN) || defined(MAT_IRIDESCENCE) || defined(MAT_ANISOTROPY)

@@ -39,6 +39,8 @@ uniform vec3 u_sg_specular;           // KHR_materials_pbrSpecularGlossiness
 uniform float u_sg_glossiness;
 uniform float u_transmission;         // KHR_materials_transmission
 uniform float u_thickness;            // KHR_materials_volume, mesh units
+uniform float u_diffuse_transmission;  // KHR_materials_diffuse_transmission
+uniform vec3 u_diffuse_transmission_color;
 uniform sampler2D u_clearcoat_tex;            // 5: r
 uniform sampler2D u_clearcoat_roughness_tex;  // 6: g
 uniform sampler2D u_clearcoat_normal_tex;     // 7
@@ -52,12 +54,14 @@ uniform sampler2D u_anisotropy_tex;           // 14: rg direction, b strength
 uniform sampler2D u_specular_glossiness_tex;  // 15: rgb specular (sRGB), a glossiness
 uniform sampler2D u_transmission_tex;         // 16: r
 uniform sampler2D u_thickness_tex;            // 17: g
+uniform sampler2D u_diffuse_transmission_tex;  // 18: a
+uniform sampler2D u_diffuse_transmission_color_tex;  // 19: rgb, sRGB
 
 // Per texture slot (0 base colour, 1 metallic-roughness, 2 normal, 3 occlusion, 4 emissive,
 // then the extensions' as above): the UV set it reads (glTF texCoord) and its
 // KHR_texture_transform, identity when absent.
-uniform int u_uv_set[18];
-uniform mat3 u_uv_transform[18];
+uniform int u_uv_set[20];
+uniform mat3 u_uv_transform[20];
 
 in vec3 v_position;   // camera-relative world position
 in vec3 v_normal;
@@ -173,6 +177,18 @@ void sample_features(inout Surface s, vec3 T, vec3 B, vec3 geometric_normal) {
 #endif
     s.thickness = max(s.thickness, 0.0);
 #endif
+#endif
+#ifdef MAT_DIFFUSE_TRANSMISSION
+    s.diffuse_transmission = u_diffuse_transmission;
+    s.diffuse_transmission_color = u_diffuse_transmission_color;
+#ifdef HAS_DIFFUSE_TRANSMISSION_TEX
+    s.diffuse_transmission *= texture(u_diffuse_transmission_tex, slot_uv(18)).a;
+#endif
+#ifdef HAS_DIFFUSE_TRANSMISSION_COLOR_TEX
+    s.diffuse_transmission_color *= texture(u_diffuse_transmission_color_tex, slot_uv(19)).rgb;
+#endif
+    s.diffuse_transmission = clamp(s.diffuse_transmission, 0.0, 1.0);
+    s.diffuse_transmission_color = clamp(s.diffuse_transmission_color, 0.0, 1.0);
 #endif
 #ifdef UNLIT  // KHR_materials_unlit: the base colour alone, no light and no emission
     s.lit = 0.0;

@@ -38,6 +38,10 @@ velocity takes 6, so the extensions get two:
   bits moved them by 5/255), and the anisotropy direction as one angle, 10 bits over half a turn
   (0.18 degrees), in a basis made from the stored normal (the lobe is the same both ways); 16 B/px.
   Each feature's fields are written and read only where the scene compiles it in.
+- diffuse transmission (KHR_materials_diffuse_transmission) rides in the specular target: there
+  is no ninth attachment. Where a drawn material has it, that target is RGBA16 unorm instead,
+  each channel two 8-bit codes: the specular's as before in the high byte (the same values), the
+  translucency's colour (square-rooted) and factor in the low byte; 8 B/px.
 An unlit surface needs no target: the emissive target's alpha, 1 elsewhere, is 0 there.
 
 The feature mask: where the drawn materials mix features and none, the depth target carries 8
@@ -84,11 +88,19 @@ GBUFFER: tuple[GBufferTarget, ...] = (
 # Which material features (Material.features()) need which target; spec-gloss needs the dielectric's
 # F0 as specular does; unlit none (the emissive target's alpha).
 FEATURE_TARGETS = {"specular": "specular", "spec_gloss": "specular", "clearcoat": "layers", "sheen": "layers",
-                   "iridescence": "layers", "anisotropy": "layers"}
+                   "iridescence": "layers", "anisotropy": "layers", "diffuse_transmission": "specular"}
+WIDE_SPECULAR = TargetDesc(4, "nu2")  # the specular target where diffuse transmission shares it
 # Lighting shader defines (MAT_*) per feature.
 FEATURE_DEFINES = {"specular": "MAT_SPECULAR", "spec_gloss": "MAT_SPECULAR", "clearcoat": "MAT_CLEARCOAT",
                    "sheen": "MAT_SHEEN", "iridescence": "MAT_IRIDESCENCE", "anisotropy": "MAT_ANISOTROPY",
-                   "unlit": "MAT_UNLIT"}
+                   "unlit": "MAT_UNLIT", "diffuse_transmission": "MAT_DIFFUSE_TRANSMISSION"}
+
+
+def target_desc(t: "GBufferTarget", features=frozenset()) -> TargetDesc:
+    """A target's format for a frame whose drawn materials have `features`."""
+    if t.name == "specular" and "diffuse_transmission" in features:
+        return WIDE_SPECULAR
+    return t.desc
 
 
 def feature_targets(features) -> tuple[str, ...]:
@@ -110,7 +122,8 @@ def describe_features(features) -> str | None:
     for t in GBUFFER:
         users = sorted(f for f in features if FEATURE_TARGETS.get(f) == t.name)
         if users:
-            parts.append(f"{t.name} ({t.desc.format_name}, {t.desc.bytes_per_pixel} B/px) for {', '.join(users)}")
+            desc = target_desc(t, features)
+            parts.append(f"{t.name} ({desc.format_name}, {desc.bytes_per_pixel} B/px) for {', '.join(users)}")
     rest = sorted(f for f in features if f not in FEATURE_TARGETS)
     text = "the drawn materials use " + ", ".join(sorted(features))
     text += ("; extra targets: " + "; ".join(parts)) if parts else "; no extra target"
@@ -168,7 +181,9 @@ def active_targets(settings, live: set | None = None) -> list[GBufferTarget]:
 
 
 def bytes_per_pixel(settings, live: set | None = frozenset(), traits=None) -> int:
-    return sum(t.desc.bytes_per_pixel for t in active_targets(settings, live)) + depth_desc(settings, traits).bytes_per_pixel
+    features = traits.material_features if traits is not None else frozenset()
+    return (sum(target_desc(t, features).bytes_per_pixel for t in active_targets(settings, live))
+            + depth_desc(settings, traits).bytes_per_pixel)
 
 
 def glsl_outputs(settings, live: set | None = None) -> str:
@@ -193,7 +208,7 @@ def layout_table(settings, size: tuple[int, int], live: set | None = frozenset()
     target's stencil follows the scene's `traits`)."""
     rows = []
     for t in active_targets(settings, live) + [DEPTH]:
-        desc = depth_desc(settings, traits) if t is DEPTH else t.desc
+        desc = depth_desc(settings, traits) if t is DEPTH else target_desc(t, traits.material_features if traits else ())
         rows.append({
             "target": t.name,
             "format": desc.format_name,

@@ -72,6 +72,7 @@ SUPPORTED_EXTENSIONS = {
     "KHR_materials_transmission": "light through thin surfaces, drawn over a mip-mapped copy of the opaque frame",
     "KHR_materials_volume": "refraction through a medium of a thickness, with Beer-Lambert attenuation",
     "KHR_materials_dispersion": "a per-channel ior from the Abbe number, through a volume",
+    "KHR_materials_diffuse_transmission": "light scattered through thin surfaces, lit from behind, in every lighting path",
     "KHR_materials_variants": "material variants (viewer render --variant NAME, the panel, viewer info)",
     "KHR_xmp_json_ld": "metadata: title, creator and licence in viewer info",
 }

@@ -17,7 +17,7 @@ from viewer.scene.gltf_checks import Broken, number, numbers, obj
 from viewer.scene.gltf_json import GltfDocument
 from viewer.scene.image_codecs import ImageProblem, decode_image, image_format
 from viewer.scene.material_features import (FEATURE_SLOTS, Anisotropy, Clearcoat, Iridescence, Sheen, Specular,
-                                            SpecularGlossiness, Transmission, Volume)
+                                            SpecularGlossiness, Transmission, Volume, DiffuseTransmission)
 from viewer.scene.model import Material, Sampler, Scene, Texture
 from viewer.scene.placeholders import PLACEHOLDERS
 from viewer.scene.texture_transform import uv_matrix
@@ -176,7 +176,7 @@ class Materials:
         readers = (("KHR_materials_pbrSpecularGlossiness", self._spec_gloss), ("KHR_materials_clearcoat", self._clearcoat),
                    ("KHR_materials_sheen", self._sheen), ("KHR_materials_iridescence", self._iridescence),
                    ("KHR_materials_anisotropy", self._anisotropy), ("KHR_materials_transmission", self._transmission),
-                   ("KHR_materials_volume", self._volume))
+                   ("KHR_materials_volume", self._volume), ("KHR_materials_diffuse_transmission", self._diffuse_transmission))
         for name, read in readers:
             if name in ext:
                 where = f"/materials/{index}/extensions/{name}"
@@ -252,6 +252,14 @@ class Materials:
     def _transmission(self, mat: Material, e: dict, where: str) -> None:
         mat.transmission = Transmission(factor=number(f"{where}/transmissionFactor", e.get("transmissionFactor", 0.0), 0.0, 1.0))
         self._texture_of(mat, e, where, "transmissionTexture", "transmission")
+
+    def _diffuse_transmission(self, mat: Material, e: dict, where: str) -> None:
+        mat.diffuse_transmission = DiffuseTransmission(
+            factor=number(f"{where}/diffuseTransmissionFactor", e.get("diffuseTransmissionFactor", 0.0), 0.0, 1.0),
+            color=tuple(numbers(f"{where}/diffuseTransmissionColorFactor", e.get("diffuseTransmissionColorFactor", [1.0, 1.0, 1.0]),
+                                3, 0.0, 1.0)))
+        self._texture_of(mat, e, where, "diffuseTransmissionTexture", "diffuse_transmission")
+        self._texture_of(mat, e, where, "diffuseTransmissionColorTexture", "diffuse_transmission_color")
 
     def _volume(self, mat: Material, e: dict, where: str) -> None:
         """A bad thickness refuses the volume (thin-walled); a bad attenuation distance (the

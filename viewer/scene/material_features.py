@@ -21,6 +21,8 @@ the core material exactly, and the frame plan gives them no G-buffer channel.
   colour (F0) and glossiness (1 - roughness), shaded as the extension defines it.
 - KHR_materials_transmission: the part of the diffuse lobe that is light through the surface;
   such a surface is drawn after the opaque frame and looks through a copy of it.
+- KHR_materials_diffuse_transmission: the part of the diffuse lobe that is scattered through a
+  thin surface (a leaf, paper): lit from behind, with a colour of its own.
 - KHR_materials_volume (and KHR_materials_dispersion): the surface bounds a medium, of a
   thickness in the mesh's own units, absorbing by Beer-Lambert over an attenuation distance in
   world units, refracting by the material's ior (per channel, from the Abbe number, with
@@ -120,13 +122,23 @@ class Volume:
         return tuple(-math.log(max(float(c), 1e-6)) / self.attenuation_distance for c in self.attenuation_color)
 
 
-FEATURES = ("specular", "clearcoat", "sheen", "iridescence", "anisotropy", "spec_gloss", "unlit", "transmission", "volume")
+@dataclass(eq=False)
+class DiffuseTransmission:
+    factor: float = 0.0
+    color: tuple = (1.0, 1.0, 1.0)  # linear, independent of the base colour
+
+    def active(self, textures: dict) -> bool:
+        return self.factor > 0.0
+
+
+FEATURES = ("specular", "clearcoat", "sheen", "iridescence", "anisotropy", "spec_gloss", "diffuse_transmission", "unlit",
+            "transmission", "volume")
 
 # The textures the features add: name -> (glTF extension, textureInfo key, colour texture?). Their
 # channels are the extensions': clearcoat R, clearcoat roughness G, sheen colour RGB, sheen
 # roughness A, specular A, specular colour RGB, iridescence R, thickness G, anisotropy RG
 # direction and B strength, specular-glossiness RGB specular and A glossiness, transmission R,
-# volume thickness G.
+# volume thickness G, diffuse transmission A and its colour RGB.
 FEATURE_SLOTS = {
     "clearcoat": ("KHR_materials_clearcoat", "clearcoatTexture", False),
     "clearcoat_roughness": ("KHR_materials_clearcoat", "clearcoatRoughnessTexture", False),
@@ -141,4 +153,6 @@ FEATURE_SLOTS = {
     "specular_glossiness": ("KHR_materials_pbrSpecularGlossiness", "specularGlossinessTexture", True),
     "transmission": ("KHR_materials_transmission", "transmissionTexture", False),
     "thickness": ("KHR_materials_volume", "thicknessTexture", False),
+    "diffuse_transmission": ("KHR_materials_diffuse_transmission", "diffuseTransmissionTexture", False),
+    "diffuse_transmission_color": ("KHR_materials_diffuse_transmission", "diffuseTransmissionColorTexture", True),
 }

@@ -94,6 +94,7 @@ class Material:
     unlit: bool = False
     transmission: object = None  # KHR_materials_transmission: drawn after the opaque frame, through it
     volume: object = None  # KHR_materials_volume (with KHR_materials_dispersion)
+    diffuse_transmission: object = None  # KHR_materials_diffuse_transmission
     feature_textures: dict = field(default_factory=dict)
 
     SLOTS = ("base_color", "metallic_roughness", "normal", "occlusion", "emissive")
@@ -101,7 +102,7 @@ class Material:
     def features(self) -> tuple[str, ...]:
         """The extensions that change how this material is drawn, by the names of
         material_features.FEATURES; one at its neutral value (a clearcoat of factor 0) is left out."""
-        out = [name for name in ("specular", "clearcoat", "sheen", "iridescence", "anisotropy", "spec_gloss")
+        out = [name for name in ("specular", "clearcoat", "sheen", "iridescence", "anisotropy", "spec_gloss", "diffuse_transmission")
                if getattr(self, name) is not None and getattr(self, name).active(self.feature_textures)]
         if self.unlit:
             out.append("unlit")

@@ -72,6 +72,9 @@ def feature_uniforms(mat: Material) -> dict:
         "u_anisotropy": float(aniso.strength),
         "u_anisotropy_rotation": (float(np.cos(aniso.rotation)), float(np.sin(aniso.rotation))),
     }
+    dt = mat.diffuse_transmission
+    out.update(u_diffuse_transmission=float(dt.factor) if dt is not None else 0.0,
+               u_diffuse_transmission_color=tuple(float(c) for c in dt.color) if dt is not None else (1.0, 1.0, 1.0))
     if mat.transmissive:
         volume = mat.volume or Volume()
         ior = spec.ior if spec.ior >= 1.0 else 1.0  # an ior of 0 (F0 = 1) reflects everything: no bending to do

@@ -32,7 +32,8 @@ class GBufferPass(Pass):
     )
 
     def targets(self, settings, traits):
-        return {**{t.name: t.desc for t in gbuffer.GBUFFER}, "depth": gbuffer.depth_desc(settings, traits)}
+        features = traits.material_features if traits is not None else frozenset()
+        return {**{t.name: gbuffer.target_desc(t, features) for t in gbuffer.GBUFFER}, "depth": gbuffer.depth_desc(settings, traits)}
 
     def io(self, settings):
         return (), tuple(t.name for t in gbuffer.active_targets(settings)) + ("depth",)

@@ -48,3 +48,34 @@ def test_the_extensions_diffuse_is_darker_by_its_one_minus_max_specular(make_ren
     red_ext, red_whole = np.median(ext[..., 0][inside]), np.median(whole[..., 0][inside])
     assert red_whole == 230 and 205 <= red_ext <= 220, (red_whole, red_ext)
     assert np.array_equal(ext[..., 1][inside], whole[..., 1][inside])  # green: no diffuse, the specular alone
+
+
+# Transmission: a glass sphere (radius 1, 4 units from the camera) before an emitting backdrop,
+# viewer.bench.transmission.sample_viewer_file, against the Sample Viewer's renders of the same
+# files (tests/golden/khronos/tr_*.png, looked at). Mean and p99 /255 over the sphere's disc;
+# measured 6.5-9.3 and 26-33, the backdrop alone 4.4 and 8 (its emissive texture filtered apart).
+# The largest differences are at the rim, where the two Fresnel terms of a grazing view differ.
+TRANSMISSION_BOUNDS = {"mean": 12.0, "p99": 40.0}
+
+
+@pytest.mark.parametrize("case", ["thin", "volume", "attenuated", "rough"])
+def test_transmission_renders_as_the_khronos_sample_viewer_draws_it(make_renderer, tmp_path, case):
+    import json
+
+    from viewer.bench.transmission import sample_viewer_file
+
+    ref = json.loads((sv.GOLDEN / "transmission.json").read_text())["models"][case]
+    path = tmp_path / f"{case}.gltf"
+    sample_viewer_file(case, path)
+    theirs = np.asarray(Image.open(sv.GOLDEN / ref["image"]).convert("RGB")).astype(int)
+    r = make_renderer((320, 240))
+    ours, _ = sv.render_like(r, path, ref)
+    h, w = theirs.shape[:2]
+    yy, xx = np.mgrid[:h, :w]
+    radius = h / 2 / np.tan(np.radians(22.5)) / np.sqrt(4.0 ** 2 - 1.0)
+    disc = (xx + 0.5 - w / 2) ** 2 + (yy + 0.5 - h / 2) ** 2 < (radius - 2) ** 2
+    d = np.abs(ours.astype(int) - theirs).max(axis=-1)[disc]
+    if d.mean() > TRANSMISSION_BOUNDS["mean"] or np.percentile(d, 99) > TRANSMISSION_BOUNDS["p99"]:
+        save_failure(f"sample_viewer_transmission_{case}", ours=ours, theirs=theirs.astype(np.uint8), diff=diff_image(ours, theirs))
+    assert disc.sum() > 10000
+    assert d.mean() <= TRANSMISSION_BOUNDS["mean"] and np.percentile(d, 99) <= TRANSMISSION_BOUNDS["p99"], (d.mean(), np.percentile(d, 99))

@@ -191,7 +191,8 @@ def test_the_ray_tracer_refracts_through_the_real_geometry():
 # Bounds of |GPU - ref| / max(ref, 0.05) at 300 sampled interior pixels at 320x180 (bench
 # transmission prints every case; measured 0.3 % / 0.9 %, 3.0 % at roughness 0.1, 8 % for the slab).
 GPU_BOUNDS = {("sphere, thin", 0.0): ("p99", 0.03), ("slab, thin", 0.0): ("p99", 0.03),
-              ("sphere, thin", 0.1): ("p50", 0.06), ("slab, volume", 0.0): ("p50", 0.15)}
+              ("sphere, thin", 0.1): ("p50", 0.06), ("slab, volume", 0.0): ("p50", 0.15),
+              ("slab, volume, attenuated", 0.0): ("p50", 0.15)}
 
 
 def test_screen_space_transmission_against_the_ray_tracer(make_renderer):

@@ -22,7 +22,7 @@ from typing import Callable
 
 import numpy as np
 
-from viewer.bench import stability_lighting
+from viewer.bench import stability_lighting, stability_transmission
 from viewer.bench.common import Rows, figure, plain_log_axis, progress
 from viewer.reference.raycast import interior
 from viewer.bench.stability_checks import (SIZE, Session, cpu_relative_error, forward_error, nonfinite_targets,
@@ -389,6 +389,7 @@ CASES: list[Case] = [
     Case("size_odd", "a 37 x 23 image", "max |deferred - forward| /255", 1, _size((37, 23))),
 ]
 CASES += stability_lighting.cases(Case)  # shadows and environments
+CASES += stability_transmission.cases(Case)  # light through surfaces
 BY_NAME = {c.name: c for c in CASES}
 
 

@@ -13,6 +13,8 @@ copy of the opaque frame and the transmissive pass cost.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 
 from viewer.bench.common import Rows, figure, markdown_table, median_of, progress, renderer_session, timed_frames
@@ -81,7 +83,7 @@ def case_scene(shape: str, roughness: float, volume: bool, attenuated: bool = Fa
 
 CASES = [(f"{shape}, {'volume' if volume else 'thin'}", shape, volume, False, False)
          for shape in ("sphere", "slab") for volume in (False, True)]
-CASES += [("sphere, volume, attenuated", "sphere", True, True, False),
+CASES += [("sphere, volume, attenuated", "sphere", True, True, False), ("slab, volume, attenuated", "slab", True, True, False),
           ("sphere, volume, at the frame's edge", "sphere", True, False, True)]
 
 
@@ -183,3 +185,45 @@ def plot(errors: list[dict], cost: list[dict], path) -> None:
         b.set_xlabel("ms")
         b.legend(fontsize=8)
         b.set_title("cost")
+
+
+# ---- files for the Khronos Sample Viewer (viewer/bench/sample_viewer.py, tests/test_sample_viewer.py) ----
+
+SAMPLE_VIEWER_CASES = {
+    "thin": ({"KHR_materials_transmission": {"transmissionFactor": 1.0}}, 0.0),
+    "volume": ({"KHR_materials_transmission": {"transmissionFactor": 1.0}, "KHR_materials_volume": {"thicknessFactor": 2.0}}, 0.0),
+    "attenuated": ({"KHR_materials_transmission": {"transmissionFactor": 1.0},
+                    "KHR_materials_volume": {"thicknessFactor": 2.0, "attenuationDistance": 1.5,
+                                             "attenuationColor": [0.3, 0.6, 0.9]}}, 0.0),
+    "rough": ({"KHR_materials_transmission": {"transmissionFactor": 1.0}}, 0.3),
+}
+
+
+def sample_viewer_file(case: str, path) -> None:
+    """A glTF file of the error scene (a glass sphere before the emitting backdrop), with the
+    camera of the bench as its camera 0 (the Sample Viewer's --camera 0)."""
+    import json
+
+    from viewer.scene import shapes
+    from viewer.scene.gltf_builder import GltfBuilder
+
+    extensions, roughness = SAMPLE_VIEWER_CASES[case]
+    b = GltfBuilder()
+    p, n, uv, f = shapes.sphere(1.0, 64, 32)
+    glass = b.material(pbrMetallicRoughness={"baseColorFactor": [1, 1, 1, 1], "metallicFactor": 0.0, "roughnessFactor": roughness},
+                       extensions=extensions)
+    b.node(root=True, mesh=b.mesh([{"attributes": {"POSITION": b.accessor(p), "NORMAL": b.accessor(n),
+                                                   "TEXCOORD_0": b.accessor(uv)}, "indices": b.indices(f), "material": glass}]))
+    qp, qn, quv, qf = shapes.quad(BACKDROP["corner"], BACKDROP["edge_u"], BACKDROP["edge_v"], 1.0, (1, 1))
+    quv = quv / [np.linalg.norm(BACKDROP["edge_u"]), np.linalg.norm(BACKDROP["edge_v"])]
+    wall = b.material(pbrMetallicRoughness={"baseColorFactor": [0, 0, 0, 1], "metallicFactor": 0.0, "roughnessFactor": 1.0},
+                      emissiveFactor=[1, 1, 1], emissiveTexture={"index": b.texture(backdrop_texture())})
+    b.node(root=True, mesh=b.mesh([{"attributes": {"POSITION": b.accessor(qp), "NORMAL": b.accessor(qn),
+                                                   "TEXCOORD_0": b.accessor(quv)}, "indices": b.indices(qf), "material": wall}]))
+    tree = b.tree()
+    tree["extensionsUsed"] = sorted(extensions)
+    tree["cameras"] = [{"type": "perspective", "perspective": {"yfov": float(np.radians(45.0)), "znear": 0.1, "zfar": 100.0,
+                                                                 "aspectRatio": 4.0 / 3.0}}]
+    tree["nodes"].append({"camera": 0, "translation": [0.0, 0.0, 4.0]})
+    tree["scenes"][0]["nodes"].append(len(tree["nodes"]) - 1)
+    Path(path).write_text(json.dumps(tree))

@@ -78,8 +78,10 @@ def feature_uniforms(mat: Material) -> dict:
     if mat.transmissive:
         volume = mat.volume or Volume()
         ior = spec.ior if spec.ior >= 1.0 else 1.0  # an ior of 0 (F0 = 1) reflects everything: no bending to do
-        out.update(u_transmission=float((mat.transmission or Transmission()).factor), u_thickness=float(volume.thickness),
-                   u_absorption=tuple(float(c) for c in volume.absorption()), u_ior=float(ior),
+        # (bounded: a valid 1e30 thickness or 1e-30 attenuation distance would overflow float32,
+        # and 0 x Inf is NaN; 1e9 world units is beyond any frame, 1e9 per unit absorbs all)
+        out.update(u_transmission=float((mat.transmission or Transmission()).factor), u_thickness=min(float(volume.thickness), 1e9),
+                   u_absorption=tuple(min(float(c), 1e9) for c in volume.absorption()), u_ior=min(float(ior), 1e6),
                    u_dispersion=float(volume.dispersion))
     if mat.spec_gloss is not None:
         out.update(u_sg_specular=tuple(float(c) for c in mat.spec_gloss.specular),

@@ -126,6 +126,12 @@ def test_the_extensions_are_read_and_a_scene_without_them_plans_no_copy(tmp_path
     assert main(["info", str(path)]) == 0
     out = capsys.readouterr()
     assert "features: transmission, volume" in out.out and "not implemented" not in out.out + out.err
+    # on screen or not: the camera turned away from the glass plans no copy of the frame
+    glass = glass_scene(tmp_path, GLASS, "seen.gltf")
+    assert "transmission_source" in plan(glass, Settings(), (64, 48)).targets
+    glass.camera = Camera(position=(0.0, 0.0, 3.2), target=(0.0, 0.0, 6.0), fov_y=45.0, near=0.05, far=20.0)
+    away = plan(glass, Settings(), (64, 48))
+    assert "transmission_source" not in away.targets and not away.traits.transmissive
     p = plan(load_scene("demo:spheres"), Settings(), (64, 48))
     assert "transmission_source" not in p.targets
     step = next(st for st in p.steps if st.name == "transmission_source")

@@ -26,7 +26,7 @@ class SceneTraits:
     directional_lights: int = 0
     emissive: bool = False
     blended: bool = False
-    transmissive: bool = False  # a drawn material lets light through (KHR_materials_transmission)
+    transmissive: bool = False  # a surface on screen lets light through (KHR_materials_transmission)
     triangles: int = 0
     # For the bloom bound (viewer/render/lighting/brightness.py): max-channel light and material extremes.
     directional_irradiance: float = 0.0  # sum over directional lights of colour * intensity
@@ -95,8 +95,31 @@ class SceneTraits:
             software=bool(software),
             refining=bool(refining),
             scene_on_screen=camera is not None and not scene.geometry_animated and bounds_on_screen(scene, camera),
-            **material_traits(scene),
+            **{**material_traits(scene), **transmission_traits(scene, camera)},
         )
+
+
+def transmission_traits(scene, camera) -> dict:
+    """Whether a transmissive surface is on screen: its instances' rest bounds against the
+    frustum (with a camera and geometry at rest; else any drawn one counts). Off screen, the
+    frame needs no copy of itself."""
+    if not material_traits(scene)["transmissive"] or camera is None or scene.geometry_animated:
+        return {}
+    from viewer.render.camera import frustum_planes
+
+    placed = [i for i in scene.instances
+              if len(scene.meshes[i.mesh].positions) and scene.materials[scene.meshes[i.mesh].material].draw_mode == "TRANSMIT"]
+    if not placed:
+        return {"transmissive": False}
+    local = np.array([scene.meshes[i.mesh].local_bounds() for i in placed])  # (K, 2, 3)
+    idx = np.array([[x, y, z] for x in (0, 1) for y in (0, 1) for z in (0, 1)])
+    corners = np.concatenate([local[:, idx, np.arange(3)], np.ones((len(placed), 8, 1))], axis=2)  # (K, 8, 4)
+    world = np.einsum("kij,kcj->kci", np.array([i.matrix for i in placed]), corners)[..., :3]
+    rel = np.concatenate([world - np.asarray(camera.position, np.float64), np.ones((*world.shape[:2], 1))], axis=2)
+    planes = frustum_planes(np.asarray(camera.view_proj_rel, np.float64))
+    inside = np.einsum("kcj,pj->kcp", rel, planes) >= 0  # (K, 8, 6)
+    visible = ~np.any(np.all(~inside, axis=1), axis=1)  # culled: all eight corners outside one plane
+    return {"transmissive": bool(visible.any())}
 
 
 def bounds_on_screen(scene, camera) -> bool:

@@ -40,8 +40,11 @@ class TransmissionSourcePass(Pass):
     def io(self, settings):
         return ("hdr",), ("transmission_source",)
 
+    def why_runs(self, traits, settings):
+        return "a transmissive surface is on screen: it looks through this copy of the opaque frame"
+
     def not_needed(self, traits, settings):
-        return None if traits.transmissive else "no drawn material is transmissive"
+        return None if traits.transmissive else "no transmissive surface is on screen"
 
     def execute(self, frame) -> None:
         draw_fullscreen(frame, "transmission_copy.frag", inputs={"u_source": "hdr"}, outputs=("transmission_source",))

@@ -182,7 +182,8 @@ def test_the_ray_tracer_refracts_through_the_real_geometry():
     thin = Glass(slab.mesh, ior=1.5, thin=True, flat=True)
     _, straight = transmitted_radiance(thin, backdrop, origin, down)
     assert hit[0]
-    np.testing.assert_allclose(through[0], straight[0] * [np.exp(-0.4 * 0.5), 1.0, 1.0], rtol=1e-9)
+    # (and the exit's Fresnel, head-on 1 - 0.04: the thin-walled model has one interface)
+    np.testing.assert_allclose(through[0], straight[0] * [np.exp(-0.4 * 0.5), 1.0, 1.0] * 0.96, rtol=1e-9)
     # The ball: which backdrop point a ray 0.3 right of the centre sees, found by probing the
     # backdrop along straight rays from the eye-side exit: its colour matches a point left of centre.
     eye = np.array([[0.0, 0.0, 4.0]])
@@ -212,7 +213,10 @@ def test_screen_space_transmission_against_the_ray_tracer(make_renderer):
     for r in rows:
         stat, bound = GPU_BOUNDS[(r["case"], r["roughness"])]
         assert r[stat] <= bound, r
-        assert abs(r["mean_gpu"] - r["mean_ref"]) < 0.03, r  # and no light is lost or made on average
+        # and no light lost or made on average: thin-walled glass has one interface in both; through a
+        # volume the reference also loses the exit's Fresnel (4 % head-on, more at the slab's 35
+        # degrees), which the renderer's model leaves out
+        assert abs(r["mean_gpu"] - r["mean_ref"]) < (0.03 if "thin" in r["case"] else 0.2 * r["mean_ref"]), r
 
 
 # ---- diffuse transmission (KHR_materials_diffuse_transmission) ------------------------------------
@@ -306,3 +310,24 @@ def test_diffuse_transmission_keeps_the_white_furnace(make_renderer, tmp_path):
     assert inside.mean() > 0.2
     assert frames["through"].max() <= 1.001
     np.testing.assert_allclose(frames["through"][inside], frames["plain"][inside], atol=2e-3)
+
+
+def test_a_blended_transmissive_material_looks_through_the_frame_too(make_renderer):
+    """alphaMode BLEND with transmission (the extensions allow both): drawn in the same sorted pass
+    with the same light through it, blended by its alpha. Before the emitting backdrop in the dark
+    (bench transmission's scene), at alpha 1 it shows what the opaque-alpha glass shows; a blended
+    surface without transmission would show only its (black-lit) diffuse."""
+    from viewer.bench.transmission import case_scene
+
+    images = {}
+    for mode in ("OPAQUE", "BLEND"):
+        scene, _, _ = case_scene("sphere", 0.0, True)
+        glass = next(m for m in scene.materials if m.name == "glass")
+        glass.alpha_mode = mode
+        assert glass.transmissive and glass.draw_mode == ("TRANSMIT" if mode == "OPAQUE" else "BLEND")
+        frame = make_renderer(SIZE).render(scene, None, without_filters(lighting__environment="uniform"))
+        assert "transmission_source" in frame.plan.targets
+        images[mode] = frame.target("hdr")[..., :3]
+    c = SIZE[1] // 2
+    assert images["BLEND"][c, c].max() > 0.1  # the backdrop, seen through it
+    np.testing.assert_allclose(images["BLEND"], images["OPAQUE"], atol=1e-5)

@@ -159,6 +159,9 @@ vec3 brdf_cos(Surface s, vec3 N, vec3 V, vec3 L) {
     float n_dot_l = dot(N, L);
 #ifdef MAT_DIFFUSE_TRANSMISSION
     vec3 back = n_dot_l < 0.0 ? diffuse_transmitted_cos(s, N, V, L, n_dot_l) : vec3(0.0);
+#ifdef MAT_SHEEN
+    back *= sheen_scaling(s, s.sheen_view, sheen_lookup(clamp(-n_dot_l, 0.0, 1.0), s.sheen_roughness));
+#endif
 #ifdef MAT_CLEARCOAT
     if (n_dot_l <= 0.0) return coat + back * below;
 #else

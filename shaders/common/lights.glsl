@@ -76,7 +76,12 @@ uniform int u_shadow_light;                      // the one directional light wi
 vec3 shade_directional(Surface s, vec3 N, vec3 V, vec3 P, float view_depth) {
 #ifdef SHADOWS
     // Computed once, outside the loop: on software GL a branch per light would not skip it.
+#ifdef MAT_DIFFUSE_TRANSMISSION  // lit from behind: the normal offset goes to the light's side
+    vec3 shadow_l = -u_dir_direction[u_shadow_light];
+    float visibility = shadow_visibility(P, dot(N, shadow_l) < 0.0 ? -N : N, shadow_l, view_depth);
+#else
     float visibility = shadow_visibility(P, N, -u_dir_direction[u_shadow_light], view_depth);
+#endif
 #endif
     vec3 sum = vec3(0.0);
     for (int i = 0; i < u_dir_count; ++i) {

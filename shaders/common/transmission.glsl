@@ -40,7 +40,7 @@ vec3 transmission_light(Surface s, vec3 N, vec3 V, vec3 P) {
     // KHR_materials_dispersion: n_F - n_C = (n_d - 1) / V, V the Abbe number = 20 / dispersion;
     // red and blue at half that spread either side of the material's ior (green).
     float half_spread = (u_ior - 1.0) * 0.025 * u_dispersion;
-    vec3 through = vec3(transmitted_radiance(P, N, V, s.roughness, s.thickness, u_ior - half_spread, path).r,
+    vec3 through = vec3(transmitted_radiance(P, N, V, s.roughness, s.thickness, max(u_ior - half_spread, 1.0), path).r,
                         transmitted_radiance(P, N, V, s.roughness, s.thickness, u_ior, path).g,
                         transmitted_radiance(P, N, V, s.roughness, s.thickness, u_ior + half_spread, path).b);
 #else
@@ -48,8 +48,14 @@ vec3 transmission_light(Surface s, vec3 N, vec3 V, vec3 P) {
 #endif
     through *= exp(-u_absorption * path);  // Beer-Lambert (0 absorption: no attenuation)
     vec3 light = s.base_color * (1.0 - s.metallic) * s.transmission * env_lobes(s, N, V).left * through;
+#ifdef MAT_SHEEN  // what the sheen leaves below it, as for the diffuse (common/environment.glsl)
+    light *= max(1.0 - max3(s.sheen_color) * s.sheen_view.y, 0.0);
+#endif
 #ifdef MAT_CLEARCOAT
     light *= s.coat_below;
+#endif
+#ifdef MAT_UNLIT
+    light *= s.lit;
 #endif
     return light;
 }

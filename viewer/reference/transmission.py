@@ -13,8 +13,12 @@ black environment), so that what the glass shows is only the light it lets throu
   GGX reflection lobe mirrored through the surface (the extension's thin-walled BTDF), sampled.
 - Volume: refracted by Snell's law at the entry (about a GGX-sampled microfacet normal where the
   surface is rough), traced to where it leaves the mesh (Embree through trimesh, the real
-  geometry, not the thickness the file states), refracted out (totally reflected inside where
-  Snell allows no exit, up to a few bounces), attenuated by Beer-Lambert over the real path.
+  geometry, not the thickness the file states), refracted out with the exit's own Fresnel loss
+  (Schlick at the outgoing angle; the partly reflected light is not followed further, the
+  totally reflected is, up to a few bounces), attenuated by Beer-Lambert over the real path. The
+  entry's Fresnel is `left` above (the renderer's model has one interface: the second one's
+  loss, 4 % head-on, is part of what the bench measures). Rough entries are averaged over
+  visible-normal samples without a Fresnel or shadowing weight of their own.
 - The backdrop's radiance: its sRGB texture decoded and filtered bilinearly, as GL samples it.
 """
 
@@ -147,12 +151,14 @@ def _ggx_normals(n, v, roughness, rng):
 
 def _through_volume(glass: Glass, points, dirs):
     """Trace refracted rays inside the mesh to where they leave it: (exit points, exit
-    directions, path length inside, alive). A ray totally reflected at the wall goes round again,
+    directions, path length inside, alive, the exit's Fresnel transmittance). A ray totally reflected at the wall goes round again,
     up to MAX_BOUNCES; one still inside then (or one that finds no wall) is dropped."""
     origin, d = points.copy(), dirs.copy()
     path = np.zeros(len(points))
+    weight = np.ones(len(points))  # what the exit's Fresnel lets out
     alive = np.ones(len(points), bool)
     inside = np.ones(len(points), bool)
+    f0 = ((glass.ior - 1.0) / (glass.ior + 1.0)) ** 2
     for _ in range(MAX_BOUNCES + 1):
         idx = np.nonzero(inside)[0]
         if len(idx) == 0:
@@ -167,9 +173,11 @@ def _through_volume(glass: Glass, points, dirs):
         t, ok = refract(d[k], -n_out, glass.ior)  # from inside (n = ior) to air
         origin[k] = loc
         d[k] = np.where(ok[:, None], t, d[k] - 2 * np.sum(d[k] * n_out, 1)[:, None] * n_out)
+        cos_out = np.clip(np.sum(t * n_out, 1), 0.0, 1.0)
+        weight[k[ok]] *= 1.0 - (f0 + (1.0 - f0) * (1.0 - cos_out[ok]) ** 5)
         inside[k[ok]] = False
     alive &= ~inside
-    return origin, d, path, alive
+    return origin, d, path, alive, weight
 
 
 def transmitted_radiance(glass: Glass, backdrop: Backdrop, origins: np.ndarray, dirs: np.ndarray,
@@ -198,9 +206,10 @@ def transmitted_radiance(glass: Glass, backdrop: Backdrop, origins: np.ndarray, 
         else:
             inside, ok = refract(d, m, 1.0 / glass.ior)
             ok &= np.sum(inside * n, 1) < 0  # into the volume
-            exit_p, exit_d, path, alive = _through_volume(glass, loc, inside)
+            exit_p, exit_d, path, alive, let_out = _through_volume(glass, loc, inside)
             ok &= alive
-            radiance = backdrop.radiance(exit_p + exit_d * 1e-6, exit_d) * np.exp(-np.outer(path, glass.absorption))
+            radiance = (backdrop.radiance(exit_p + exit_d * 1e-6, exit_d) * np.exp(-np.outer(path, np.minimum(glass.absorption, 1e300)))
+                        * let_out[:, None])
         total += np.where(ok[:, None], radiance, 0.0)
         weight += ok
     mean = total / np.maximum(weight, 1)[:, None]

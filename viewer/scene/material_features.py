@@ -119,7 +119,8 @@ class Volume:
         """Beer-Lambert's coefficient per world unit, per channel: -ln(colour) / distance."""
         if not math.isfinite(self.attenuation_distance):
             return (0.0, 0.0, 0.0)
-        return tuple(-math.log(max(float(c), 1e-6)) / self.attenuation_distance for c in self.attenuation_color)
+        # (a channel of colour 0 absorbs all of itself over any path: infinite, bounded on upload)
+        return tuple(-math.log(float(c)) / self.attenuation_distance if c > 0.0 else math.inf for c in self.attenuation_color)
 
 
 @dataclass(eq=False)

@@ -373,7 +373,7 @@ class GpuScene:
                 out["SPEC_GLOSS_WHOLE_DIFFUSE"] = 1
         if mat.unlit:
             out["UNLIT"] = 1
-        if mat.draw_mode == "TRANSMIT":  # the transparent pass's program looks through the opaque frame
+        if mat.transmissive:  # (TRANSMIT or BLEND: the transparent pass's program looks through the opaque frame)
             out["TRANSMISSION"] = 1
             if mat.volume is not None and mat.volume.active(mat.feature_textures):
                 out["VOLUME"] = 1

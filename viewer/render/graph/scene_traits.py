@@ -108,7 +108,7 @@ def transmission_traits(scene, camera) -> dict:
     from viewer.render.camera import frustum_planes
 
     placed = [i for i in scene.instances
-              if len(scene.meshes[i.mesh].positions) and scene.materials[scene.meshes[i.mesh].material].draw_mode == "TRANSMIT"]
+              if len(scene.meshes[i.mesh].positions) and scene.materials[scene.meshes[i.mesh].material].transmissive]
     if not placed:
         return {"transmissive": False}
     local = np.array([scene.meshes[i.mesh].local_bounds() for i in placed])  # (K, 2, 3)
@@ -150,7 +150,7 @@ def material_traits(scene) -> dict:
         from viewer.scene.baked_ao import bakeable
 
         cached = (key, {"emissive": any(m.is_emissive for m in used), "blended": any(m.alpha_mode == "BLEND" for m in used),
-                        "transmissive": any(m.draw_mode == "TRANSMIT" for m in used),
+                        "transmissive": any(m.transmissive for m in used),
                         "material_features": frozenset(f for m in used for f in m.features()),
                         "featureless_materials": any(not lighting_features(m.features()) for m in used if m.draw_mode in ("OPAQUE", "MASK")),
                         "albedo_max": albedo, "roughness_min": rough, "shadow_cascades": auto_cascades(scene),

@@ -331,3 +331,4 @@ def test_a_blended_transmissive_material_looks_through_the_frame_too(make_render
     c = SIZE[1] // 2
     assert images["BLEND"][c, c].max() > 0.1  # the backdrop, seen through it
     np.testing.assert_allclose(images["BLEND"], images["OPAQUE"], atol=1e-5)
+

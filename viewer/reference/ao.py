@@ -144,5 +144,7 @@ def reference_ao(scene: Scene, camera: Camera, size: tuple[int, int], radius: fl
     seconds = time.perf_counter() - t0
     if use_cache:
         path.parent.mkdir(parents=True, exist_ok=True)
-        np.save(path, ao)
+        partial = path.with_name(f"{path.stem}.{os.getpid()}.partial.npy")
+        np.save(partial, ao)
+        os.replace(partial, path)  # whole or not at all: two test workers may compute one key at once
     return ReferenceAO(ao, float(radius), int(samples), seconds, False)

@@ -40,13 +40,19 @@ def sphere_file(tmp_path, extensions: dict | None, name="scene.gltf", textures: 
     as a texture of that extension's textureInfo), seen head-on by a perspective camera."""
     from viewer.scene import shapes
 
+    return part_file(tmp_path, shapes.sphere(1.0, 48, 24), extensions, name, textures, **pbr)
+
+
+def part_file(tmp_path, part, extensions: dict | None, name="scene.gltf", textures: dict | None = None,
+              base_color=(0.7, 0.3, 0.2, 1.0), roughness=0.4, **pbr) -> object:
+    """A glTF file of one shape (shapes.* part) with a material as sphere_file makes it."""
     b = GltfBuilder()
-    p, n, uv, f = shapes.sphere(1.0, 48, 24)
+    p, n, uv, f = part
     ext = json.loads(json.dumps(extensions or {}))
     for (ext_name, key), pixels in (textures or {}).items():
         ext[ext_name][key] = {"index": b.texture(pixels)}
-    material = {"pbrMetallicRoughness": {"baseColorFactor": [0.7, 0.3, 0.2, 1.0], "metallicFactor": 0.0,
-                                         "roughnessFactor": 0.4, **pbr}}
+    material = {"pbrMetallicRoughness": {"baseColorFactor": list(base_color), "metallicFactor": 0.0,
+                                         "roughnessFactor": roughness, **pbr}}
     if ext:
         material["extensions"] = ext
     mesh = b.mesh([{"attributes": {"POSITION": b.accessor(p), "NORMAL": b.accessor(n), "TEXCOORD_0": b.accessor(uv)},

@@ -20,13 +20,12 @@ import numpy as np
 import pytest
 
 from conftest import diff_image, save_failure
-from test_material_features import sphere_file
+from test_material_features import part_file, sphere_file
 from viewer.bench.ibl import environment_only
 from viewer.render.graph.framegraph import format_plan
 from viewer.render.graph.pipeline import plan
 from viewer.render.settings import Settings
 from viewer.scene import load_scene
-from viewer.scene.gltf_builder import GltfBuilder
 from viewer.scene.model import Camera
 from viewer.render.settings import without_filters
 
@@ -227,21 +226,9 @@ def leaf_scene(tmp_path, dt: dict | None, name="leaf.gltf", behind=True, **pbr):
     from viewer.scene import shapes
     from viewer.scene.model import Light
 
-    b = GltfBuilder()
-    p, n, uv, f = shapes.quad((-1, -1, 0), (2, 0, 0), (0, 2, 0), 1.0, (1, 1))
-    ext = {"KHR_materials_diffuse_transmission": dt} if dt is not None else None
-    material = {"pbrMetallicRoughness": {"baseColorFactor": [0.6, 0.5, 0.4, 1.0], "metallicFactor": 0.0, "roughnessFactor": 0.6,
-                                         **pbr}}
-    if ext:
-        material["extensions"] = ext
-    mesh = b.mesh([{"attributes": {"POSITION": b.accessor(p), "NORMAL": b.accessor(n), "TEXCOORD_0": b.accessor(uv)},
-                    "indices": b.indices(f), "material": b.material(**material)}])
-    b.node(root=True, mesh=mesh)
-    tree = b.tree()
-    if ext:
-        tree["extensionsUsed"] = sorted(ext)
-    path = tmp_path / name
-    path.write_text(json.dumps(tree))
+    quad = shapes.quad((-1, -1, 0), (2, 0, 0), (0, 2, 0), 1.0, (1, 1))
+    path = part_file(tmp_path, quad, {"KHR_materials_diffuse_transmission": dt} if dt is not None else None, name,
+                     base_color=(0.6, 0.5, 0.4, 1.0), roughness=0.6, **pbr)
     sc = load_scene(str(path))
     sc.lights = [Light("directional", (1.0, 1.0, 1.0), float(np.pi), direction=(0.0, 0.0, 1.0 if behind else -1.0))]
     sc.ambient_color, sc.ambient_intensity = (0.0, 0.0, 0.0), 0.0

@@ -47,7 +47,6 @@ def part_file(tmp_path, part, extensions: dict | None, name="scene.gltf", textur
               base_color=(0.7, 0.3, 0.2, 1.0), roughness=0.4, **pbr) -> object:
     """A glTF file of one shape (shapes.* part) with a material as sphere_file makes it."""
     b = GltfBuilder()
-    p, n, uv, f = part
     ext = json.loads(json.dumps(extensions or {}))
     for (ext_name, key), pixels in (textures or {}).items():
         ext[ext_name][key] = {"index": b.texture(pixels)}
@@ -55,9 +54,7 @@ def part_file(tmp_path, part, extensions: dict | None, name="scene.gltf", textur
                                          "roughnessFactor": roughness, **pbr}}
     if ext:
         material["extensions"] = ext
-    mesh = b.mesh([{"attributes": {"POSITION": b.accessor(p), "NORMAL": b.accessor(n), "TEXCOORD_0": b.accessor(uv)},
-                    "indices": b.indices(f), "material": b.material(**material)}])
-    b.node(root=True, mesh=mesh)
+    b.shape(part, b.material(**material))
     tree = b.tree()
     if ext:
         tree["extensionsUsed"] = sorted(ext)

@@ -40,14 +40,12 @@ def glass_file(folder: Path, name: str, extensions: dict, texture: np.ndarray | 
     from viewer.scene.gltf_builder import GltfBuilder
 
     b = GltfBuilder()
-    p, n, uv, f = shapes.sphere(1.0, 48, 24)
     ext = json.loads(json.dumps({**GLASS, **extensions}))
     if texture is not None:
         ext["KHR_materials_transmission"]["transmissionTexture"] = {"index": b.texture(texture)}
     material = b.material(pbrMetallicRoughness={"baseColorFactor": [1, 1, 1, 1], "metallicFactor": 0.0, "roughnessFactor": 0.0},
                           extensions=ext)
-    b.node(root=True, mesh=b.mesh([{"attributes": {"POSITION": b.accessor(p), "NORMAL": b.accessor(n),
-                                                   "TEXCOORD_0": b.accessor(uv)}, "indices": b.indices(f), "material": material}]))
+    b.shape(shapes.sphere(1.0, 48, 24), material)
     tree = b.tree()
     tree["extensionsUsed"] = sorted(ext)
     path = folder / f"{name.replace(' ', '_')}.gltf"

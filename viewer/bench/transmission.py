@@ -209,17 +209,14 @@ def sample_viewer_file(case: str, path) -> None:
 
     extensions, roughness = SAMPLE_VIEWER_CASES[case]
     b = GltfBuilder()
-    p, n, uv, f = shapes.sphere(1.0, 64, 32)
     glass = b.material(pbrMetallicRoughness={"baseColorFactor": [1, 1, 1, 1], "metallicFactor": 0.0, "roughnessFactor": roughness},
                        extensions=extensions)
-    b.node(root=True, mesh=b.mesh([{"attributes": {"POSITION": b.accessor(p), "NORMAL": b.accessor(n),
-                                                   "TEXCOORD_0": b.accessor(uv)}, "indices": b.indices(f), "material": glass}]))
+    b.shape(shapes.sphere(1.0, 64, 32), glass)
     qp, qn, quv, qf = shapes.quad(BACKDROP["corner"], BACKDROP["edge_u"], BACKDROP["edge_v"], 1.0, (1, 1))
     quv = quv / [np.linalg.norm(BACKDROP["edge_u"]), np.linalg.norm(BACKDROP["edge_v"])]
     wall = b.material(pbrMetallicRoughness={"baseColorFactor": [0, 0, 0, 1], "metallicFactor": 0.0, "roughnessFactor": 1.0},
                       emissiveFactor=[1, 1, 1], emissiveTexture={"index": b.texture(backdrop_texture())})
-    b.node(root=True, mesh=b.mesh([{"attributes": {"POSITION": b.accessor(qp), "NORMAL": b.accessor(qn),
-                                                   "TEXCOORD_0": b.accessor(quv)}, "indices": b.indices(qf), "material": wall}]))
+    b.shape((qp, qn, quv, qf), wall)
     tree = b.tree()
     tree["extensionsUsed"] = sorted(extensions)
     tree["cameras"] = [{"type": "perspective", "perspective": {"yfov": float(np.radians(45.0)), "znear": 0.1, "zfar": 100.0,

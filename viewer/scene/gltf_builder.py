@@ -68,6 +68,14 @@ class GltfBuilder:
         self.t["meshes"].append(m)
         return len(self.t["meshes"]) - 1
 
+    def shape(self, part, material: int) -> int:
+        """A root node with a mesh of one primitive: a viewer.scene.shapes part (positions,
+        normals, UVs, triangles) drawn with `material`."""
+        p, n, uv, f = part
+        return self.node(root=True, mesh=self.mesh([{
+            "attributes": {"POSITION": self.accessor(p), "NORMAL": self.accessor(n), "TEXCOORD_0": self.accessor(uv)},
+            "indices": self.indices(f), "material": material}]))
+
     def node(self, root: bool = False, children=(), **fields) -> int:
         n = {k: v for k, v in fields.items() if v is not None}
         if children:

@@ -637,12 +637,16 @@ class Scene:
         if not placed:
             z = np.zeros(3)
             return z, z
-        local = np.array([self.meshes[i.mesh].local_bounds() for i in placed])  # (K, 2, 3)
-        idx = np.array([[x, y, z] for x in (0, 1) for y in (0, 1) for z in (0, 1)])  # corner -> lo/hi per axis
-        corners = np.concatenate([local[:, idx, np.arange(3)], np.ones((len(placed), 8, 1))], axis=2)  # (K, 8, 4)
-        world = np.matmul(corners, np.array([i.matrix for i in placed]).transpose(0, 2, 1))
-        lo, hi = world[..., :3].min(axis=1), world[..., :3].max(axis=1)
+        world = self.rest_corners(placed)
+        lo, hi = world.min(axis=1), world.max(axis=1)
         return lo.min(axis=0), hi.max(axis=0)
+
+    def rest_corners(self, instances) -> np.ndarray:
+        """(K, 8, 3) world-space corners of each instance's mesh bounds, placed at rest."""
+        local = np.array([self.meshes[i.mesh].local_bounds() for i in instances])  # (K, 2, 3)
+        idx = np.array([[x, y, z] for x in (0, 1) for y in (0, 1) for z in (0, 1)])  # corner -> lo/hi per axis
+        corners = np.concatenate([local[:, idx, np.arange(3)], np.ones((len(instances), 8, 1))], axis=2)  # (K, 8, 4)
+        return np.matmul(corners, np.array([i.matrix for i in instances]).transpose(0, 2, 1))[..., :3]
 
     @property
     def radius(self) -> float:

@@ -35,6 +35,7 @@ INSTANCE_ATTRIBUTES = ("in_model", "in_prev_model")
 INSTANCE_FLOATS = 32
 ALPHA_MODE_INDEX = {"OPAQUE": 0, "MASK": 1, "BLEND": 2}
 OPAQUE_MODES = ("OPAQUE", "MASK")  # in the G-buffer; BLEND is drawn after lighting by the transparent pass
+FORWARD_MODES = ("BLEND", "TRANSMIT")  # Material.draw_mode: drawn sorted by the transparent pass
 GL_SRGB8_ALPHA8 = 0x8C43
 
 # Texture units used by common/material.glsl, and the define that compiles each read in: the core
@@ -540,7 +541,7 @@ class GpuScene:
             self.deform.run(self.shaders, pose, None, camera.position)
         picked = [k for k, inst in enumerate(self.scene.instances)
                   if self.meshes[inst.mesh].drawable and table.visible[k]
-                  and self.scene.materials[self.meshes[inst.mesh].material].draw_mode in ("BLEND", "TRANSMIT")]
+                  and self.scene.materials[self.meshes[inst.mesh].material].draw_mode in FORWARD_MODES]
         stats = {"blended_draws": len(picked), "blended_sorted": 0}
         if not picked:
             return stats

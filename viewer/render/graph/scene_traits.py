@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from viewer.render.gbuffer import lighting_features
+from viewer.render.gpu.gpu_scene import OPAQUE_MODES
 from viewer.render.lighting.brightness import material_bounds
 from viewer.render.lighting.shadow_fit import auto_cascades
 from viewer.scene.transforms import box_corners
@@ -111,10 +112,7 @@ def transmission_traits(scene, camera) -> dict:
               if len(scene.meshes[i.mesh].positions) and scene.materials[scene.meshes[i.mesh].material].transmissive]
     if not placed:
         return {"transmissive": False}
-    local = np.array([scene.meshes[i.mesh].local_bounds() for i in placed])  # (K, 2, 3)
-    idx = np.array([[x, y, z] for x in (0, 1) for y in (0, 1) for z in (0, 1)])
-    corners = np.concatenate([local[:, idx, np.arange(3)], np.ones((len(placed), 8, 1))], axis=2)  # (K, 8, 4)
-    world = np.einsum("kij,kcj->kci", np.array([i.matrix for i in placed]), corners)[..., :3]
+    world = scene.rest_corners(placed)
     rel = np.concatenate([world - np.asarray(camera.position, np.float64), np.ones((*world.shape[:2], 1))], axis=2)
     planes = frustum_planes(np.asarray(camera.view_proj_rel, np.float64))
     inside = np.einsum("kcj,pj->kcp", rel, planes) >= 0  # (K, 8, 6)
@@ -152,7 +150,7 @@ def material_traits(scene) -> dict:
         cached = (key, {"emissive": any(m.is_emissive for m in used), "blended": any(m.alpha_mode == "BLEND" for m in used),
                         "transmissive": any(m.transmissive for m in used),
                         "material_features": frozenset(f for m in used for f in m.features()),
-                        "featureless_materials": any(not lighting_features(m.features()) for m in used if m.draw_mode in ("OPAQUE", "MASK")),
+                        "featureless_materials": any(not lighting_features(m.features()) for m in used if m.draw_mode in OPAQUE_MODES),
                         "albedo_max": albedo, "roughness_min": rough, "shadow_cascades": auto_cascades(scene),
                         "bakeable": bakeable(scene)})
         _MATERIAL_TRAITS[scene] = cached

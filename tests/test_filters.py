@@ -322,11 +322,13 @@ def test_every_target_finite_at_degenerate_sizes(make_renderer, size):
 
 @pytest.mark.parametrize("deg", [7, 17])
 def test_refinement_converges_to_the_supersampled_image(make_renderer, deg):
-    """Four still frames on the 2 x 2 jitter grid average to the 4x supersampled image: edge RMS
-    error falls to a third of no AA (the bench's target: 0.35x after 16 frames)."""
+    """Still frames at Halton (2, 3) sub-pixel positions average towards the 8 x 8 supersampled
+    image (64 samples of each pixel's box): edge RMS error against it falls with the frame count,
+    to 0.15x of no AA by 64 frames (the issue's bound). The ordered 2 x 2 grid it replaced stopped
+    at four frames, 0.44x of no AA against such a reference."""
     sc = tilted_box(deg)
     size = (160, 120)
-    ref = supersampled(make_renderer, sc, BOX_CAMERA, dark(without_filters(keep=AA)), size, 2, 2)
+    ref = supersampled(make_renderer, sc, BOX_CAMERA, dark(without_filters(keep=AA)), size, 8, 8)
     r = make_renderer(size)
     edges = edge_mask(r.render(sc, BOX_CAMERA, dark(without_filters(render__view="albedo"))))
 
@@ -337,30 +339,44 @@ def test_refinement_converges_to_the_supersampled_image(make_renderer, deg):
     s = dark(without_filters(keep=AA))
     none = rms(r.render(sc, BOX_CAMERA, dark(without_filters(keep=AA, aa__mode="none"))).image())
     errors_by_count = {}
-    for n in range(1, 17):
+    for n in range(1, 65):
         frame = r.render(sc, BOX_CAMERA, s, refine=True)
-        assert frame.refined == min(n, refine_limit(s))
+        assert frame.refined == n
         errors_by_count[n] = rms(frame.image())
-    assert errors_by_count[4] <= 0.35 * none, (none, errors_by_count)
-    assert errors_by_count[16] <= 0.35 * none
+    ratios = {n: round(errors_by_count[n] / none, 3) for n in (4, 16, 64)}
+    assert ratios[4] <= 0.6 and ratios[16] <= 0.3 and ratios[64] <= 0.15, ratios
+    assert ratios[64] < ratios[16] < ratios[4], ratios
 
 
 def test_a_complete_refinement_stays_as_it_is(make_renderer):
-    """Past the grid's four offsets a still frame adds nothing: the image after 12 frames is the
-    one after 4 (it once kept adding to the sum and grew brighter with every frame)."""
+    """Past render.refine_frames a still frame adds nothing: the image after 12 frames is the one
+    after 8 (it once kept adding to the sum and grew brighter with every frame)."""
     sc = tilted_box(7)
     r = make_renderer((64, 48))
     s = without_filters(keep=AA)
-    s.render.refine_frames = 32  # asked for more than the grid holds
+    s.render.refine_frames = 8
     images = [r.render(sc, BOX_CAMERA, s, refine=True).image().astype(int) for _ in range(12)]
-    assert refine_limit(s) == 4
-    assert np.abs(images[11] - images[3]).max() == 0
-    assert np.abs(images[3] - images[0]).max() > 0  # and refinement did change the first frame
+    assert refine_limit(s) == 8
+    assert np.abs(images[11] - images[7]).max() == 0
+    assert np.abs(images[7] - images[3]).max() > 0  # frames 5 to 8 still changed it
     s.render.refine_frames = 1  # one frame is the whole image: the next ones show it as it is
     first = r.render(sc, BOX_CAMERA, s, refine=True).image().astype(int)
     for _ in range(3):
         assert np.abs(r.render(sc, BOX_CAMERA, s, refine=True).image().astype(int) - first).max() == 0
     assert first.max() > 0
+
+
+def test_halton_offsets_cover_the_pixel():
+    """The first N offsets spread over the pixel: the first 16 fall in at least 14 of its 4 x 4
+    cells (16 random points fill 10 on average) and the mean of the first 64 is within 1/64 of
+    the centre."""
+    from viewer.render.jitter import halton_jitter
+
+    points = np.array([halton_jitter(k) for k in range(64)])
+    assert (np.abs(points) < 0.5).all()
+    cells = {(int((x + 0.5) * 4), int((y + 0.5) * 4)) for x, y in points[:16]}
+    assert len(cells) >= 14
+    assert np.abs(points.mean(axis=0)).max() < 1 / 64
 
 
 def test_any_change_starts_the_refinement_over(make_renderer):

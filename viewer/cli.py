@@ -168,7 +168,7 @@ def build_camera(args, scene, size):
 def cmd_render(args) -> int:
     from viewer.render.gpu.context import create_headless_context, release_context
     from viewer.render.gpu.export import write_gbuffer
-    from viewer.render.renderer import Renderer, refine_limit
+    from viewer.render.renderer import Renderer
     from viewer.scene import load_scene
 
     size = parse_size(args.size)
@@ -197,7 +197,7 @@ def cmd_render(args) -> int:
         frame = renderer.render(scene, camera, settings, time=args.time, inputs=inputs, shutter=args.shutter)
         if args.accumulate:
             settings.render.refine_frames = max(settings.render.refine_frames, args.accumulate)
-            for _ in range(min(args.accumulate, refine_limit(settings))):  # more would repeat grid offsets
+            for _ in range(args.accumulate):
                 frame = renderer.render(scene, camera, settings, time=args.time, inputs=inputs, refine=True)
         from PIL import Image
 
@@ -449,8 +449,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--time", type=float, default=0.0, help="animation time in seconds")
     r.add_argument("--shutter", type=float, help="render the frame at --time with the motion since time - SHUTTER (motion blur)")
     r.add_argument("--accumulate", type=positive_int, metavar="N",
-                   help="still-frame refinement: average N sub-pixel-jittered frames on the 2 x 2 grid of 4x "
-                        "supersampling (4 complete it; more change nothing)")
+                   help="still-frame refinement: average N frames, each at a new sub-pixel position (Halton 2, 3) "
+                        "and with new samples of AO, shadows and the environment: N x supersampling")
     r.add_argument("--gbuffer-out", metavar="DIR", help="also write the decoded G-buffer as .npy files")
     r.add_argument("--stats", action="store_true", help="print ms per pass and the G-buffer's memory")
     r.add_argument("--stats-frames", type=positive_int, default=STATS_FRAMES, metavar="N",

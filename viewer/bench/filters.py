@@ -91,7 +91,7 @@ def aa_rows(make, scene, camera, size, frames) -> list[dict]:
     return rows
 
 
-def accumulate_rows(renderer, scene, camera, ref, edges, counts=(4, 16)) -> list[dict]:
+def accumulate_rows(renderer, scene, camera, ref, edges, counts=(4, 16, 64)) -> list[dict]:
     """Still-frame refinement (render(refine=True)): N still frames averaged, against the same
     reference. ms: the N frames' total wall time (fenced), from the first to the N-th."""
     from time import perf_counter
@@ -108,8 +108,7 @@ def accumulate_rows(renderer, scene, camera, ref, edges, counts=(4, 16)) -> list
             frame.image()  # waits for the frame
             rows.append({"filter": "aa", "mode": f"accumulate {n}", "ms": (perf_counter() - t0) * 1e3,
                          "frame_ms": float("nan"), **errors(frame.image() / 255.0, ref, edges),
-                         "note": f"{n} still frames, jittered on the 2 x 2 grid (complete after 4: later frames add nothing); "
-                                 f"ms: all {n} frames"})
+                         "note": f"{n} still frames at Halton (2, 3) sub-pixel positions; ms: all {n} frames"})
     return rows
 
 

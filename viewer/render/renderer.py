@@ -33,6 +33,7 @@ from viewer.render.lighting.lights import LightPacker, visible
 from viewer.render.graph.scene_traits import SceneTraits, scale_between
 from viewer.render.settings import Settings
 from viewer.render.gpu.shaders import ShaderLibrary
+from viewer.render.jitter import halton_jitter
 from viewer.render.graph.targets import TargetPool, read_target
 from viewer.render.graph.timing import PassTimer
 from viewer.render.graph.views import find_view
@@ -45,21 +46,14 @@ MAX_SIZE = 16384
 PLAN_NEUTRAL_GROUPS = ("profile",)
 
 
-# Sub-pixel offsets of the refinement frames: the ordered 2 x 2 grid of 4x supersampling, so that
-# four still frames average to exactly the supersampled image (a finer pattern converges to the
-# continuous pixel integral instead, which lies further from a 4-sample reference).
-REFINE_GRID = ((-0.25, -0.25), (0.25, -0.25), (-0.25, 0.25), (0.25, 0.25))
-
-
 def refine_jitter(index: int) -> tuple[float, float]:
-    """The sub-pixel offset (pixels) of refinement frame `index`, cycling through REFINE_GRID."""
-    return REFINE_GRID[index % len(REFINE_GRID)]
+    """The sub-pixel offset (pixels) of refinement frame `index`: the Halton (2, 3) sequence."""
+    return halton_jitter(index)
 
 
 def refine_limit(settings) -> int:
-    """How many jittered frames a still image takes: render.refine_frames, at most one per grid
-    offset (a frame past the grid repeats one already in the average and would change nothing)."""
-    return max(0, min(int(settings.render.refine_frames), len(REFINE_GRID)))
+    """How many jittered frames a still image takes: render.refine_frames."""
+    return max(0, int(settings.render.refine_frames))
 
 
 def check_size(size) -> tuple[int, int]:
@@ -140,9 +134,8 @@ class Renderer:
 
         `refine`: still-frame refinement. While a frame is made of exactly what the previous one
         was (scene, time, camera, settings, sizes), each new frame is drawn with the next sub-pixel
-        jitter (REFINE_GRID) and averaged in linear light with those before it, up to
-        refine_limit(settings) (render.refine_frames, at most one per grid offset); frames after
-        that show the same image. Any change starts a new image. `Frame.refined` says how many are in.
+        jitter (the Halton (2, 3) sequence) and averaged in linear light with those before it, up to
+        refine_limit(settings) (render.refine_frames); frames after that show the same image. Any change starts a new image. `Frame.refined` says how many are in.
 
         `present_into`: a framebuffer of the output size (a window's) that the present pass draws
         into directly, where it runs, instead of its own target: one full-size copy less.

@@ -61,9 +61,9 @@ class RenderSettings:
     tonemap: str = option("aces", "tone-mapping operator (neutral: Khronos PBR Neutral, the Khronos Sample Viewer's)",
                           choices=("aces", "reinhard", "none", "neutral"))
     background: tuple = option((0.55, 0.70, 0.90), "linear HDR colour where no geometry is")
-    refine_frames: int = option(4, "still-frame refinement: while nothing changes, up to this many frames with "
-                                "sub-pixel jitter on the 2 x 2 grid of 4x supersampling are averaged (0: off; at "
-                                "most 4 count: a fifth would repeat an offset already in)", lo=0, hi=4096)
+    refine_frames: int = option(64, "still-frame refinement: while nothing changes, up to this many frames are "
+                                "averaged, each with a new sub-pixel position (Halton 2, 3: N frames are N x "
+                                "supersampling) and new samples of whatever is sampled (0: off)", lo=0, hi=4096)
 
 
 BUILT_IN_ENVIRONMENTS = ("auto", "studio", "uniform")

@@ -10,6 +10,7 @@
 
 uniform vec3 u_cam_forward;  // world-space view direction
 uniform vec2 u_viewport;
+uniform vec2 u_jitter;       // this frame's sub-pixel offset of the image, pixels (TAA): no motion
 
 in vec4 v_prev_clip;
 
@@ -35,7 +36,8 @@ void main() {
 #ifdef GB_HAS_VELOCITY
     // Where this point was on screen in the previous frame, as a pixel offset to now. Now is the
     // pixel centre, gl_FragCoord: the same point as an interpolated clip position, one varying less.
-    vec2 now = gl_FragCoord.xy / u_viewport * 2.0 - 1.0;
+    // Both ends are unjittered (the previous clip matrix is), so that a jitter is no motion.
+    vec2 now = (gl_FragCoord.xy - u_jitter) / u_viewport * 2.0 - 1.0;
     vec2 before = v_prev_clip.w > 1e-30 ? v_prev_clip.xy / v_prev_clip.w : now;
     vec2 velocity = (now - before) * 0.5 * u_viewport;
     gb_velocity = all(lessThan(abs(velocity), vec2(65504.0))) ? velocity : vec2(0.0);

@@ -26,5 +26,10 @@ void main() {
 #endif
     // The HDR target is float32 and may hold sums of many clamped lights; 1e18 keeps the tone
     // curve's v * v inside float range, far beyond where every curve is white.
-    out_color = vec4(srgb_encode(tonemap(finite_clamp(finite_clamp(hdr, 3.0e38) * u_exposure, 1.0e18), TONEMAP)), 1.0);
+    vec3 shown = tonemap(finite_clamp(finite_clamp(hdr, 3.0e38) * u_exposure, 1.0e18), TONEMAP);
+#ifdef LINEAR_OUTPUT
+    out_color = vec4(clamp(shown, 0.0, 1.0), 1.0);  // display values, linear: temporal AA encodes them
+#else
+    out_color = vec4(srgb_encode(shown), 1.0);
+#endif
 }

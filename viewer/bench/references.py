@@ -53,3 +53,14 @@ def shutter_average(renderer, scene, camera, settings, time: float, shutter: flo
         hdr = frame.target("hdr")[..., :3].astype(np.float64)
         acc = hdr if acc is None else acc + hdr
     return display(acc / subframes, s.render.exposure, s.render.tonemap)
+
+
+def orbit_camera(camera, degrees: float):
+    """The camera turned `degrees` about the vertical axis through its target (the window's orbit)."""
+    from dataclasses import replace
+
+    a = np.radians(degrees)
+    c, s = np.cos(a), np.sin(a)
+    offset = np.subtract(camera.position, camera.target)
+    turned = (c * offset[0] + s * offset[2], offset[1], -s * offset[0] + c * offset[2])
+    return replace(camera, position=tuple(np.add(camera.target, turned)))

@@ -56,6 +56,12 @@ def refine_limit(settings) -> int:
     return max(0, int(settings.render.refine_frames))
 
 
+# Temporal AA cycles through this many offsets of the sequence: enough to cover the pixel evenly
+# within the history's memory (1 / aa.taa_alpha frames), short enough to repeat before a slow
+# pan's drift shows.
+TAA_PERIOD = 16
+
+
 def check_size(size) -> tuple[int, int]:
     w, h = (int(v) for v in size)
     if not (1 <= w <= MAX_SIZE and 1 <= h <= MAX_SIZE):
@@ -89,6 +95,7 @@ class Renderer:
         self._refine_key = None  # what the accumulated image was made of
         self.refine_index = 0  # jittered frames in the accumulated image, minus one
         self.refine_complete = False  # the still image has all its frames: later ones add nothing
+        self.taa_index = 0  # temporal AA's frames so far: the index into the jitter sequence
 
     # ---- planning ---------------------------------------------------------------------
     def plan(self, scene: Scene, settings: Settings, inputs=(), camera_moving: bool = False, refining: bool = False,
@@ -163,6 +170,10 @@ class Renderer:
         environment = frame_environment(scene, settings)  # resolved once: the plan and the passes share it
         plan = self.plan(scene, settings, tuple(inputs), motion.camera_moved, refining, animated=pose_moved,
                          environment=environment, camera=fcam)
+        if plan.step("taa").runs:  # temporal AA: a new sub-pixel offset every frame (motion is judged unjittered)
+            self.taa_index += 1
+            fcam = FrameCamera.build(camera, self.render_size, aspect or w / h, reversed_z,
+                                     halton_jitter(self.taa_index % TAA_PERIOD))
         self.pool.realize(plan.targets)
         t0 = perf_counter()
         # The light path, all vectorised: animate, pack, frustum-cull. Its Python cost is reported.
@@ -174,7 +185,7 @@ class Renderer:
                              motion=motion, live=plan.live, plan=plan, output_size=self.size,
                              refine_index=self.refine_index, refine_complete=self.refine_complete,
                              present_into=present_into,
-                             environment=environment)
+                             environment=environment, frame_number=self.frame_index)
         frame.stats["light_cpu_ms"] = light_ms
         self.timer.begin_frame(settings.profile.fence)
         if reversed_z:
@@ -207,6 +218,10 @@ class Renderer:
         out.refined = self.refine_index + 1 if refining else 0
         out.presented = present_into is not None and plan.step("present").runs
         return out
+
+    def reset_history(self) -> None:
+        """Forget temporal AA's history (a camera cut the renderer cannot see from the motion)."""
+        next(p for p in self.passes if p.name == "taa").reset_requested = True
 
     def _refinement(self, refine, scene, camera, settings, time, inputs, shutter, aspect) -> bool:
         """Whether this frame refines, and which jittered frame it is (self.refine_index)."""
@@ -243,11 +258,11 @@ class Renderer:
             prev_cam, prev_pose = self._previous[2], self._previous[3]
         else:
             prev_cam, prev_pose = fcam, pose
-        prev_vp = prev_cam.projection @ prev_cam.view @ transforms.translation(fcam.position)
+        prev_vp = prev_cam.unjittered @ prev_cam.view @ transforms.translation(fcam.position)
         # Compared as matrices, not through prev_vp: view @ translation(position) is only equal
         # to the rotation up to rounding. A refinement's sub-pixel jitter is no motion.
         moved = not (np.array_equal(prev_cam.view, fcam.view) and np.array_equal(prev_cam.unjittered, fcam.unjittered))
-        return MotionState(prev_vp, prev_pose, moved)
+        return MotionState(prev_vp, prev_pose, moved, prev_cam)
 
     def _upload(self, scene: Scene) -> GpuScene:
         if self._gpu is None or self._gpu.scene is not scene:

@@ -164,8 +164,20 @@ class BloomSettings:
 @dataclass
 class AASettings:
     mode: str = option("mask", "fxaa: luma-edge AA everywhere (FXAA 3.11); mask: only on geometric edges found in "
-                     "the G-buffer, so textures stay sharp; smaa: SMAA 1x (luma edges, shapes, area texture)",
-                     choices=("none", "fxaa", "mask", "smaa"))
+                     "the G-buffer, so textures stay sharp; smaa: SMAA 1x (luma edges, shapes, area texture); taa: "
+                     "temporal AA, a new sub-pixel jitter every frame resolved with the history at the output size "
+                     "(needs frames: one frame alone is not antialiased)",
+                     choices=("none", "fxaa", "mask", "smaa", "taa"))
+    taa_alpha: float = option(0.1, "taa: the current frame's share of each resolved pixel (the rest is history)",
+                              lo=0.01, hi=1.0)
+    taa_motion_alpha: float = option(0.5, "taa: the current frame's share where the history is resampled half-way "
+                                     "between its texels (motion of half a pixel), where resampling blurs it most",
+                                     lo=0.01, hi=1.0)
+    taa_clip: float = option(1.0, "taa: history is clipped to the current neighbourhood's mean +- this many standard "
+                             "deviations (YCoCg variance clipping); 0: no clip, to see what it keeps away", lo=0.0,
+                             hi=8.0)
+    taa_sharpen: float = option(0.15, "taa: strength of the light sharpen of the resolved image (0: none)", lo=0.0,
+                                hi=1.0)
     smaa_threshold: float = option(0.1, "smaa: luma step (of the sRGB-encoded image) that counts as an edge", lo=0.01,
                                    hi=0.5)
     depth_edge: float = option(0.05, "mask: relative depth step that counts as an edge", lo=1e-4, hi=1.0)

@@ -17,12 +17,14 @@ from viewer.scene.pose import Pose
 
 @dataclass
 class MotionState:
-    """The previous frame, as the velocity target needs it: the previous camera's clip matrix
-    relative to the current camera position, and the previous pose."""
+    """The previous frame, as the velocity target and temporal AA need it: the previous camera's
+    unjittered clip matrix relative to the current camera position, the previous pose, and the
+    previous camera itself (TAA predicts the depth it saw a point at)."""
 
     previous_view_proj_rel: np.ndarray
     previous_pose: Pose
     camera_moved: bool
+    previous_camera: FrameCamera | None = None
 
 
 @dataclass
@@ -52,6 +54,7 @@ class FrameContext:
     refine_complete: bool = False  # refinement: every frame is in the sum already; this one adds nothing
     present_into: moderngl.Framebuffer | None = None  # where the present pass draws, if not its target
     environment: object = None  # viewer.scene.environment.Environment: the distant light
+    frame_number: int = 0  # the renderer's count of frames before this one (TAA: is the history the last frame's?)
 
     def terms_on(self, pass_name: str) -> tuple[str, ...]:
         """The optional terms the plan keeps for a pass (Pass.terms)."""

@@ -82,6 +82,8 @@ class AntialiasPass(FullscreenPass):
         return {"final": "ldr_aa"}
 
     def disabled(self, settings):
+        if settings.aa.mode == "taa":
+            return "aa.mode = taa: temporal AA (the taa pass) instead"
         return "aa.mode = none" if settings.aa.mode == "none" else None
 
     def not_needed(self, traits, settings):

@@ -74,6 +74,7 @@ class GBufferPass(Pass):
             defines["MOTION_VECTORS"] = 1  # mesh.vert works out last frame's positions only then
         uniforms = {"u_cam_forward": tuple(frame.camera.forward), "u_viewport": tuple(float(v) for v in frame.size)}
         if velocity:
+            uniforms["u_jitter"] = tuple(float(v) for v in frame.camera.jitter)
             uniforms["u_prev_view_proj"] = transforms.gl_bytes(frame.motion.previous_view_proj_rel)
         with feature_split.stencil_written(frame, fbo) as marking:  # the feature mask, where the frame splits
             frame.stats["gbuffer_draws"] = frame.gpu.draw(

@@ -14,6 +14,12 @@ from viewer.render.graph.targets import TargetDesc
 TONEMAPS = {"aces": 0, "reinhard": 1, "none": 2, "neutral": 3}
 
 
+def linear_output(settings, traits) -> bool:
+    """Whether the tone-mapped image is kept linear: for temporal AA (shaders/taa.frag), which
+    runs where aa.mode = taa but for still frames being refined."""
+    return settings.aa.mode == "taa" and traits is not None and not traits.refining
+
+
 @register_pass
 class TonemapPass(FullscreenPass):
     name = "tonemap"
@@ -23,7 +29,9 @@ class TonemapPass(FullscreenPass):
     output = "ldr"
 
     def targets(self, settings, traits):
-        return {"ldr": TargetDesc(4, "f1")}  # tone-mapped, sRGB-encoded
+        # Tone-mapped, sRGB-encoded; for temporal AA, which resolves in linear light, the display
+        # values before the encoding, in half floats: it would otherwise decode every tap it reads.
+        return {"ldr": TargetDesc(4, "f2") if linear_output(settings, traits) else TargetDesc(4, "f1")}
 
     def io(self, settings):
         return ("hdr", "@bloom"), ("ldr",)
@@ -32,7 +40,8 @@ class TonemapPass(FullscreenPass):
         return {"final": "ldr"}
 
     def defines(self, frame):
-        return {"TONEMAP": TONEMAPS[frame.settings.render.tonemap], **({"BLOOM": 1} if frame.alias("bloom") else {})}
+        return {"TONEMAP": TONEMAPS[frame.settings.render.tonemap], **({"BLOOM": 1} if frame.alias("bloom") else {}),
+                **({"LINEAR_OUTPUT": 1} if linear_output(frame.settings, frame.plan.traits) else {})}
 
     def inputs(self, frame):
         glow = frame.alias("bloom")  # the bloom chain's top level, where bloom ran

@@ -12,6 +12,7 @@ layout(local_size_x = 8, local_size_y = 8) in;
 
 #include "common/equirect.glsl"
 #include "common/octahedral.glsl"
+#include "common/sequences.glsl"
 
 layout(rgba32f) writeonly uniform image2D u_out;
 uniform sampler2D u_source;     // the environment, with a full mip chain
@@ -20,15 +21,6 @@ uniform float u_roughness;      // perceptual; the GGX alpha is its square
 uniform int u_samples;
 uniform float u_source_texels;  // width x height of the source's level 0
 uniform float u_footprint_lod;  // log2(source width / output width): the output texel's own footprint
-
-vec2 hammersley(uint i, uint n) {
-    uint bits = (i << 16u) | (i >> 16u);
-    bits = ((bits & 0x55555555u) << 1u) | ((bits & 0xAAAAAAAAu) >> 1u);
-    bits = ((bits & 0x33333333u) << 2u) | ((bits & 0xCCCCCCCCu) >> 2u);
-    bits = ((bits & 0x0F0F0F0Fu) << 4u) | ((bits & 0xF0F0F0F0u) >> 4u);
-    bits = ((bits & 0x00FF00FFu) << 8u) | ((bits & 0xFF00FF00u) >> 8u);
-    return vec2((float(i) + 0.5) / float(n), float(bits) * 2.3283064365386963e-10);
-}
 
 void main() {
     ivec2 px = ivec2(gl_GlobalInvocationID.xy);

@@ -20,6 +20,7 @@ const float HALF_PI = 1.57079632679;
 uniform int u_slices;
 uniform int u_steps;
 uniform float u_bias;
+uniform vec2 u_frame_offset;  // per frame of a still image or TAA: the noise shifted (R2 sequence)
 uniform sampler2D u_noise;  // 4x4, r: slice angle offset, g: step offset, both in [0, 1)
 #ifdef SECOND_LAYER
 uniform sampler2D u_vdepth2;  // the second depth layer (shaders/second_layer.frag), 0 = none
@@ -77,7 +78,7 @@ void main() {
     vec3 V = view_direction(P);
     float radius_px = u_radius * pixels_per_unit(here.w);
     if (radius_px < 1.0) { out_ao = 1.0; return; }  // R is below one pixel: the screen holds nothing to find
-    vec2 noise = texelFetch(u_noise, ivec2(gl_FragCoord.xy) & 3, 0).rg;
+    vec2 noise = fract(texelFetch(u_noise, ivec2(gl_FragCoord.xy) & 3, 0).rg + u_frame_offset);
 
     // Per slice: the cosine-weighted visible arc (closed form, below) of the unoccluded hemisphere
     // minus what each step newly hides. March outwards; when a sample raises the horizon, the

@@ -24,6 +24,7 @@ const int MAX_SAMPLES = 64;
 uniform vec4 u_kernel[MAX_SAMPLES];  // xyz: unit direction about +z, w: radius fraction
 uniform int u_samples;
 uniform float u_bias;
+uniform vec2 u_frame_offset;  // per frame of a still image or TAA: the noise shifted (R2 sequence)
 uniform sampler2D u_noise;           // 4x4, r: rotation angle / 2pi, g: unused here
 
 out float out_ao;
@@ -36,7 +37,7 @@ void main() {
     vec3 N = decode_normal(texelFetch(gb_normal_tex, px, 0).rg);
     vec3 Ng = geometric_normal(px, P);
     if (dot(Ng, Ng) == 0.0) Ng = N;
-    float angle = 6.28318530718 * texelFetch(u_noise, ivec2(gl_FragCoord.xy) & 3, 0).r;
+    float angle = 6.28318530718 * fract(texelFetch(u_noise, ivec2(gl_FragCoord.xy) & 3, 0).r + u_frame_offset.x);
     vec3 helper = abs(N.x) < 0.9 ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 1.0, 0.0);
     vec3 T0 = normalize(cross(helper, N));
     vec3 B0 = cross(N, T0);

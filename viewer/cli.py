@@ -518,6 +518,10 @@ def build_parser() -> argparse.ArgumentParser:
     sh.add_argument("scenes", nargs="*", help="scenes; shared:REL names ../shared/assets/REL (default: demo:atrium, "
                     "demo:spheres, shared:CornellBox/CornellBox-Original.obj)")
     _bench_parser(bsub, "ibl", "image-based lighting: white furnace, Monte Carlo reference, ms")
+    co = _bench_parser(bsub, "converge", "still-frame refinement: edges, environment light and AO against their "
+                       "references by frame count and ms", size="640x360")
+    co.add_argument("scenes", nargs="*", help=f"scenes; shared:REL names ../shared/assets/REL (default: demo:atrium, "
+                    "shared:DamagedHelmet/glTF-Binary/DamagedHelmet.glb)")
     _bench_parser(bsub, "materials", "the material extensions against their float64 reference: error, furnace, ms")
     _bench_parser(bsub, "transmission", "light through surfaces against a float64 ray tracer, by roughness; ms of the copy")
     st = _bench_parser(bsub, "stability", "the numerically hard cases: finiteness and error against each bound")

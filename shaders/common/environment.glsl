@@ -20,6 +20,11 @@ uniform float u_env_scale;      // the environment's intensity (the map is kept 
 uniform sampler2D u_env_specular_coat;  // the same map, bilinear in the nearest level (half a trilinear fetch)
 #endif
 #endif
+#ifdef ENV_SAMPLED  // still frames: the specular lobe sampled, not the split sum
+#include "common/equirect.glsl"
+#include "common/sequences.glsl"
+#include "common/environment_sampled.glsl"
+#endif
 
 // Radiance reflected by a white Lambertian surface facing n: irradiance / pi.
 vec3 env_irradiance(vec3 n) {
@@ -167,7 +172,13 @@ vec3 environment_light(Surface s, vec3 N, vec3 V, float ao) {
 #else
     vec3 specular_light = env_radiance(R, rough);
 #endif
+#if defined(ENV_SAMPLED) && !defined(MAT_LAYERED_BASE) && !defined(MAT_ANISOTROPY)
+    // A still frame's share of the lobe integrated against the environment itself; the
+    // multiple-scattering and diffuse terms stay the model's (they are smooth in the lobe).
+    vec3 light = sampled_specular(N, V, rough, mix(vec3(0.04), s.base_color, s.metallic)) + (fms_ems + k_d) * irradiance;
+#else
     vec3 light = fss_ess * specular_light + (fms_ems + k_d) * irradiance;
+#endif
 #ifdef MAT_DIFFUSE_TRANSMISSION
     light += k_dt * env_irradiance(-N);
 #endif

@@ -19,6 +19,8 @@ uniform vec2 u_shadow_texel_uv;       // one texel of the atlas in uv
 uniform float u_slope_bias;           // texels of depth per unit of tan(theta)
 uniform float u_normal_offset;        // texels
 uniform float u_depth_sign;           // +1: stored depth grows away from the light; -1: reversed Z
+uniform vec4 u_shadow_kernel;         // (cos, sin) of the taps' turn, (x, y) their shift in texels: a new
+                                      // kernel each frame of a still image or TAA, identity otherwise
 
 float shadow_visibility(vec3 P, vec3 N, vec3 L, float view_depth) {
     // The cascade as a one-hot vector: no dynamic indexing (dear on software GL).
@@ -32,19 +34,24 @@ float shadow_visibility(vec3 P, vec3 N, vec3 L, float view_depth) {
     vec3 s = vec3(ls.xy * to_uv.xy + to_uv.zw, ls.z);
     float bias = texel * (0.5 + u_slope_bias * tan_theta) / u_shadow_depth_range;
     float ref = s.z - u_depth_sign * bias;  // moved towards the light
+    // The kernel turned and shifted for this frame: frames averaged (refinement, TAA) sample the
+    // map at new positions and smooth its texel steps.
+    mat2 turn = mat2(u_shadow_kernel.x, u_shadow_kernel.y, -u_shadow_kernel.y, u_shadow_kernel.x);
+    s.xy += u_shadow_kernel.zw * u_shadow_texel_uv;
 #if SHADOW_TAPS == 1
     float lit = texture(u_shadow_map, vec3(s.xy, ref));
 #elif SHADOW_TAPS == 4
-    vec2 d = 0.5 * u_shadow_texel_uv;
-    float lit = 0.25 * (texture(u_shadow_map, vec3(s.xy + vec2(-d.x, -d.y), ref))
-                      + texture(u_shadow_map, vec3(s.xy + vec2(d.x, -d.y), ref))
-                      + texture(u_shadow_map, vec3(s.xy + vec2(-d.x, d.y), ref))
-                      + texture(u_shadow_map, vec3(s.xy + vec2(d.x, d.y), ref)));
+    float lit = 0.0;
+    for (int k = 0; k < 4; ++k) {
+        vec2 corner = vec2(float(k & 1), float(k >> 1)) - 0.5;  // (-+0.5, -+0.5) texels
+        lit += texture(u_shadow_map, vec3(s.xy + (turn * corner) * u_shadow_texel_uv, ref));
+    }
+    lit *= 0.25;
 #else
     float lit = 0.0;
     for (int y = -1; y <= 1; ++y) {
         for (int x = -1; x <= 1; ++x) {
-            lit += texture(u_shadow_map, vec3(s.xy + vec2(x, y) * u_shadow_texel_uv, ref));
+            lit += texture(u_shadow_map, vec3(s.xy + (turn * vec2(x, y)) * u_shadow_texel_uv, ref));
         }
     }
     lit *= 1.0 / 9.0;

@@ -92,7 +92,12 @@ def surface_samples(frame, count: int, seed: int = 0) -> dict:
     ys, xs = np.nonzero(depth > 0)
     rng = np.random.default_rng(seed)
     pick = rng.choice(len(ys), size=min(count, len(ys)), replace=False)
-    ys, xs = ys[pick], xs[pick]
+    return surfaces_at(frame, ys[pick], xs[pick])
+
+
+def surfaces_at(frame, ys, xs) -> dict:
+    """The surfaces a frame's G-buffer holds at pixels (ys, xs), as the Monte Carlo reference takes them."""
+    depth = frame.target("vdepth")
     albedo = frame.target("albedo")[ys, xs]
     material = frame.target("material")[ys, xs].astype(np.float64) / 65535.0
     rel = frame.camera.relative_positions(depth)[ys, xs]

@@ -160,7 +160,7 @@ class Renderer:
         gpu = self._upload(scene)
         reversed_z = settings.gbuffer.depth == "reversed" and self.reversed_z_ok
         refining = self._refinement(refine, scene, camera, settings, time, inputs, shutter, aspect)
-        jitter = refine_jitter(self.refine_index) if refining else (0.0, 0.0)
+        jitter = refine_jitter(self.refine_index) if refining and settings.render.refine_subpixel else (0.0, 0.0)
         fcam = FrameCamera.build(camera, self.render_size, aspect or w / h, reversed_z, jitter)
         pose = scene.pose(time)
         motion = self._motion(scene, fcam, pose, time, shutter, previous_camera, aspect or w / h)
@@ -170,7 +170,8 @@ class Renderer:
         environment = frame_environment(scene, settings)  # resolved once: the plan and the passes share it
         plan = self.plan(scene, settings, tuple(inputs), motion.camera_moved, refining, animated=pose_moved,
                          environment=environment, camera=fcam)
-        if plan.step("taa").runs:  # temporal AA: a new sub-pixel offset every frame (motion is judged unjittered)
+        taa = plan.step("taa").runs
+        if taa:  # temporal AA: a new sub-pixel offset every frame (motion is judged unjittered)
             self.taa_index += 1
             fcam = FrameCamera.build(camera, self.render_size, aspect or w / h, reversed_z,
                                      halton_jitter(self.taa_index % TAA_PERIOD))
@@ -184,6 +185,8 @@ class Renderer:
                              self.render_size, self.screen, self.lighting, inputs, directional=scene.directional_at(time),
                              motion=motion, live=plan.live, plan=plan, output_size=self.size,
                              refine_index=self.refine_index, refine_complete=self.refine_complete,
+                             refining=refining, refine_frames=refine_limit(settings),
+                             sample_index=self.refine_index if refining else self.taa_index % TAA_PERIOD if taa else 0,
                              present_into=present_into,
                              environment=environment, frame_number=self.frame_index)
         frame.stats["light_cpu_ms"] = light_ms

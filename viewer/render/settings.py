@@ -64,6 +64,8 @@ class RenderSettings:
     refine_frames: int = option(64, "still-frame refinement: while nothing changes, up to this many frames are "
                                 "averaged, each with a new sub-pixel position (Halton 2, 3: N frames are N x "
                                 "supersampling) and new samples of whatever is sampled (0: off)", lo=0, hi=4096)
+    refine_subpixel: bool = option(True, "still frames move the sub-pixel position (off: every still frame samples "
+                                   "the pixel centre and only the sampled lighting converges; for measuring it)")
 
 
 BUILT_IN_ENVIRONMENTS = ("auto", "studio", "uniform")
@@ -96,6 +98,9 @@ class LightingSettings:
     environment_rotation: float = option(0.0, "the environment's turn about +Y, degrees", lo=-360.0, hi=360.0)
     environment_background: bool = option(False, "draw the environment where no geometry is (else render.background)")
     environment_blur: float = option(0.0, "blur of the drawn background, as a GGX roughness", lo=0.0, hi=1.0)
+    environment_samples: int = option(8, "still frames: GGX importance samples of the environment's specular light "
+                                      "per refinement frame, so that the still picture converges to the integral "
+                                      "rather than the split sum (0: the split sum throughout)", lo=0, hi=64)
 
 
 @settings_group("shadows")

@@ -52,6 +52,9 @@ class FrameContext:
     current_step: object = None  # the framegraph.PlanStep being executed
     refine_index: int = 0  # refinement: how many jittered frames came before this one (0: a new image)
     refine_complete: bool = False  # refinement: every frame is in the sum already; this one adds nothing
+    refining: bool = False  # a still frame being refined (render(refine=True))
+    refine_frames: int = 0  # refinement: the frames a still image takes (render.refine_frames)
+    sample_index: int = 0  # which frame of a sequence this is (refinement or TAA): sampled effects draw new samples
     present_into: moderngl.Framebuffer | None = None  # where the present pass draws, if not its target
     environment: object = None  # viewer.scene.environment.Environment: the distant light
     frame_number: int = 0  # the renderer's count of frames before this one (TAA: is the history the last frame's?)

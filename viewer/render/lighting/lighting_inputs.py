@@ -39,6 +39,14 @@ def lit_directional(frame) -> list:
     return [l for l in frame.directional if l.intensity > 0][:8]
 
 
+def environment_sampled(frame) -> bool:
+    """Whether this frame samples the environment's specular lobe (a still frame being refined,
+    after its first, with lighting.environment_samples > 0 and a map to sample) instead of the
+    split sum (shaders/common/environment_sampled.glsl)."""
+    return bool(frame.refining and frame.refine_index > 0 and frame.settings.lighting.environment_samples > 0
+                and environment_map(frame) and frame.pool.has("env_source"))
+
+
 def shadowed_light(frame) -> int:
     """Index (in lit_directional) of the light with the shadow map: the brightest."""
     dirs = lit_directional(frame)
@@ -105,6 +113,8 @@ class LightingInputs:
             out["ENV_MAP"] = 1
             if frame.settings.lighting.environment_rotation % 360.0 != 0.0:
                 out["ENV_ROTATED"] = 1
+            if environment_sampled(frame):
+                out["ENV_SAMPLED"] = 1
         shadow = frame.resources.get("shadow")
         if shadow is not None:
             out["SHADOWS"] = 1
@@ -162,6 +172,12 @@ class LightingInputs:
         if frame.plan is not None and frame.plan.traits is not None and "sheen" in frame.plan.traits.material_features:
             binder.bind("u_sheen_albedo", self.sheen_albedo())
         if environment_map(frame):
+            if environment_sampled(frame):
+                source = frame.pool.texture("env_source")
+                binder.bind("u_env_source", source)  # trilinear, set by its pass
+                set_uniforms(program, {"u_env_source_texels": float(source.size[0] * source.size[1]),
+                                       "u_sample_index": int(frame.refine_index), "u_sample_count": int(frame.refine_frames),
+                                       "u_env_samples": int(frame.settings.lighting.environment_samples)})
             binder.bind("u_env_specular", frame.pool.texture("env_specular"))  # trilinear, set by its pass
             binder.bind("u_env_specular_coat", Sampled(frame.pool.texture("env_specular"), sampler=self.nearest_mip()))
             binder.bind("u_env_irradiance", frame.pool.texture("env_irradiance"))

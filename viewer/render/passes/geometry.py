@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import moderngl
+import numpy as np
 
 from viewer.render import gbuffer
 from viewer.render.graph.framegraph import Pass, Stage
@@ -12,6 +13,14 @@ from viewer.render.passes import feature_split
 from viewer.render.graph.registry import register_pass
 from viewer.render.graph.views import View
 from viewer.scene import transforms
+
+
+def refine_lod_bias(frame) -> float:
+    """The textures' LOD bias of a still frame being refined (shaders/common/material.glsl); none
+    where the still frames keep the pixel centre (render.refine_subpixel = false)."""
+    if not (frame.refining and frame.settings.render.refine_subpixel):
+        return 0.0
+    return -0.5 * float(np.log2(min(frame.refine_index + 1, max(frame.refine_frames, 1))))
 
 
 @register_pass
@@ -72,7 +81,8 @@ class GBufferPass(Pass):
         velocity = "velocity" in names
         if velocity:
             defines["MOTION_VECTORS"] = 1  # mesh.vert works out last frame's positions only then
-        uniforms = {"u_cam_forward": tuple(frame.camera.forward), "u_viewport": tuple(float(v) for v in frame.size)}
+        uniforms = {"u_cam_forward": tuple(frame.camera.forward), "u_viewport": tuple(float(v) for v in frame.size),
+                    "u_lod_bias": refine_lod_bias(frame)}
         if velocity:
             uniforms["u_jitter"] = tuple(float(v) for v in frame.camera.jitter)
             uniforms["u_prev_view_proj"] = transforms.gl_bytes(frame.motion.previous_view_proj_rel)

@@ -183,8 +183,20 @@ class ShadowMapPass(Pass):
             "u_slope_bias": float(settings.slope_bias),
             "u_normal_offset": float(settings.normal_offset),
             "u_depth_sign": -1.0 if cam.reversed_z else 1.0,
+            "u_shadow_kernel": shadow_kernel(frame.sample_index),
         }, taps)
         frame.stats["shadow_cascades"] = len(cascades)
+
+
+def shadow_kernel(index: int) -> tuple[float, float, float, float]:
+    """The PCF taps' turn and shift for frame `index` of a sequence (refinement, TAA): the R2
+    sequence's point as an angle and a shift within a texel; frame 0 (every frame that is not one
+    of a sequence) keeps the kernel as it is."""
+    if index == 0:
+        return (1.0, 0.0, 0.0, 0.0)
+    u, v = (index * 0.7548776662466927) % 1.0, (index * 0.5698402909980532) % 1.0
+    angle = 2.0 * np.pi * u
+    return (float(np.cos(angle)), float(np.sin(angle)), float(v - 0.5), float(((u + v) % 1.0) - 0.5))
 
 
 @register_pass

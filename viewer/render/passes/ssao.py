@@ -110,6 +110,13 @@ def _full(frame) -> bool:
     return ao_scale(frame.settings, frame.plan.traits) == 1.0
 
 
+def frame_offset(index: int) -> tuple[float, float]:
+    """The noise's shift for frame `index` of a sequence (refinement, TAA): the R2 sequence
+    (Roberts 2018), so that the frames of a still image turn the slices and steps to new, evenly
+    spread offsets, and their average integrates AO over more directions than one frame has."""
+    return (float((index * 0.7548776662466927) % 1.0), float((index * 0.5698402909980532) % 1.0))
+
+
 def _ao_uniforms(frame) -> dict:
     return {"u_radius": ssao_radius(frame.scene, frame.settings), "u_scale": ao_scale(frame.settings, frame.plan.traits),
             "u_power": float(frame.settings.ssao.power)}
@@ -178,6 +185,7 @@ class SSAOPass(Pass):
             shader_defines["GUARD_BAND"] = 1
             inputs["u_vdepth_guard"] = "vdepth_guard"
             extra["u_guard_margin"] = frame.resources["ao_guard"]
+        extra["u_frame_offset"] = frame_offset(frame.sample_index)
         masked_draw(frame, shader, "ao", full, inputs=inputs, uniforms={**extra, **_ao_uniforms(frame)},
                     defines=shader_defines)
 

@@ -83,8 +83,31 @@ def test_below_full_resolution_the_window_turns_the_ao_guard_band_off():
     assert settings_at_scale(s, 1.0) is s
     reduced = settings_at_scale(s, 0.5)
     assert reduced.ssao.guard_band == 0.0 and s.ssao.guard_band > 0.0  # a copy: the window's settings stay
+    s.render.moving_effects = "all"  # every effect as set: only the band goes
+    reduced = settings_at_scale(s, 0.5)
     reduced.ssao.guard_band = s.ssao.guard_band
     assert reduced == s  # nothing else changed
+    s.render.moving_effects = "reduced"
     sc = scene("demo:atrium")
     assert plan(sc, s, (320, 180)).step("ao_guard").runs
     assert not plan(sc, settings_at_scale(s, 0.5), (320, 180)).step("ao_guard").runs
+
+
+def test_reduced_effects_while_moving():
+    """render.moving_effects = reduced: a frame below full size leaves out AA, motion blur and SSAO
+    (bloom and shadows stay), the panel says which, and the full-size frame keeps them all."""
+    from conftest import scene
+    from viewer.app.dynamic_resolution import left_out_while_moving, settings_at_scale
+    from viewer.app.panel import status_moving
+    from viewer.render.graph.pipeline import plan
+    from viewer.render.settings import Settings
+
+    s = Settings()
+    sc = scene("demo:atrium")
+    moving = plan(sc, settings_at_scale(s, 0.5), (320, 180), render_size=(160, 90))
+    assert not any(moving.step(p).runs for p in ("antialias", "ssao", "motion_blur"))
+    assert moving.step("bloom").runs and moving.step("shadow_map").runs
+    assert left_out_while_moving(s, 0.5) == ("aa", "motion_blur", "ssao") and left_out_while_moving(s, 1.0) == ()
+    assert status_moving(left_out_while_moving(s, 0.5)) == "moving: aa, motion blur, ssao off"
+    full = plan(sc, settings_at_scale(s, 1.0), (320, 180))
+    assert full.step("antialias").runs and full.step("ssao").runs

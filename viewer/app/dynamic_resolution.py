@@ -57,15 +57,41 @@ class DynamicResolution:
         return max(1, int(round(w * self.scale))), max(1, int(round(h * self.scale)))
 
 
+# What a moving frame below full resolution leaves out (render.moving_effects = reduced), each
+# with the ms it took of demo:atrium's moving frame at the 0.25 floor (1280x720 window, fenced,
+# two llvmpipe cores; every optional effect off: 57 ms, the default 109 ms):
+# - AA, 10.5 ms (edge mask and FXAA): the present pass's bilinear upscale of a quarter-size frame
+#   smooths more than AA does;
+# - motion blur, 12.3 ms: the camera's own orbit, drawn anew 30 times a second;
+# - SSAO, 15.2 ms (AO, blur, upsample);
+# bloom (8.4 ms) and shadows (4 ms, the scene-wide map kept) stay: a glow or a shadow that
+# vanished while turning would be a larger change of the picture than the AO's. The still frame
+# brings everything back (and refines it), and `viewer bench frame` measures the moving picture
+# against it.
+REDUCED_WHILE_MOVING = ("aa", "motion_blur", "ssao")
+
+
 def settings_at_scale(settings, scale: float):
     """The settings of a frame drawn at `scale` of the window. Below full resolution (the view
     moves and the scene is too slow for the target at full size) the AO guard band is off: it is
     one more depth pass over 1.69 times the frame's pixels, and what it adds, occluders just off
     screen, the full-resolution frame brings back when the view stops. (A moving view that keeps
     scale 1 keeps the band: that frame meets the target with it. The pass is about 3 % of the
-    atrium's full-size frame, too little for the controller's pixel model to swing on.)"""
-    if scale >= 1.0 or settings.ssao.guard_band <= 0.0:
+    atrium's full-size frame, too little for the controller's pixel model to swing on.) With
+    render.moving_effects = reduced the effects of REDUCED_WHILE_MOVING are off too."""
+    if scale >= 1.0:
         return settings
     reduced = settings.copy()
     reduced.ssao.guard_band = 0.0
+    if settings.render.moving_effects == "reduced":
+        for group in REDUCED_WHILE_MOVING:
+            getattr(reduced, group).switch_off()
     return reduced
+
+
+def left_out_while_moving(settings, scale: float) -> tuple[str, ...]:
+    """The effects a frame at `scale` leaves out that the settings turn on (for the panel)."""
+    if scale >= 1.0 or settings.render.moving_effects != "reduced":
+        return ()
+    on = {"aa": settings.aa.mode != "none", "motion_blur": settings.motion_blur.enabled, "ssao": settings.ssao.enabled}
+    return tuple(g for g in REDUCED_WHILE_MOVING if on[g])

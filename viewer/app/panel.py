@@ -51,8 +51,18 @@ class PanelState:
     note: str = ""  # e.g. that the reference AO is being computed
     scale: float = 1.0  # dynamic resolution: the render size per axis, of the window's
     refined: int = 0  # still-frame refinement: jittered frames in the picture
+    refine_total: int = 0  # the frames a still picture takes (render.refine_frames)
+    left_out: tuple = ()  # effects the moving frame leaves out (render.moving_effects = reduced)
     file_camera: int | None = None  # the file's camera the view follows (None: the free camera)
     legend: object = None  # viewer.render.legend.Legend of the view on screen (None: the final image)
+
+
+def status_refining(done: int, total: int) -> str:
+    return f"refining {done} / {total}" if done < total else f"refined: {total} frames"
+
+
+def status_moving(left_out: tuple) -> str:
+    return "moving: " + ", ".join(g.replace("_", " ") for g in left_out) + " off"
 
 
 @dataclass
@@ -126,12 +136,23 @@ class Panel:
         """What a user looks for first, above the fold: the frame rate, the frame time, and the
         render scale of dynamic resolution (and refinement when the view stands still)."""
         last = state.frame_ms_history[-1] if state.frame_ms_history else 0.0
-        refined = f" +{state.refined}" if state.refined else ""  # jittered frames averaged in
-        imgui.text(f"{state.fps:.1f} fps  {last:.0f} ms  scale {state.scale:.2f}{refined}")
+        imgui.text(f"{state.fps:.1f} fps  {last:.0f} ms  scale {state.scale:.2f}")
         if imgui.is_item_hovered():
             imgui.set_tooltip("frames per second, the last frame's time, the render scale per axis (dynamic "
-                              "resolution) and, when still, how many jittered frames refine the picture")
+                              "resolution)")
         self._record("scale")
+        # One line always, so that the widgets below keep their place from frame to frame: still,
+        # the frames averaged so far of those the picture takes; moving, what the frame leaves out.
+        if state.refined:
+            imgui.text(status_refining(state.refined, state.refine_total))
+        elif state.left_out:
+            imgui.text(status_moving(state.left_out))
+            if imgui.is_item_hovered():
+                imgui.set_tooltip("while the view moves below full resolution (render.moving_effects = reduced); the "
+                                  "still picture brings them back")
+        else:
+            imgui.text(" ")
+        self._record("frame_state")
 
     def _scene_section(self, state: PanelState, actions: PanelActions) -> None:
         sc = state.scene

@@ -22,6 +22,7 @@ import numpy as np
 
 from viewer.errors import SceneError, ViewerError, warning_lines
 from viewer.render.graph.views import views_needing
+from viewer.app.dynamic_resolution import left_out_while_moving
 from viewer.render.renderer import Renderer, refine_limit
 from viewer.render.settings import Settings
 from viewer.scene import load_scene
@@ -314,6 +315,7 @@ class ViewerApp:
                 self._free()
             else:
                 self.file_camera = actions.file_camera
+            self.renderer.reset_history()  # a cut: temporal AA's history shows another view
         if actions.variant is not None:  # the renderer re-plans what the new materials change
             self.scene.select_variant(actions.variant if actions.variant >= 0 else None)
         if actions.time is not None:
@@ -364,6 +366,8 @@ class ViewerApp:
                            1000.0 / np.median(self.frame_intervals[-30:]) if self.frame_intervals else 0.0,
                            self.reference.status if self.settings.render.view in views_needing("ao_reference") else "",
                            scale=self.resolution.scale, refined=self.frame.refined if self.frame else 0,
+                           refine_total=refine_limit(self.settings),
+                           left_out=left_out_while_moving(self.settings, self.resolution.scale) if self.moving else (),
                            file_camera=self.file_camera, legend=legend_for(self.frame) if self.frame else None)
         if self.show_panel:
             self.apply(self.panel.draw(state))

@@ -2,6 +2,8 @@
 
 - AA (none, fxaa, mask, SSAA 2x = two samples per pixel on a 2 x 1 grid) against the image
   rendered at 4x the pixel count (2 x 2) and box-filtered in linear light.
+- While the view moves: temporal AA at render scale 1 and 0.5 beside no AA, FXAA and SMAA over a
+  scripted orbit, each frame against its pose's 8 x 8 image (viewer/bench/temporal.py).
 - Motion blur at several sample counts against 32 sub-frames averaged over the shutter (the
   camera slides sideways while the shutter is open), in linear HDR, shown through the same
   display transform.
@@ -182,6 +184,10 @@ def run(spec="demo:atrium", size=(1280, 720), frames=5, log=progress) -> list[di
         rows += motion_rows(session.renderer, scene, camera, size, frames)
         log("motion blur done")
         rows += bloom_rows(session.renderer, scene, camera, size, frames)
+        log("bloom done")
+        from viewer.bench.temporal import orbit_rows
+
+        rows += orbit_rows(session.renderer, scene, camera, size, frames)
     finally:
         session.release()
         release_context(ctx)
@@ -191,13 +197,22 @@ def run(spec="demo:atrium", size=(1280, 720), frames=5, log=progress) -> list[di
     return rows
 
 
+ORBIT_COLUMNS = [("mode", "mode", ""), ("rmse_edges", "RMSE edges", ".5f"), ("ratio_to_none", "x no AA", ".3f"),
+                 ("ratio_after_3", "x no AA from frame 4", ".3f"), ("ms", "AA pass ms", ".2f"), ("note", "note", "")]
+
+
 def table(rows) -> str:
-    return markdown_table(rows, COLUMNS)
+    still = [r for r in rows if r["filter"] != "aa orbit"]
+    orbit = [r for r in rows if r["filter"] == "aa orbit"]
+    out = markdown_table(still, COLUMNS)
+    if orbit:
+        out += "\n\n### While the view moves (temporal AA beside the single-frame modes)\n\n" + markdown_table(orbit, ORBIT_COLUMNS)
+    return out
 
 
 def plot(rows, path) -> None:
     with figure(path, 1, 2, figsize=(11, 4.2)) as (fig, axes):
-        panels = (("aa", "antialiasing: RMS error on edge pixels", "rmse_edges"),
+        panels = (("aa", "antialiasing: RMS error on edge pixels (still)", "rmse_edges"),
                   ("motion_blur", "motion blur: MAE on all pixels", "mae_all"))
         for ax, (kind, title, key) in zip(axes, panels):
             rs = [r for r in rows if r["filter"] == kind and np.isfinite(r["ms"])]

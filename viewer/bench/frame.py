@@ -125,6 +125,46 @@ def window_rows(scene_spec: str, size, unit: float, seconds: float = 6.0, log=pr
             {"row": f"window full quality after stop{label}", "ms": (full - stop) * 1e3, "note": "from the last moving frame"}]
 
 
+def moving_picture_rows(scene_spec: str, size, scale: float = 0.25, still_frames: int = 16, log=progress) -> list[dict]:
+    """The window's picture while turning (at `scale`, as the orbit's controller settles at the
+    floor on software GL) against the still picture of the same pose (full size, refined over
+    `still_frames`), headless: the MAE of the display values and the PSNR, for each
+    render.moving_effects, beside the moving frame's own fenced ms."""
+    from viewer.app.dynamic_resolution import settings_at_scale
+    from viewer.bench.common import renderer_session
+    from viewer.bench.references import orbit_camera
+    from viewer.render.settings import Settings
+    from viewer.scene import load_scene
+
+    scene = load_scene(scene_spec)
+    camera = scene.default_camera(size[0] / size[1])
+    pose = orbit_camera(camera, 1.1)  # where the moving frames below end
+    log(f"moving picture against the still one ({still_frames} refined frames) ...")
+    with renderer_session(size) as r:
+        s = Settings()
+        s.render.refine_frames = still_frames
+        for _ in range(still_frames):
+            still = r.render(scene, pose, s, refine=True)
+        still_img = still.image().astype(np.float64) / 255.0
+        rows = []
+        for effects in ("reduced", "all"):
+            s2 = Settings()
+            s2.render.moving_effects = effects
+            moving_settings = settings_at_scale(s2, scale)
+            r.resize(size, (max(1, round(size[0] * scale)), max(1, round(size[1] * scale))))
+            ms = []
+            for k in range(6):  # the orbit's last frames up to the pose: motion as the window has it
+                frame = r.render(scene, orbit_camera(camera, 1.1 * (k + 1) / 6), moving_settings)
+                ms.append(frame.total_ms)
+            d = np.abs(frame.image().astype(np.float64) / 255.0 - still_img).mean(axis=-1)
+            mse = float(np.mean(d * d))
+            rows.append({"row": f"moving picture vs still, moving_effects={effects}", "ms": float(np.median(ms[2:])),
+                         "note": f"scale {scale:g}: MAE {float(d.mean()):.4f}, PSNR {10 * np.log10(1 / max(mse, 1e-12)):.1f} dB "
+                                 f"against {still_frames} refined full-size frames; ms: the moving frame (fenced)"})
+            r.resize(size)
+    return rows
+
+
 def instance_rows(size=(320, 180), counts=INSTANCE_COUNTS, frames: int = 3, log=progress) -> list[dict]:
     """G-buffer ms against the number of instances of one 12-triangle mesh."""
     from viewer.bench.common import renderer_session
@@ -235,10 +275,17 @@ def run(scene_spec="demo:atrium", size=(1280, 720), frames: int = 5, window_seco
         instances=INSTANCE_COUNTS, log=progress) -> list[dict]:
     rows, unit = frame_rows(scene_spec, size, frames, log)
     if window_seconds > 0:
-        for row in (window_rows(scene_spec, size, unit, window_seconds, log)
-                    + window_rows(scene_spec, size, unit, window_seconds, log, EFFECTS_OFF, ", effects off")[:2]):
+        default = window_rows(scene_spec, size, unit, window_seconds, log)
+        off = window_rows(scene_spec, size, unit, window_seconds, log, EFFECTS_OFF, ", effects off")[:2]
+        for row in default + off:
             row["units"] = row["ms"] / unit
             rows.append(row)
+        if np.isfinite(default[0]["ms"]) and np.isfinite(off[0]["ms"]):
+            rows.append({"row": "window orbit p50, default / effects off", "ms": float("nan"),
+                         "units": default[0]["ms"] / off[0]["ms"], "note": "the ratio (in the units column)"})
+    for row in moving_picture_rows(scene_spec, size, log=log):
+        row["units"] = row["ms"] / unit
+        rows.append(row)
     for row in instance_rows(counts=instances, log=log) + skinning_rows(log=log):
         row["units"] = float("nan")  # other sizes and scenes: not in the frame's unit
         rows.append(row)

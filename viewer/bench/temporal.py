@@ -1,0 +1,112 @@
+"""Temporal AA against the single-frame AA modes while the view moves (`bench filters`' orbit rows).
+
+A scripted orbit: the camera turns ORBIT_DEGREES a frame about its target (the window's orbit at
+45 deg/s and about 40 frames a second moves the scene about as much on screen), ORBIT_FRAMES
+frames. Every frame's edge error is taken against the 8 x 8 supersampled image of the same pose;
+the row's RMSE pools every frame's edge pixels, and its ratio is to no AA over the same orbit.
+TAA runs at render scale 1 and 0.5 (resolved up to the output size); the others at scale 1. The
+references are 64x the pixels of each pose, so the orbit is rendered small (ORBIT_SIZE).
+
+The cost rows time the AA pass alone at the bench's size while the camera orbits (the TAA pass
+then reads the velocity target; it is cheaper with a still camera), fenced medians.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from viewer.bench.common import Rows, progress
+from viewer.bench.references import orbit_camera, supersampled
+from viewer.render.settings import without_filters
+
+ORBIT_FRAMES = 32
+ORBIT_DEGREES = 0.4
+ORBIT_SIZE = (320, 180)
+AA = ("aa",)
+MODES = (("none", 1.0), ("fxaa", 1.0), ("smaa", 1.0), ("taa", 1.0), ("taa", 0.5))
+
+
+def orbit_references(make, scene, camera, size, frames):
+    """Per pose: the camera, its 8 x 8 supersampled image and its geometric edges."""
+    from viewer.bench.filters import edge_mask
+
+    big, small = make((size[0] * 8, size[1] * 8)), make(size)
+    poses = []
+    for k in range(frames):
+        cam = orbit_camera(camera, ORBIT_DEGREES * k)
+        ref = supersampled(lambda _: big, scene, cam, without_filters(keep=AA), size, 8, 8)
+        poses.append((cam, ref, edge_mask(small.render(scene, cam, without_filters(render__view="albedo")))))
+    return poses
+
+
+def orbit_errors(renderer, scene, poses, mode: str) -> list[float]:
+    """Each frame's (sum of squared edge errors, edge pixels) over the orbit."""
+    s = without_filters(keep=AA, aa__mode=mode)
+    out = []
+    for cam, ref, edges in poses:
+        d = np.abs(renderer.render(scene, cam, s).image() / 255.0 - ref).mean(axis=-1)[edges]
+        out.append((float(np.sum(d * d)), int(edges.sum())))
+    return out
+
+
+def pooled(errors) -> float:
+    return float(np.sqrt(sum(e for e, _ in errors) / max(sum(n for _, n in errors), 1)))
+
+
+def orbit_rows(make, scene, camera, size, frames) -> list[dict]:
+    from viewer.render.renderer import Renderer
+
+    progress(f"orbit: {ORBIT_FRAMES} poses' 8 x 8 references at {ORBIT_SIZE[0]}x{ORBIT_SIZE[1]} ...")
+    poses = orbit_references(make, scene, camera, ORBIT_SIZE, ORBIT_FRAMES)
+    ms = aa_pass_ms(make(size), scene, camera, frames)
+    rows = Rows()
+    none = None
+    for mode, scale in MODES:
+        render = (round(ORBIT_SIZE[0] * scale), round(ORBIT_SIZE[1] * scale))
+        r = Renderer(make(ORBIT_SIZE).ctx, ORBIT_SIZE, render_size=render)
+        try:
+            errors = orbit_errors(r, scene, poses, mode)
+        finally:
+            r.release()
+        rmse = pooled(errors)
+        none = rmse if mode == "none" else none
+        after3 = pooled(errors[3:])
+        rows.append({"filter": "aa orbit", "mode": f"{mode} scale {scale:g}", "ms": ms.get(mode, float("nan")) if scale == 1 else float("nan"),
+                     "frame_ms": float("nan"), "mae_all": float("nan"), "mae_edges": float("nan"), "rmse_edges": rmse,
+                     "psnr_all": float("nan"), "psnr_edges": float("nan"), "ratio_to_none": rmse / none,
+                     "ratio_after_3": after3 / pooled(none_errors[3:]) if mode != "none" else 1.0,
+                     "note": f"{ORBIT_FRAMES} frames turning {ORBIT_DEGREES} deg each at {ORBIT_SIZE[0]}x{ORBIT_SIZE[1]}, "
+                             f"each against its pose's 8 x 8 image; ms: the AA pass at {size[0]}x{size[1]} while orbiting"})
+        if mode == "none":
+            none_errors = errors
+    return rows
+
+
+def aa_pass_ms(renderer, scene, camera, frames) -> dict:
+    """Median ms of each mode's AA pass while the camera orbits, the modes interleaved frame by frame."""
+    from viewer.render.settings import Settings
+
+    settings = {}
+    for mode in ("fxaa", "smaa", "taa"):
+        settings[mode] = Settings()
+        settings[mode].aa.mode = mode
+        settings[mode].profile.fence = True
+    times = {mode: [] for mode in settings}
+    renderers = {mode: renderer if mode == "fxaa" else None for mode in settings}
+    from viewer.render.renderer import Renderer
+
+    for mode in settings:  # a renderer each: TAA's history must follow its own frames
+        if renderers[mode] is None:
+            renderers[mode] = Renderer(renderer.ctx, renderer.size, timing="fence")
+    try:
+        for k in range(frames + 2):
+            cam = orbit_camera(camera, ORBIT_DEGREES * k)
+            for mode, s in settings.items():
+                f = renderers[mode].render(scene, cam, s)
+                if k >= 2:  # the first frames compile and fill the history
+                    times[mode].append(f.timings.get("taa" if mode == "taa" else "antialias", float("nan")))
+    finally:
+        for mode, r in renderers.items():
+            if r is not renderer:
+                r.release()
+    return {mode: float(np.median(t)) for mode, t in times.items()}

@@ -370,7 +370,7 @@ def test_halton_offsets_cover_the_pixel():
     """The first N offsets spread over the pixel: the first 16 fall in at least 14 of its 4 x 4
     cells (16 random points fill 10 on average) and the mean of the first 64 is within 1/64 of
     the centre."""
-    from viewer.render.jitter import halton_jitter
+    from viewer.render.graph.jitter import halton_jitter
 
     points = np.array([halton_jitter(k) for k in range(64)])
     assert (np.abs(points) < 0.5).all()

@@ -495,6 +495,8 @@ def build_parser() -> argparse.ArgumentParser:
     li.add_argument("--counts", default="1,16,64,256,1024,4096", metavar="N,N,...", help="light counts, one row each")
     fi = _bench_parser(bsub, "filters", "AA, motion blur and bloom: ms and error against their references")
     fi.add_argument("scene", nargs="?", default="demo:atrium")
+    fi.add_argument("--orbit-frames", type=positive_int, default=32, metavar="N",
+                    help="frames of the scripted orbit that temporal AA is measured over (0: no orbit rows)")
     pl = _bench_parser(bsub, "plan", "frame ms of the pruned plan against every pass forced on")
     pl.add_argument("scenes", nargs="*", help="scenes; shared:REL names ../shared/assets/REL (default: a few of each kind)")
     pr = _bench_parser(bsub, "precision", "G-buffer position and normal encodings: bytes against error", size="640x360")

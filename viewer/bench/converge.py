@@ -23,8 +23,8 @@ from time import perf_counter
 import numpy as np
 
 from viewer.bench.common import Rows, figure, markdown_table, plain_log_axis, progress, report
-from viewer.bench.filters import AA, edge_mask
-from viewer.bench.references import supersampled
+from viewer.bench.filters import AA
+from viewer.bench.references import edge_mask, supersampled
 from viewer.render.settings import Settings, without_filters
 
 COUNTS = (1, 2, 4, 8, 16, 32, 64)

@@ -15,10 +15,9 @@ Errors are on display values in [0, 1]: MAE and PSNR on all covered pixels and o
 from __future__ import annotations
 
 import numpy as np
-from scipy import ndimage
 
 from viewer.bench.common import Rows, Session, figure, markdown_table, median_ms, median_of, progress, report, timed_frames
-from viewer.bench.references import BEFORE_AA, box_downsample, shutter_average, supersampled
+from viewer.bench.references import BEFORE_AA, box_downsample, edge_mask, shutter_average, supersampled
 from viewer.reference.tonemap import display
 from viewer.render.settings import without_filters
 
@@ -32,26 +31,6 @@ COLUMNS = [("filter", "filter", ""), ("mode", "mode", ""), ("ms", "ms", ".2f"), 
            ("psnr_edges", "PSNR edges", ".2f"), ("note", "note", "")]
 MB_SAMPLES = (2, 4, 8, 16, 32)
 SHUTTER_SPEED = 0.015  # the camera slides so that the scene moves this fraction of the width over the shutter
-
-
-def edge_mask(frame) -> np.ndarray:
-    """Geometric edges of a frame, from its G-buffer (CPU, independent of the shader's mask)."""
-    from viewer.render.gpu.export import gbuffer_arrays
-
-    g = gbuffer_arrays(frame)
-    d = g["depth"]
-    inv = np.where(np.isfinite(d), 1.0 / np.maximum(d, 1e-30), 0.0)
-    covered = inv > 0
-    n = np.nan_to_num(g["normal"])
-    edge = np.zeros(d.shape, bool)
-    for axis in (0, 1):
-        lap = np.abs(np.roll(inv, 1, axis) + np.roll(inv, -1, axis) - 2 * inv)
-        edge |= covered & (lap > 0.05 * inv)
-        edge |= np.roll(covered, 1, axis) != covered
-        both = covered & np.roll(covered, 1, axis)
-        edge |= both & (np.sum(n * np.roll(n, 1, axis), axis=-1) < 0.5)
-    edge[0], edge[-1], edge[:, 0], edge[:, -1] = False, False, False, False
-    return ndimage.binary_dilation(edge, iterations=1)
 
 
 def errors(image: np.ndarray, ref: np.ndarray, edges: np.ndarray) -> dict:
@@ -169,7 +148,7 @@ def bloom_rows(make, scene, camera, size, frames) -> list[dict]:
     return rows
 
 
-def run(spec="demo:atrium", size=(1280, 720), frames=5, log=progress) -> list[dict]:
+def run(spec="demo:atrium", size=(1280, 720), frames=5, log=progress, orbit_frames: int = 32) -> list[dict]:
     from viewer.scene import load_scene
 
     scene = load_scene(spec)
@@ -187,7 +166,8 @@ def run(spec="demo:atrium", size=(1280, 720), frames=5, log=progress) -> list[di
         log("bloom done")
         from viewer.bench.temporal import orbit_rows
 
-        rows += orbit_rows(session.renderer, scene, camera, size, frames)
+        if orbit_frames > 0:
+            rows += orbit_rows(session.renderer, scene, camera, size, frames, orbit_frames)
     finally:
         session.release()
         release_context(ctx)
@@ -236,5 +216,5 @@ def plot(rows, path) -> None:
 def main(args) -> int:
     from viewer.cli import parse_size
 
-    rows = run(args.scene, parse_size(args.size), args.frames)
+    rows = run(args.scene, parse_size(args.size), args.frames, orbit_frames=getattr(args, "orbit_frames", 32))
     return report(rows, table(rows), plot, args)

@@ -5,6 +5,7 @@ many frames) where the filters are one cheap pass."""
 from __future__ import annotations
 
 import numpy as np
+from scipy import ndimage
 
 from viewer.reference.tonemap import display, srgb_decode, srgb_encode
 from viewer.render.settings import without_filters
@@ -64,3 +65,23 @@ def orbit_camera(camera, degrees: float):
     offset = np.subtract(camera.position, camera.target)
     turned = (c * offset[0] + s * offset[2], offset[1], -s * offset[0] + c * offset[2])
     return replace(camera, position=tuple(np.add(camera.target, turned)))
+
+
+def edge_mask(frame) -> np.ndarray:
+    """Geometric edges of a frame, from its G-buffer (CPU, independent of the shader's mask)."""
+    from viewer.render.gpu.export import gbuffer_arrays
+
+    g = gbuffer_arrays(frame)
+    d = g["depth"]
+    inv = np.where(np.isfinite(d), 1.0 / np.maximum(d, 1e-30), 0.0)
+    covered = inv > 0
+    n = np.nan_to_num(g["normal"])
+    edge = np.zeros(d.shape, bool)
+    for axis in (0, 1):
+        lap = np.abs(np.roll(inv, 1, axis) + np.roll(inv, -1, axis) - 2 * inv)
+        edge |= covered & (lap > 0.05 * inv)
+        edge |= np.roll(covered, 1, axis) != covered
+        both = covered & np.roll(covered, 1, axis)
+        edge |= both & (np.sum(n * np.roll(n, 1, axis), axis=-1) < 0.5)
+    edge[0], edge[-1], edge[:, 0], edge[:, -1] = False, False, False, False
+    return ndimage.binary_dilation(edge, iterations=1)

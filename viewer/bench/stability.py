@@ -25,7 +25,7 @@ import numpy as np
 from viewer.bench import stability_lighting, stability_transmission
 from viewer.bench.common import Rows, figure, plain_log_axis, progress
 from viewer.reference.raycast import interior
-from viewer.bench.stability_checks import (SIZE, Session, cpu_relative_error, forward_error, nonfinite_targets,
+from viewer.bench.stability_checks import (SIZE, Session, cpu_relative_error, forward_error, nonfinite_in, nonfinite_targets,
                                            oracle_errors, quad_stack_depth)
 from viewer.bench.stability_scenes import (DEGENERATE_OBJ, DEPTH_CAMERA, PAIR_DEPTHS, degenerate_gltf, depth_stack,
                                            framed, grazing_camera, grazing_scene, hdr_scene, room, transformed)
@@ -290,6 +290,45 @@ def _smaa_invariance(session):
     return err, frames, "aa.mode = smaa: demo:cornell at 1e5, x 1e-3, x 1e4 against it at the origin; grazing; 1 x 64, 64 x 1"
 
 
+def _taa_far_and_scaled(session):
+    """Temporal AA: four frames of a small orbit (history and velocity live) of demo:cornell 1e5
+    from the origin, x 1e-3 and x 1e4 against the same at the origin; every frame's history and
+    picture finite, also grazing and at 1 x 1, 1 x 64 and 64 x 1."""
+    from viewer.bench.references import orbit_camera
+    from viewer.render.settings import Settings
+
+    s = Settings()
+    s.aa.mode = "taa"
+
+    def orbit(sc, cam, size=SIZE):
+        r = session.renderer(size)
+        r.reset_history()
+        bad = set()
+        for k in range(4):
+            frame = r.render(sc, orbit_camera(cam, 0.5 * k), s, time=0.05 * k)
+            bad |= set(nonfinite_in(frame))
+        return frame.image().astype(int), sorted(bad)
+
+    base = transformed(load_demo("demo:cornell"), 1.0)
+    at_origin, bad = orbit(base, framed(base))
+    err = 0.0
+    for scale, offset in MOVES:
+        sc = transformed(load_demo("demo:cornell"), scale, offset)
+        cam = framed(transformed(load_demo("demo:cornell"), scale)).translated(offset)
+        image, more = orbit(sc, cam)
+        err, bad = max(err, float(np.abs(image - at_origin).max())), bad + more
+    grazing = Camera((0.0, 0.15, 4.0), (0.0, 0.0, -20.0), fov_y=50, near=0.01, far=200)
+    for cam, size in ((grazing, SIZE), (framed(base, (1, 1)), (1, 1)), (framed(base, (1, 64)), (1, 64)),
+                      (framed(base, (64, 1)), (64, 1))):
+        bad += orbit(base, cam, size)[1]
+    if bad:  # a non-finite target in any frame of the orbits: no bound can hold
+        err = float("inf")
+    changes = {"aa__mode": "taa"}
+    frames = [(base, grazing, SIZE, changes), (base, framed(base, (1, 1)), (1, 1), changes)]
+    return err, frames, ("aa.mode = taa, 4 frames of an orbit: demo:cornell at 1e5, x 1e-3, x 1e4 against it at the origin; "
+                         "grazing, 1 x 1, 1 x 64, 64 x 1 finite in every frame")
+
+
 def _baked_far_and_scaled(session):
     """ssao.baked: the lightmap is unwrapped in texel units about the scene's centre and the rays
     scale with R, so demo:cornell 1e5 from the origin, x 1e-3 and x 1e4 bakes the same AO."""
@@ -374,6 +413,8 @@ CASES: list[Case] = [
     Case("huge_scene", "a scene 20 km across", "max |x 1e4 - x 1| /255", 2, _scaled(1e4)),
     Case("smaa_far_and_scaled", "SMAA 1x: 1e5 from the origin, x 1e-3, x 1e4, grazing, one-pixel-wide images",
          "max |moved or scaled - at origin| /255", 2, _smaa_invariance),
+    Case("taa_far_and_scaled", "temporal AA: 1e5 from the origin, x 1e-3, x 1e4, grazing, 1 x 1 and one-pixel-wide images",
+         "max |moved or scaled - at origin| /255", 2, _taa_far_and_scaled),
     Case("baked_ao_far_and_scaled", "baked AO: 1e5 from the origin, x 1e-3, x 1e4", "p99 |AO moved or scaled - at origin|",
          0.02, _baked_far_and_scaled),
     Case("second_layer_far_and_scaled", "AO with a second depth layer: 1e5 from the origin, x 1e-3, x 1e4",

@@ -1,8 +1,8 @@
 """Temporal AA against the single-frame AA modes while the view moves (`bench filters`' orbit rows).
 
-A scripted orbit: the camera turns ORBIT_DEGREES a frame about its target (the window's orbit at
-45 deg/s and about 40 frames a second moves the scene about as much on screen), ORBIT_FRAMES
-frames. Every frame's edge error is taken against the 8 x 8 supersampled image of the same pose;
+A scripted orbit: the camera turns ORBIT_DEGREES a frame about its target (demo:atrium's scene
+then moves up to about a pixel a frame at ORBIT_SIZE: sub-pixel motion, where resampling the
+history costs most), ORBIT_FRAMES frames. Every frame's edge error is taken against the 8 x 8 supersampled image of the same pose;
 the row's RMSE pools every frame's edge pixels, and its ratio is to no AA over the same orbit.
 TAA runs at render scale 1 and 0.5 (resolved up to the output size); the others at scale 1. The
 references are 64x the pixels of each pose, so the orbit is rendered small (ORBIT_SIZE).
@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from viewer.bench.common import Rows, progress
-from viewer.bench.references import orbit_camera, supersampled
+from viewer.bench.references import edge_mask, orbit_camera, supersampled
 from viewer.render.settings import without_filters
 
 ORBIT_FRAMES = 32
@@ -28,8 +28,6 @@ MODES = (("none", 1.0), ("fxaa", 1.0), ("smaa", 1.0), ("taa", 1.0), ("taa", 0.5)
 
 def orbit_references(make, scene, camera, size, frames):
     """Per pose: the camera, its 8 x 8 supersampled image and its geometric edges."""
-    from viewer.bench.filters import edge_mask
-
     big, small = make((size[0] * 8, size[1] * 8)), make(size)
     poses = []
     for k in range(frames):
@@ -53,11 +51,11 @@ def pooled(errors) -> float:
     return float(np.sqrt(sum(e for e, _ in errors) / max(sum(n for _, n in errors), 1)))
 
 
-def orbit_rows(make, scene, camera, size, frames) -> list[dict]:
+def orbit_rows(make, scene, camera, size, frames, orbit_frames: int = ORBIT_FRAMES) -> list[dict]:
     from viewer.render.renderer import Renderer
 
-    progress(f"orbit: {ORBIT_FRAMES} poses' 8 x 8 references at {ORBIT_SIZE[0]}x{ORBIT_SIZE[1]} ...")
-    poses = orbit_references(make, scene, camera, ORBIT_SIZE, ORBIT_FRAMES)
+    progress(f"orbit: {orbit_frames} poses' 8 x 8 references at {ORBIT_SIZE[0]}x{ORBIT_SIZE[1]} ...")
+    poses = orbit_references(make, scene, camera, ORBIT_SIZE, orbit_frames)
     ms = aa_pass_ms(make(size), scene, camera, frames)
     rows = Rows()
     none = None
@@ -70,12 +68,12 @@ def orbit_rows(make, scene, camera, size, frames) -> list[dict]:
             r.release()
         rmse = pooled(errors)
         none = rmse if mode == "none" else none
-        after3 = pooled(errors[3:])
+        after3 = pooled(errors[3:]) if len(errors) > 3 else float("nan")
         rows.append({"filter": "aa orbit", "mode": f"{mode} scale {scale:g}", "ms": ms.get(mode, float("nan")) if scale == 1 else float("nan"),
                      "frame_ms": float("nan"), "mae_all": float("nan"), "mae_edges": float("nan"), "rmse_edges": rmse,
                      "psnr_all": float("nan"), "psnr_edges": float("nan"), "ratio_to_none": rmse / none,
-                     "ratio_after_3": after3 / pooled(none_errors[3:]) if mode != "none" else 1.0,
-                     "note": f"{ORBIT_FRAMES} frames turning {ORBIT_DEGREES} deg each at {ORBIT_SIZE[0]}x{ORBIT_SIZE[1]}, "
+                     "ratio_after_3": after3 / pooled(none_errors[3:]) if mode != "none" and len(errors) > 3 else 1.0,
+                     "note": f"{orbit_frames} frames turning {ORBIT_DEGREES} deg each at {ORBIT_SIZE[0]}x{ORBIT_SIZE[1]}, "
                              f"each against its pose's 8 x 8 image; ms: the AA pass at {size[0]}x{size[1]} while orbiting"})
         if mode == "none":
             none_errors = errors

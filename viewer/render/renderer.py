@@ -33,7 +33,7 @@ from viewer.render.lighting.lights import LightPacker, visible
 from viewer.render.graph.scene_traits import SceneTraits, scale_between
 from viewer.render.settings import Settings
 from viewer.render.gpu.shaders import ShaderLibrary
-from viewer.render.jitter import halton_jitter
+from viewer.render.graph.jitter import halton_jitter
 from viewer.render.graph.targets import TargetPool, read_target
 from viewer.render.graph.timing import PassTimer
 from viewer.render.graph.views import find_view
@@ -223,8 +223,10 @@ class Renderer:
         return out
 
     def reset_history(self) -> None:
-        """Forget temporal AA's history (a camera cut the renderer cannot see from the motion)."""
+        """Forget temporal AA's history (a camera cut the renderer cannot see from the motion); the
+        jitter sequence starts over too, so that the frames after a reset are the same every time."""
         next(p for p in self.passes if p.name == "taa").reset_requested = True
+        self.taa_index = 0
 
     def _refinement(self, refine, scene, camera, settings, time, inputs, shutter, aspect) -> bool:
         """Whether this frame refines, and which jittered frame it is (self.refine_index)."""

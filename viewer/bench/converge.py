@@ -38,7 +38,14 @@ def refined_frames(renderer, scene, camera, settings, counts, on_frame):
     yields (n, ms so far) at every n in counts."""
     s = settings.copy()
     s.render.refine_frames = max(counts)
-    renderer.render(scene, camera, s)  # compile and upload outside the timing
+    # Compile and upload outside the timing: a plain frame and two still frames of a view beside
+    # this one (the first still frame and the later ones are different programs).
+    warm = camera or scene.default_camera(renderer.size[0] / renderer.size[1])
+    warm = warm.translated((1e-3, 0.0, 0.0))
+    renderer.render(scene, warm, s)
+    for _ in range(2):
+        renderer.render(scene, warm, s, refine=True)
+    renderer.render(scene, camera, s)
     renderer.ctx.finish()
     elapsed = 0.0
     for k in range(max(counts)):

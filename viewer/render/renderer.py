@@ -47,8 +47,9 @@ PLAN_NEUTRAL_GROUPS = ("profile",)
 
 
 def refine_jitter(index: int) -> tuple[float, float]:
-    """The sub-pixel offset (pixels) of refinement frame `index`: the Halton (2, 3) sequence."""
-    return halton_jitter(index)
+    """The sub-pixel offset (pixels) of refinement frame `index`: none for the first (the still
+    image starts from the frame as it is), then the Halton (2, 3) sequence."""
+    return (0.0, 0.0) if index == 0 else halton_jitter(index - 1)
 
 
 def refine_limit(settings) -> int:

@@ -94,8 +94,9 @@ def test_below_full_resolution_the_window_turns_the_ao_guard_band_off():
 
 
 def test_reduced_effects_while_moving():
-    """render.moving_effects = reduced: a frame below full size leaves out AA, motion blur and SSAO
-    (bloom and shadows stay), the panel says which, and the full-size frame keeps them all."""
+    """render.moving_effects = reduced: a frame below full size leaves out AA (but temporal AA),
+    motion blur and SSAO (bloom and shadows stay), the panel says which, and the full-size frame
+    keeps them all."""
     from conftest import scene
     from viewer.app.dynamic_resolution import left_out_while_moving, settings_at_scale
     from viewer.app.panel import status_moving
@@ -111,3 +112,6 @@ def test_reduced_effects_while_moving():
     assert status_moving(left_out_while_moving(s, 0.5)) == "moving: aa, motion blur, ssao off"
     full = plan(sc, settings_at_scale(s, 1.0), (320, 180))
     assert full.step("antialias").runs and full.step("ssao").runs
+    s.aa.mode = "taa"  # the AA made for a moving view stays, and resolves up to the window
+    taa = plan(sc, settings_at_scale(s, 0.5), (320, 180), render_size=(160, 90))
+    assert taa.step("taa").runs and left_out_while_moving(s, 0.5) == ("motion_blur", "ssao")

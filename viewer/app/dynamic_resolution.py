@@ -61,7 +61,7 @@ class DynamicResolution:
 # with the ms it took of demo:atrium's moving frame at the 0.25 floor (1280x720 window, fenced,
 # two llvmpipe cores; every optional effect off: 57 ms, the default 109 ms):
 # - AA, 10.5 ms (edge mask and FXAA): the present pass's bilinear upscale of a quarter-size frame
-#   smooths more than AA does;
+#   smooths more than AA does (aa.mode = taa stays: it is the AA for a moving view);
 # - motion blur, 12.3 ms: the camera's own orbit, drawn anew 30 times a second;
 # - SSAO, 15.2 ms (AO, blur, upsample);
 # bloom (8.4 ms) and shadows (4 ms, the scene-wide map kept) stay: a glow or a shadow that
@@ -84,14 +84,16 @@ def settings_at_scale(settings, scale: float):
     reduced = settings.copy()
     reduced.ssao.guard_band = 0.0
     if settings.render.moving_effects == "reduced":
-        for group in REDUCED_WHILE_MOVING:
+        for group in left_out_while_moving(settings, scale):
             getattr(reduced, group).switch_off()
     return reduced
 
 
 def left_out_while_moving(settings, scale: float) -> tuple[str, ...]:
-    """The effects a frame at `scale` leaves out that the settings turn on (for the panel)."""
+    """The effects a frame at `scale` leaves out that the settings turn on (for the panel).
+    Temporal AA stays: it is the AA made for a moving view, and resolves the frame up to the window."""
     if scale >= 1.0 or settings.render.moving_effects != "reduced":
         return ()
-    on = {"aa": settings.aa.mode != "none", "motion_blur": settings.motion_blur.enabled, "ssao": settings.ssao.enabled}
+    on = {"aa": settings.aa.mode not in ("none", "taa"), "motion_blur": settings.motion_blur.enabled,
+          "ssao": settings.ssao.enabled}
     return tuple(g for g in REDUCED_WHILE_MOVING if on[g])

@@ -64,9 +64,10 @@ class RenderSettings:
     refine_frames: int = option(64, "still-frame refinement: while nothing changes, up to this many frames are "
                                 "averaged, each with a new sub-pixel position (Halton 2, 3: N frames are N x "
                                 "supersampling) and new samples of whatever is sampled (0: off)", lo=0, hi=4096)
-    moving_effects: str = option("reduced", "the window while the view moves below full resolution: reduced = no AA, "
-                                 "motion blur or SSAO (they cost the moving frame about as much as everything else "
-                                 "on software GL; the still frame brings them back); all = every effect as set",
+    moving_effects: str = option("reduced", "the window while the view moves below full resolution: reduced = no AA "
+                                 "(temporal AA stays), motion blur or SSAO (they cost the moving frame about as much as "
+                                 "everything else on software GL; the still frame brings them back); all = every "
+                                 "effect as set",
                                  choices=("reduced", "all"))
     refine_subpixel: bool = option(True, "still frames move the sub-pixel position (off: every still frame samples "
                                    "the pixel centre and only the sampled lighting converges; for measuring it)")

@@ -62,11 +62,17 @@ uniform sampler2D u_diffuse_transmission_color_tex;  // 19: rgb, sRGB
 // KHR_texture_transform, identity when absent.
 uniform int u_uv_set[20];
 uniform mat3 u_uv_transform[20];
-// Still frames being refined sample textures a little sharper with each frame (a negative LOD
-// bias, -1/2 log2 of the frames so far, down to the still image's frame count): N frames are N
-// samples a pixel, whose average stands for the texture at sqrt(N) times the resolution, as the
-// supersampled reference samples it. 0 otherwise.
+// A material texture of a slot. Still frames being refined (LOD_BIAS) sample textures a little
+// sharper with each frame (a negative LOD bias, -1/2 log2 of the frames so far, down to the still
+// image's frame count): N frames are N samples a pixel, whose average stands for the texture at
+// sqrt(N) times the resolution, as the supersampled reference samples it. Other frames compile
+// without the bias: an explicit one is not free on software GL.
+#ifdef LOD_BIAS
 uniform float u_lod_bias;
+#define material_texture(tex, slot) texture(tex, slot_uv(slot), u_lod_bias)
+#else
+#define material_texture(tex, slot) texture(tex, slot_uv(slot))
+#endif
 
 in vec3 v_position;   // camera-relative world position
 in vec3 v_normal;
@@ -91,7 +97,7 @@ void sample_features(inout Surface s, vec3 T, vec3 B, vec3 geometric_normal) {
     vec3 specular = u_sg_specular;
     float gloss = u_sg_glossiness;
 #ifdef HAS_SPECULAR_GLOSSINESS_TEX
-    vec4 sg = texture(u_specular_glossiness_tex, slot_uv(15), u_lod_bias);
+    vec4 sg = material_texture(u_specular_glossiness_tex, 15);
     specular *= sg.rgb;
     gloss *= sg.a;
 #endif
@@ -107,10 +113,10 @@ void sample_features(inout Surface s, vec3 T, vec3 B, vec3 geometric_normal) {
     vec3 color = u_specular_color;
     float factor = u_specular_factor;
 #ifdef HAS_SPECULAR_COLOR_TEX
-    color *= texture(u_specular_color_tex, slot_uv(11), u_lod_bias).rgb;
+    color *= material_texture(u_specular_color_tex, 11).rgb;
 #endif
 #ifdef HAS_SPECULAR_TEX
-    factor *= texture(u_specular_tex, slot_uv(10), u_lod_bias).a;
+    factor *= material_texture(u_specular_tex, 10).a;
 #endif
     s.specular_f0 = min(color, vec3(1.0)) * factor;
     s.specular_f90 = factor;
@@ -119,14 +125,14 @@ void sample_features(inout Surface s, vec3 T, vec3 B, vec3 geometric_normal) {
     s.clearcoat = u_clearcoat;
     s.clearcoat_roughness = u_clearcoat_roughness;
 #ifdef HAS_CLEARCOAT_TEX
-    s.clearcoat *= texture(u_clearcoat_tex, slot_uv(5), u_lod_bias).r;
+    s.clearcoat *= material_texture(u_clearcoat_tex, 5).r;
 #endif
 #ifdef HAS_CLEARCOAT_ROUGHNESS_TEX
-    s.clearcoat_roughness *= texture(u_clearcoat_roughness_tex, slot_uv(6), u_lod_bias).g;
+    s.clearcoat_roughness *= material_texture(u_clearcoat_roughness_tex, 6).g;
 #endif
     s.clearcoat_normal = geometric_normal;  // without its own normal map the coat is not normal-mapped
 #ifdef HAS_CLEARCOAT_NORMAL_TEX
-    vec3 ct = texture(u_clearcoat_normal_tex, slot_uv(7), u_lod_bias).xyz * 2.0 - 1.0;
+    vec3 ct = material_texture(u_clearcoat_normal_tex, 7).xyz * 2.0 - 1.0;
     ct.xy *= u_clearcoat_normal_scale;
     vec3 cn = T * ct.x + B * ct.y + geometric_normal * ct.z;
     s.clearcoat_normal = dot(cn, cn) > 1e-20 ? normalize(cn) : geometric_normal;
@@ -136,10 +142,10 @@ void sample_features(inout Surface s, vec3 T, vec3 B, vec3 geometric_normal) {
     s.sheen_color = u_sheen_color;
     s.sheen_roughness = u_sheen_roughness;
 #ifdef HAS_SHEEN_COLOR_TEX
-    s.sheen_color *= texture(u_sheen_color_tex, slot_uv(8), u_lod_bias).rgb;
+    s.sheen_color *= material_texture(u_sheen_color_tex, 8).rgb;
 #endif
 #ifdef HAS_SHEEN_ROUGHNESS_TEX
-    s.sheen_roughness *= texture(u_sheen_roughness_tex, slot_uv(9), u_lod_bias).a;
+    s.sheen_roughness *= material_texture(u_sheen_roughness_tex, 9).a;
 #endif
 #endif
 #ifdef MAT_IRIDESCENCE
@@ -147,18 +153,18 @@ void sample_features(inout Surface s, vec3 T, vec3 B, vec3 geometric_normal) {
     s.iridescence_ior = u_iridescence_ior;
     s.iridescence_thickness = u_iridescence_thickness.y;
 #ifdef HAS_IRIDESCENCE_TEX
-    s.iridescence *= texture(u_iridescence_tex, slot_uv(12), u_lod_bias).r;
+    s.iridescence *= material_texture(u_iridescence_tex, 12).r;
 #endif
 #ifdef HAS_IRIDESCENCE_THICKNESS_TEX
     s.iridescence_thickness = mix(u_iridescence_thickness.x, u_iridescence_thickness.y,
-                                  texture(u_iridescence_thickness_tex, slot_uv(13), u_lod_bias).g);
+                                  material_texture(u_iridescence_thickness_tex, 13).g);
 #endif
 #endif
 #ifdef MAT_ANISOTROPY
     vec2 direction = vec2(1.0, 0.0);
     s.anisotropy = u_anisotropy;
 #ifdef HAS_ANISOTROPY_TEX
-    vec3 at = texture(u_anisotropy_tex, slot_uv(14), u_lod_bias).rgb;
+    vec3 at = material_texture(u_anisotropy_tex, 14).rgb;
     direction = at.rg * 2.0 - 1.0;
     s.anisotropy *= at.b;
 #endif
@@ -172,13 +178,13 @@ void sample_features(inout Surface s, vec3 T, vec3 B, vec3 geometric_normal) {
 #ifdef TRANSMISSION  // KHR_materials_transmission and _volume (common/transmission.glsl)
     s.transmission = u_transmission;
 #ifdef HAS_TRANSMISSION_TEX
-    s.transmission *= texture(u_transmission_tex, slot_uv(16), u_lod_bias).r;
+    s.transmission *= material_texture(u_transmission_tex, 16).r;
 #endif
     s.transmission = clamp(s.transmission, 0.0, 1.0);
 #ifdef VOLUME
     s.thickness = u_thickness;
 #ifdef HAS_THICKNESS_TEX
-    s.thickness *= texture(u_thickness_tex, slot_uv(17), u_lod_bias).g;
+    s.thickness *= material_texture(u_thickness_tex, 17).g;
 #endif
     s.thickness = max(s.thickness, 0.0);
 #endif
@@ -187,10 +193,10 @@ void sample_features(inout Surface s, vec3 T, vec3 B, vec3 geometric_normal) {
     s.diffuse_transmission = u_diffuse_transmission;
     s.diffuse_transmission_color = u_diffuse_transmission_color;
 #ifdef HAS_DIFFUSE_TRANSMISSION_TEX
-    s.diffuse_transmission *= texture(u_diffuse_transmission_tex, slot_uv(18), u_lod_bias).a;
+    s.diffuse_transmission *= material_texture(u_diffuse_transmission_tex, 18).a;
 #endif
 #ifdef HAS_DIFFUSE_TRANSMISSION_COLOR_TEX
-    s.diffuse_transmission_color *= texture(u_diffuse_transmission_color_tex, slot_uv(19), u_lod_bias).rgb;
+    s.diffuse_transmission_color *= material_texture(u_diffuse_transmission_color_tex, 19).rgb;
 #endif
     s.diffuse_transmission = clamp(s.diffuse_transmission, 0.0, 1.0);
     s.diffuse_transmission_color = clamp(s.diffuse_transmission_color, 0.0, 1.0);
@@ -204,14 +210,14 @@ void sample_features(inout Surface s, vec3 T, vec3 B, vec3 geometric_normal) {
 Surface sample_material() {
     Surface s;
 #ifdef HAS_BASE_COLOR_TEX
-    vec4 base = u_base_color * VERTEX_COLOR * texture(u_base_color_tex, slot_uv(0), u_lod_bias);
+    vec4 base = u_base_color * VERTEX_COLOR * material_texture(u_base_color_tex, 0);
 #else
     vec4 base = u_base_color * VERTEX_COLOR;
 #endif
     s.base_color = base.rgb;
     s.alpha = base.a;
 #ifdef HAS_MR_TEX
-    vec4 mr = texture(u_mr_tex, slot_uv(1), u_lod_bias);
+    vec4 mr = material_texture(u_mr_tex, 1);
     s.roughness = clamp(u_roughness * mr.g, 0.0, 1.0);
     s.metallic = clamp(u_metallic * mr.b, 0.0, 1.0);
 #else
@@ -219,12 +225,12 @@ Surface sample_material() {
     s.metallic = clamp(u_metallic, 0.0, 1.0);
 #endif
 #ifdef HAS_OCCLUSION_TEX
-    s.occlusion = 1.0 + u_occlusion_strength * (texture(u_occlusion_tex, slot_uv(3), u_lod_bias).r - 1.0);
+    s.occlusion = 1.0 + u_occlusion_strength * (material_texture(u_occlusion_tex, 3).r - 1.0);
 #else
     s.occlusion = 1.0;
 #endif
 #ifdef HAS_EMISSIVE_TEX
-    s.emissive = u_emissive * texture(u_emissive_tex, slot_uv(4), u_lod_bias).rgb;
+    s.emissive = u_emissive * material_texture(u_emissive_tex, 4).rgb;
 #else
     s.emissive = u_emissive;
 #endif
@@ -242,7 +248,7 @@ Surface sample_material() {
     }
     vec3 geometric_normal = N;
 #ifdef HAS_NORMAL_TEX
-    vec3 tn = texture(u_normal_tex, slot_uv(2), u_lod_bias).xyz * 2.0 - 1.0;
+    vec3 tn = material_texture(u_normal_tex, 2).xyz * 2.0 - 1.0;
     tn.xy *= u_normal_scale;
     vec3 n = T * tn.x + B * tn.y + N * tn.z;
     N = dot(n, n) > 1e-20 ? normalize(n) : N;

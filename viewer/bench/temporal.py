@@ -89,13 +89,12 @@ def aa_pass_ms(renderer, scene, camera, frames) -> dict:
         settings[mode] = Settings()
         settings[mode].aa.mode = mode
         settings[mode].profile.fence = True
-    times = {mode: [] for mode in settings}
-    renderers = {mode: renderer if mode == "fxaa" else None for mode in settings}
     from viewer.render.renderer import Renderer
 
-    for mode in settings:  # a renderer each: TAA's history must follow its own frames
-        if renderers[mode] is None:
-            renderers[mode] = Renderer(renderer.ctx, renderer.size, timing="fence")
+    times = {mode: [] for mode in settings}
+    # A renderer each (the given one for the first): TAA's history must follow its own frames.
+    renderers = {mode: renderer if k == 0 else Renderer(renderer.ctx, renderer.size, timing="fence")
+                 for k, mode in enumerate(settings)}
     try:
         for k in range(frames + 2):
             cam = orbit_camera(camera, ORBIT_DEGREES * k)

@@ -143,7 +143,8 @@ class Renderer:
         `refine`: still-frame refinement. While a frame is made of exactly what the previous one
         was (scene, time, camera, settings, sizes), each new frame is drawn with the next sub-pixel
         jitter (the Halton (2, 3) sequence) and averaged in linear light with those before it, up to
-        refine_limit(settings) (render.refine_frames); frames after that show the same image. Any change starts a new image. `Frame.refined` says how many are in.
+        refine_limit(settings) (render.refine_frames); frames after that show the same image. Any
+        change starts a new image. `Frame.refined` says how many are in.
 
         `present_into`: a framebuffer of the output size (a window's) that the present pass draws
         into directly, where it runs, instead of its own target: one full-size copy less.

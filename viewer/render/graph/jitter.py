@@ -1,4 +1,5 @@
-"""Sub-pixel sample positions shared by still-frame refinement and temporal AA.
+"""Sample positions shared by still-frame refinement and temporal AA: the sub-pixel jitter, and
+the R2 points that sampled effects take a new offset from each frame.
 
 A Halton (2, 3) sequence: low-discrepancy, so that the first N offsets of any N cover the pixel
 about evenly and N still frames averaged are N x supersampling of the pixel's box (an ordered
@@ -23,3 +24,14 @@ def halton_jitter(index: int) -> tuple[float, float]:
     """Sample `index`'s offset from the pixel centre, pixels, each coordinate in (-0.5, 0.5)."""
     k = int(index) + 1
     return radical_inverse(k, 2) - 0.5, radical_inverse(k, 3) - 0.5
+
+
+# The R2 sequence's step (Roberts 2018: 1/g and 1/g^2, g the plastic number's generalisation to 2D).
+R2_STEP = (0.7548776662466927, 0.5698402909980532)
+
+
+def r2_offset(index: int) -> tuple[float, float]:
+    """The index-th point of the R2 sequence from (0, 0): evenly spread in [0, 1)^2 for every
+    count of points, for effects that draw new samples each frame of a sequence (AO's noise
+    shift, the shadow kernel's turn); index 0 is (0, 0), the frame as it is without a sequence."""
+    return (float((index * R2_STEP[0]) % 1.0), float((index * R2_STEP[1]) % 1.0))

@@ -81,8 +81,11 @@ class GBufferPass(Pass):
         velocity = "velocity" in names
         if velocity:
             defines["MOTION_VECTORS"] = 1  # mesh.vert works out last frame's positions only then
-        uniforms = {"u_cam_forward": tuple(frame.camera.forward), "u_viewport": tuple(float(v) for v in frame.size),
-                    "u_lod_bias": refine_lod_bias(frame)}
+        uniforms = {"u_cam_forward": tuple(frame.camera.forward), "u_viewport": tuple(float(v) for v in frame.size)}
+        lod_bias = refine_lod_bias(frame)
+        if lod_bias != 0.0:
+            defines["LOD_BIAS"] = 1
+            uniforms["u_lod_bias"] = lod_bias
         if velocity:
             uniforms["u_jitter"] = tuple(float(v) for v in frame.camera.jitter)
             uniforms["u_prev_view_proj"] = transforms.gl_bytes(frame.motion.previous_view_proj_rel)

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import moderngl
 import numpy as np
 
+from viewer.render.graph.jitter import r2_offset
 from viewer.render.graph.framegraph import Pass, Stage
 from viewer.render.graph.fullscreen import draw_fullscreen
 from viewer.render.gpu.gl_raw import GL_DEPTH_COMPONENT32F
@@ -194,7 +195,7 @@ def shadow_kernel(index: int) -> tuple[float, float, float, float]:
     of a sequence) keeps the kernel as it is."""
     if index == 0:
         return (1.0, 0.0, 0.0, 0.0)
-    u, v = (index * 0.7548776662466927) % 1.0, (index * 0.5698402909980532) % 1.0
+    u, v = r2_offset(index)
     angle = 2.0 * np.pi * u
     return (float(np.cos(angle)), float(np.sin(angle)), float(v - 0.5), float(((u + v) % 1.0) - 0.5))
 

@@ -19,6 +19,7 @@ import numpy as np
 
 from viewer.render.lighting.ao_params import ssao_radius
 from viewer.render.graph.fullscreen import DepthMask, draw_fullscreen
+from viewer.render.graph.jitter import r2_offset
 from viewer.render.graph.framegraph import Pass, Stage
 from viewer.render.graph.registry import register_pass
 from viewer.render.graph.targets import TargetDesc
@@ -114,7 +115,7 @@ def frame_offset(index: int) -> tuple[float, float]:
     """The noise's shift for frame `index` of a sequence (refinement, TAA): the R2 sequence
     (Roberts 2018), so that the frames of a still image turn the slices and steps to new, evenly
     spread offsets, and their average integrates AO over more directions than one frame has."""
-    return (float((index * 0.7548776662466927) % 1.0), float((index * 0.5698402909980532) % 1.0))
+    return r2_offset(index)
 
 
 def _ao_uniforms(frame) -> dict:

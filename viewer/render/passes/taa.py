@@ -1,7 +1,7 @@
 """Temporal antialiasing with upsampling (`aa.mode = taa`, shaders/taa.frag).
 
 Every frame the renderer moves the projection by the next Halton (2, 3) sub-pixel offset
-(viewer/render/jitter.py); this pass resolves the jittered frame against the history, the
+(viewer/render/graph/jitter.py); this pass resolves the jittered frame against the history, the
 previous resolves reprojected along the velocity target, and keeps the history at the **output**
 size: a frame rendered below it (dynamic resolution) is resolved up to it.
 

@@ -16,7 +16,10 @@ uniform float u_bloom_scale;
 // TONEMAP: the operator, 0 aces, 1 reinhard, 2 none, 3 neutral: compiled in, so that the frame
 // pays for one curve (as a uniform, llvmpipe evaluated every curve at every pixel)
 
-out vec4 out_color;
+layout(location = 0) out vec4 out_color;
+#ifdef DISPLAY_COPY
+layout(location = 1) out vec4 out_display;  // the same, sRGB-encoded: temporal AA's picture where it keeps the sample
+#endif
 
 void main() {
     vec3 hdr = texelFetch(u_hdr, ivec2(gl_FragCoord.xy), 0).rgb;
@@ -28,7 +31,13 @@ void main() {
     // curve's v * v inside float range, far beyond where every curve is white.
     vec3 shown = tonemap(finite_clamp(finite_clamp(hdr, 3.0e38) * u_exposure, 1.0e18), TONEMAP);
 #ifdef LINEAR_OUTPUT
-    out_color = vec4(clamp(shown, 0.0, 1.0), 1.0);  // display values, linear: temporal AA encodes them
+    // Display values, linear: temporal AA encodes them. Alpha: their perceptual luma (the square
+    // root of YCoCg's Y), where temporal AA looks for what its resolve can change.
+    vec3 linear_shown = clamp(shown, 0.0, 1.0);
+    out_color = vec4(linear_shown, sqrt(dot(linear_shown, vec3(0.25, 0.5, 0.25))));
+#ifdef DISPLAY_COPY
+    out_display = vec4(srgb_encode(linear_shown), 1.0);
+#endif
 #else
     out_color = vec4(srgb_encode(shown), 1.0);
 #endif

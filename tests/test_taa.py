@@ -69,6 +69,35 @@ def test_orbit_beats_no_aa_at_every_frame(make_renderer):
     assert np.sqrt(sq_taa / sq_none) <= 0.8
 
 
+
+def test_resolve_skipped_only_where_it_would_change_little(make_renderer):
+    """The resolve runs only where the frame's luma varies by aa.taa_skip_contrast or more over the
+    texels it reads; elsewhere the current sample is kept. Over an orbit against each pose's 8 x 8
+    image: with the skip, the edge error is within 5 % of the resolve run everywhere (measured:
+    equal to 0.1 %) and the pictures are within 0.25/255 on average (0.02/255), while the resolve
+    runs on a small part of the image (2 % here); with a skip of 1 (nothing is resolved: the plain
+    jittered frame) the edge error is far higher (2.3x). (Pixel by pixel the two runs' histories drift
+    apart: where the clip restarts a pixel's history depends on the frames before.)"""
+    sc = tilted_box(7)
+    big = make_renderer((SIZE[0] * 8, SIZE[1] * 8))
+    small = make_renderer(SIZE)
+    runs = {skip: make_renderer(SIZE) for skip in (0.0, 0.02, 1.0)}
+    sq = {skip: 0.0 for skip in runs}
+    mean = 0.0
+    for k in range(10):
+        cam = orbit_camera(BOX_CAMERA, 0.5 * k)
+        ref = supersampled(lambda size: big, sc, cam, taa_settings(), SIZE, 8, 8)
+        edges = edge_mask(small.render(sc, cam, without_filters(render__view="albedo")))
+        frames = {skip: r.render(sc, cam, taa_settings(aa__taa_skip_contrast=skip)) for skip, r in runs.items()}
+        for skip, frame in frames.items():
+            sq[skip] += edge_rms(frame.image(), ref, edges) ** 2
+        mean = max(mean, float(np.abs(frames[0.0].image().astype(float) - frames[0.02].image()).mean()))
+    resolved = float((frames[0.02].target("taa_mask_depth") > 0.5).mean())
+    assert 0.005 < resolved < 0.5, resolved
+    assert sq[0.02] <= 1.05 ** 2 * sq[0.0] and mean <= 0.25, (sq, mean)
+    assert sq[1.0] > 2.0 * sq[0.0], sq
+
+
 def checker_wall_scene(speed: float):
     """moving_box_scene's yellow box sliding in front of a checkered wall (squares of about 12 px)."""
     sc = moving_box_scene(speed)
@@ -78,7 +107,7 @@ def checker_wall_scene(speed: float):
     return sc
 
 
-def disocclusion_errors(make_renderer, tolerance=None, clip=None) -> tuple[float, float]:
+def disocclusion_errors(make_renderer, tolerance=None, clip=None, skip=None) -> tuple[float, float]:
     """The box moves right 3.3 px a frame over the checkered wall. Against the 4 x 4 supersampled
     image of the last frame: TAA's mean error on the wall the box uncovered two and three frames
     before, and on the wall far from the box (the texture's own error, the level to return to)."""
@@ -90,6 +119,8 @@ def disocclusion_errors(make_renderer, tolerance=None, clip=None) -> tuple[float
     s = without_filters(keep=AA, aa__mode="taa", shadows__enabled=False)
     if clip is not None:
         s.aa.taa_clip = clip
+    if skip is not None:
+        s.aa.taa_skip_contrast = skip
     r, probe = make_renderer(size), make_renderer(size)
     saved = taa.DEPTH_TOLERANCE
     try:
@@ -115,11 +146,13 @@ def disocclusion_errors(make_renderer, tolerance=None, clip=None) -> tuple[float
 def test_no_ghost_after_a_disocclusion(make_renderer):
     """Two and three frames after the box uncovered the wall, the wall there is as close to the
     supersampled image as the wall far from the box, within 2/255 on average (measured: 2-2.5/255
-    there, 1.4/255 far; one frame after, 11/255, while the current frame alone fills it in). With
-    the history kept there (no depth rejection, no clip) the box's yellow trails behind it."""
-    uncovered, far = disocclusion_errors(make_renderer)
-    assert uncovered <= far + 2 / 255, (uncovered, far)
-    ghost, _ = disocclusion_errors(make_renderer, tolerance=1e30, clip=0.0)
+    there, 1.4/255 far; one frame after, 11/255, while the current frame alone fills it in), with
+    the resolve run everywhere and with it skipped where the frame is flat. With the history kept
+    there (no depth rejection, no clip, resolved everywhere) the box's yellow trails behind it."""
+    for skip in (0.0, None):
+        uncovered, far = disocclusion_errors(make_renderer, skip=skip)
+        assert uncovered <= far + 2 / 255, (skip, uncovered, far)
+    ghost, _ = disocclusion_errors(make_renderer, tolerance=1e30, clip=0.0, skip=0.0)
     assert ghost > 3 * uncovered and ghost > 8 / 255, (ghost, uncovered)
 
 
@@ -154,7 +187,7 @@ def test_nan_in_the_history_does_not_survive(make_renderer):
     s = taa_settings()
     for k in range(3):
         r.render(sc, orbit_camera(BOX_CAMERA, 0.5 * k), s)
-    poison = np.full((48, 64, 4), np.nan, np.float32)
+    poison = np.full((48, 64, 4), np.nan, np.float16)
     poison[::2] = np.inf
     for name in taa.HISTORY:
         r.pool.texture(name).write(poison.tobytes())
@@ -238,3 +271,39 @@ def test_bloom_and_motion_blur_after_taa(make_renderer):
     streak_mb = np.abs(mb - sharp).mean()
     streak_taa = np.abs(both - sharp).mean()
     assert streak_mb > 0.3 and abs(streak_taa - streak_mb) <= 0.25 * streak_mb, (streak_mb, streak_taa)
+
+
+def test_history_floor_reprojection_oracle():
+    """viewer/bench/reprojection.py, the bench's floor of an output-size history (numpy, float64):
+    Catmull-Rom reproduces a linear ramp at any sub-pixel offset and an image moved by whole
+    pixels exactly; the nearest surface's velocity moves an edge with the object in front; the
+    depth test holds a surface seen in both frames and the background, and rejects a point that an
+    occluder hid the frame before."""
+    from viewer.bench.reprojection import holds, nearest_surface_velocity, reproject, resample
+
+    h, w = 12, 16
+    y, x = np.mgrid[0:h, 0:w].astype(np.float64) + 0.5
+    ramp = np.stack([x / w, y / h, 0.5 + 0 * x], axis=-1)
+    inner = np.s_[3:-3, 3:-3]  # away from the repeated border
+    moved = resample(ramp, x - 0.37, y + 0.81)
+    assert np.allclose(moved[..., 0][inner], (x - 0.37)[inner] / w) and np.allclose(moved[..., 1][inner], (y + 0.81)[inner] / h)
+    rng = np.random.default_rng(3)
+    image = rng.random((h, w, 3))
+    assert np.allclose(resample(image, x - 2, y + 1)[inner], image[4:-2, 1:-5])  # rows are top-down
+
+    depth = np.full((h, w), 5.0)
+    depth[:, 8:] = 1.0  # an object in front on the right
+    velocity = np.zeros((h, w, 2))
+    velocity[:, 8:, 0] = 1.5
+    dilated = nearest_surface_velocity(velocity, depth)
+    assert np.all(dilated[:, 7, 0] == 1.5) and np.all(dilated[:, 5, 0] == 0.0)  # the edge's pixel moves with it
+
+    sx = x - dilated[..., 0]
+    previous = depth.copy()
+    assert holds(previous, depth, sx, y, 0.05)[:, 2:6].all()  # the wall, seen in both frames
+    background = np.zeros((h, w))
+    assert holds(background, background, x, y, 0.05).all()
+    occluded = np.full((h, w), 1.0)  # the frame before, an occluder covered the whole wall
+    assert not holds(occluded, depth, x, y, 0.05)[:, 2:6].any()
+    out, valid = reproject(np.full((h, w, 3), 0.5), velocity, depth, previous)
+    assert np.allclose(out, 0.5, atol=1e-9) and valid[:, 2:6].all()

@@ -188,6 +188,10 @@ class AASettings:
                              hi=8.0)
     taa_sharpen: float = option(0.15, "taa: strength of the light sharpen of the resolved image (0: none)", lo=0.0,
                                 hi=1.0)
+    taa_skip_contrast: float = option(0.02, "taa: where the current frame's perceptual luma varies by less than this over "
+                                      "the resolve's taps, its sample is kept as it is (the resolve would change it by "
+                                      "about that or less) and the resolve is not run (0: resolve every pixel)",
+                                      lo=0.0, hi=1.0)
     smaa_threshold: float = option(0.1, "smaa: luma step (of the sRGB-encoded image) that counts as an edge", lo=0.01,
                                    hi=0.5)
     depth_edge: float = option(0.05, "mask: relative depth step that counts as an edge", lo=1e-4, hi=1.0)

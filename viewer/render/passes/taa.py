@@ -22,8 +22,19 @@ The history is rejected (the current frame alone is shown) after a reset: the fi
 scene, output size or settings, a frame that does not follow the last one this pass resolved
 (refinement or another view came between), a camera cut (the view turned by more than
 CUT_DEGREES, or the projection changed), or `Renderer.reset_history()`. Per pixel it is rejected
-where the point was off screen, where the depth the history saw there does not hold the depth this
-point had (disocclusion), and where it is not finite.
+where the point was off screen, where the previous frame's depths where the point was do not
+overlap the depths it and its neighbours had then (disocclusion; the previous frame's view depth
+is kept for it, PREVIOUS_DEPTH), and where it is not finite.
+
+What it costs: the resolve runs only where it can change the picture. A first draw marks the
+pixels where the current frame's luma varies by aa.taa_skip_contrast or more over the texels the
+resolve reads (the clip box is narrower than that elsewhere, so the resolve would stay within
+about that of the current sample); the resolve is depth-tested to the marked pixels, the only
+saving software GL makes (a depth test, not a branch). The other pixels keep the current sample:
+at render scale 1 the frame is copied into the history (a blit) and the tone map's encoded copy
+of it into the picture, so that the first draw writes only the mark; below it the first draw
+writes the sample as history and picture. While orbiting demo:atrium 13 % of the pixels are
+resolved (26 % of llvmpipe's 4 x 4 blocks); `viewer bench filters` times the pass against SMAA.
 """
 
 from __future__ import annotations
@@ -35,11 +46,13 @@ import numpy as np
 
 from viewer.render.gpu.bindings import linear
 from viewer.render.graph.framegraph import Pass, Stage
-from viewer.render.graph.fullscreen import draw_fullscreen
+from viewer.render.graph.fullscreen import DepthMask, draw_fullscreen
 from viewer.render.graph.registry import register_pass
 from viewer.render.graph.targets import OUTPUT_SIZE, TargetDesc
+from viewer.render.passes.tonemap import DISPLAY_COPY, display_copy
 
 HISTORY = ("taa_history_0", "taa_history_1")  # ping-pong: one read, the other written
+PREVIOUS_DEPTH = "taa_prev_vdepth"  # the last resolved frame's view depth (its render size, at the origin)
 CUT_DEGREES = 45.0  # a view that turned further than this since the last frame starts a new history
 DEPTH_TOLERANCE = 0.05  # relative difference of the predicted and the stored depth that is one surface
 HISTORY_NEUTRAL_GROUPS = ("profile", "debug", "plan")  # settings that do not change the image
@@ -58,16 +71,27 @@ class TemporalAAPass(Pass):
         self._textures = None  # the history textures' GL names (a re-allocation empties them)
         self.reset_requested = False
         self._age = 0  # frames resolved since the history was last reset
+        self._last_jitter = (0.0, 0.0)  # the last resolved frame's jitter (its depth, PREVIOUS_DEPTH, is jittered)
+        self._last_render_size = None  # and its render size, where PREVIOUS_DEPTH holds its depth (None: it does not)
 
     def targets(self, settings, traits):
-        history = TargetDesc(4, "f4", relative_to=OUTPUT_SIZE, persistent=True)
-        return {HISTORY[0]: history, HISTORY[1]: history, "taa_out": TargetDesc(4, "f1", relative_to=OUTPUT_SIZE)}
+        # Half floats, the tone map's format: at render scale 1 the frame is copied into the
+        # history as it is (linear display values in [0, 1], where they keep 11 bits).
+        history = TargetDesc(4, "f2", relative_to=OUTPUT_SIZE, persistent=True)
+        # The previous depth is kept at the output size too (a render size below it fills a corner),
+        # so that a change of render size (dynamic resolution) keeps it.
+        previous_depth = TargetDesc(1, "f4", relative_to=OUTPUT_SIZE, persistent=True)
+        return {HISTORY[0]: history, HISTORY[1]: history, PREVIOUS_DEPTH: previous_depth,
+                "taa_out": TargetDesc(4, "f1", relative_to=OUTPUT_SIZE),
+                "taa_mask_depth": TargetDesc(1, "f4", depth=True, relative_to=OUTPUT_SIZE)}
 
     def io(self, settings):
-        return ("@final", "vdepth") + HISTORY, HISTORY + ("taa_out",)
+        state = HISTORY + (PREVIOUS_DEPTH,)
+        return ("@final", "vdepth") + state, state + ("taa_out", "taa_mask_depth")
 
     def traits_io(self, traits, settings):
-        return (("velocity",) if traits.moving else ()), ()
+        reads = (("velocity",) if traits.moving else ()) + ((DISPLAY_COPY,) if display_copy(settings, traits) else ())
+        return reads, ()
 
     def publish(self, settings):
         return {"final": "taa_out"}
@@ -111,7 +135,7 @@ class TemporalAAPass(Pass):
     def execute(self, frame) -> None:
         pool = frame.pool
         source, target = HISTORY[self._parity], HISTORY[1 - self._parity]
-        textures = tuple(pool.texture(h).glo for h in HISTORY)
+        textures = tuple(pool.texture(h).glo for h in HISTORY + (PREVIOUS_DEPTH,))  # a re-allocation empties them
         valid = self._history_valid(frame, textures)
         # The first frames after a reset are averaged with equal weights (1 / age), then the
         # history keeps 1 - alpha: a new view converges as fast as refinement would start it.
@@ -121,19 +145,49 @@ class TemporalAAPass(Pass):
         delta = frame.camera.position - prev.position if prev is not None else np.zeros(3)
         prev_forward = prev.forward if prev is not None else frame.camera.forward
         moving = "velocity" in frame.current_step.reads
-        inputs = {"u_current": frame.alias("final"), "u_vdepth": "vdepth", "u_history": linear(source)}
+        current = frame.alias("final")
+        inputs = {"u_current": current, "u_vdepth": "vdepth", "u_prev_vdepth": PREVIOUS_DEPTH,
+                  "u_history": linear(source)}
         if moving:
             inputs["u_velocity"] = "velocity"
         (w, h), (ow, oh) = frame.size, frame.output_size
-        draw_fullscreen(frame, "taa.frag", defines={"HAS_VELOCITY": 1} if moving else {},
-                        inputs=inputs, outputs=(target, "taa_out"),
-                        uniforms={"u_render_size": (float(w), float(h)), "u_output_size": (float(ow), float(oh)),
-                                  "u_jitter": tuple(float(v) for v in frame.camera.jitter),
-                                  "u_alpha": max(float(a.taa_alpha), 1.0 / (self._age + 1)),
-                                  "u_motion_alpha": float(a.taa_motion_alpha), "u_clip_gamma": float(a.taa_clip),
-                                  "u_history_valid": 1.0 if valid else 0.0,
-                                  "u_cam_delta": tuple(float(v) for v in delta),
-                                  "u_prev_forward": tuple(float(v) for v in prev_forward),
-                                  "u_depth_tolerance": DEPTH_TOLERANCE, "u_sharpen": float(a.taa_sharpen)})
+        defines = {"HAS_VELOCITY": 1} if moving else {}
+        uniforms = {"u_render_size": (float(w), float(h)), "u_output_size": (float(ow), float(oh)),
+                    "u_jitter": tuple(float(v) for v in frame.camera.jitter), "u_prev_jitter": self._last_jitter,
+                    "u_prev_render_size": tuple(float(v) for v in (self._last_render_size or (w, h))),
+                    "u_prev_depth_valid": 1.0 if self._last_render_size is not None else 0.0,
+                    "u_alpha": max(float(a.taa_alpha), 1.0 / (self._age + 1)),
+                    "u_motion_alpha": float(a.taa_motion_alpha), "u_clip_gamma": float(a.taa_clip),
+                    "u_history_valid": 1.0 if valid else 0.0,
+                    "u_cam_delta": tuple(float(v) for v in delta),
+                    "u_prev_forward": tuple(float(v) for v in prev_forward),
+                    "u_depth_tolerance": DEPTH_TOLERANCE, "u_sharpen": float(a.taa_sharpen),
+                    "u_skip_contrast": float(a.taa_skip_contrast)}
+        mask = self._classify(frame, defines, inputs, uniforms, target) if a.taa_skip_contrast > 0.0 else None
+        draw_fullscreen(frame, "taa.frag", defines=defines, inputs=inputs, outputs=(target, "taa_out"),
+                        uniforms=uniforms, mask=mask)
+        # The next frame's previous depth; a render size above the output size would not fit (the
+        # next frame then skips the depth test, and the clip box alone keeps ghosts away).
+        fits = w <= ow and h <= oh
+        if fits:
+            pool.ctx.copy_framebuffer(pool.framebuffer((PREVIOUS_DEPTH,)), pool.framebuffer(("vdepth",)))
         self._parity = 1 - self._parity
+        self._last_jitter = tuple(float(v) for v in frame.camera.jitter)
+        self._last_render_size = (w, h) if fits else None
         frame.stats["taa_history"] = "kept" if valid else "reset"
+
+    def _classify(self, frame, defines, inputs, uniforms, target) -> DepthMask:
+        """The current sample as the picture (and history) where the resolve would change it
+        little; the other pixels marked (depth 1) for the resolve. Returns the mask it draws with."""
+        pool = frame.pool
+        # At render scale 1 the sample is the frame's own pixel: copies put it into the history and,
+        # from the tone map's encoded copy, into the picture (unless a filter came between).
+        same_size = tuple(frame.size) == tuple(frame.output_size) and frame.pool.has(DISPLAY_COPY) \
+            and inputs["u_current"] == "ldr"
+        if same_size:
+            pool.ctx.copy_framebuffer(pool.framebuffer((target,)), pool.framebuffer((inputs["u_current"],)))
+            pool.ctx.copy_framebuffer(pool.framebuffer(("taa_out",)), pool.framebuffer((DISPLAY_COPY,)))
+        draw_fullscreen(frame, "taa.frag", defines={**defines, "CLASSIFY": 1, **({} if same_size else {"WRITE_HISTORY": 1})},
+                        inputs=inputs, outputs=() if same_size else (target, "taa_out"),
+                        write_depth="taa_mask_depth", uniforms=uniforms)
+        return DepthMask("taa_mask_depth", "<", 0.5)

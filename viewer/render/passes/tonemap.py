@@ -7,11 +7,20 @@ from __future__ import annotations
 from viewer.render.gpu.bindings import linear
 from viewer.render.graph.framegraph import Stage
 from viewer.render.passes.bloom import composite_uniforms
-from viewer.render.graph.fullscreen import FullscreenPass
+from viewer.render.graph.fullscreen import FullscreenPass, draw_fullscreen
 from viewer.render.graph.registry import register_pass
 from viewer.render.graph.targets import TargetDesc
 
 TONEMAPS = {"aces": 0, "reinhard": 1, "none": 2, "neutral": 3}
+
+
+DISPLAY_COPY = "ldr_display"  # with linear_output at render scale 1: the encoded image too, for temporal AA
+
+
+def display_copy(settings, traits) -> bool:
+    """Whether the tone map also writes the encoded image beside the linear one: for temporal AA
+    at render scale 1, whose picture it is where the resolve keeps the current sample."""
+    return linear_output(settings, traits) and not traits.upscaled and settings.aa.taa_skip_contrast > 0.0
 
 
 def linear_output(settings, traits) -> bool:
@@ -31,7 +40,12 @@ class TonemapPass(FullscreenPass):
     def targets(self, settings, traits):
         # Tone-mapped, sRGB-encoded; for temporal AA, which resolves in linear light, the display
         # values before the encoding, in half floats: it would otherwise decode every tap it reads.
-        return {"ldr": TargetDesc(4, "f2") if linear_output(settings, traits) else TargetDesc(4, "f1")}
+        if not linear_output(settings, traits):
+            return {"ldr": TargetDesc(4, "f1")}
+        return {"ldr": TargetDesc(4, "f2"), **({DISPLAY_COPY: TargetDesc(4, "f1")} if display_copy(settings, traits) else {})}
+
+    def traits_io(self, traits, settings):
+        return (), ((DISPLAY_COPY,) if display_copy(settings, traits) else ())
 
     def io(self, settings):
         return ("hdr", "@bloom"), ("ldr",)
@@ -41,7 +55,8 @@ class TonemapPass(FullscreenPass):
 
     def defines(self, frame):
         return {"TONEMAP": TONEMAPS[frame.settings.render.tonemap], **({"BLOOM": 1} if frame.alias("bloom") else {}),
-                **({"LINEAR_OUTPUT": 1} if linear_output(frame.settings, frame.plan.traits) else {})}
+                **({"LINEAR_OUTPUT": 1} if linear_output(frame.settings, frame.plan.traits) else {}),
+                **({"DISPLAY_COPY": 1} if display_copy(frame.settings, frame.plan.traits) else {})}
 
     def inputs(self, frame):
         glow = frame.alias("bloom")  # the bloom chain's top level, where bloom ran
@@ -51,3 +66,8 @@ class TonemapPass(FullscreenPass):
         r = frame.settings.render
         glow = frame.alias("bloom")
         return {"u_exposure": float(r.exposure), **(composite_uniforms(frame, glow) if glow else {})}
+
+    def execute(self, frame) -> None:
+        copy = display_copy(frame.settings, frame.plan.traits)
+        draw_fullscreen(frame, self.shader, defines=self.defines(frame), inputs=self.inputs(frame),
+                        outputs=(self.output, DISPLAY_COPY) if copy else (self.output,), uniforms=self.uniforms(frame))

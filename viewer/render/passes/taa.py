@@ -107,7 +107,9 @@ class TemporalAAPass(Pass):
     def why_runs(self, traits, settings):
         scale = "" if not traits.upscaled else f", resolved up from render scale {traits.render_scale:.2f}"
         motion = "reprojected along the velocity target" if traits.moving else "nothing moved: the history stays in place"
-        return f"aa.mode = taa: history at the output size, {motion}{scale}"
+        skip = settings.aa.taa_skip_contrast
+        where = f", resolved where the luma varies by {skip:g} or more" if skip > 0 else ", resolved everywhere"
+        return f"aa.mode = taa: history at the output size, {motion}{scale}{where}"
 
     # ---- history validity -------------------------------------------------------------
     def _view_key(self, frame) -> tuple:

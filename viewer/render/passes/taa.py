@@ -184,12 +184,11 @@ class TemporalAAPass(Pass):
         pool = frame.pool
         # At render scale 1 the sample is the frame's own pixel: copies put it into the history and,
         # from the tone map's encoded copy, into the picture (unless a filter came between).
-        same_size = tuple(frame.size) == tuple(frame.output_size) and frame.pool.has(DISPLAY_COPY) \
-            and inputs["u_current"] == "ldr"
-        if same_size:
+        copied = display_copy(frame.settings, frame.plan.traits) and inputs["u_current"] == "ldr"
+        if copied:
             pool.ctx.copy_framebuffer(pool.framebuffer((target,)), pool.framebuffer((inputs["u_current"],)))
             pool.ctx.copy_framebuffer(pool.framebuffer(("taa_out",)), pool.framebuffer((DISPLAY_COPY,)))
-        draw_fullscreen(frame, "taa.frag", defines={**defines, "CLASSIFY": 1, **({} if same_size else {"WRITE_HISTORY": 1})},
-                        inputs=inputs, outputs=() if same_size else (target, "taa_out"),
+        draw_fullscreen(frame, "taa.frag", defines={**defines, "CLASSIFY": 1, **({} if copied else {"WRITE_HISTORY": 1})},
+                        inputs=inputs, outputs=() if copied else (target, "taa_out"),
                         write_depth="taa_mask_depth", uniforms=uniforms)
         return DepthMask("taa_mask_depth", "<", 0.5)

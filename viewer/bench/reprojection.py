@@ -42,7 +42,8 @@ def resample(image: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
 
 def nearest_surface_velocity(velocity: np.ndarray, depth: np.ndarray) -> np.ndarray:
     """Each pixel's velocity taken from the nearest surface of its 3 x 3 neighbourhood (depth 0:
-    background, the farthest), as temporal AA moves an edge with the object in front."""
+    background, the farthest), as temporal AA moves an edge with the object in front. (The resolve
+    looks at the 2 x 2 around its jittered point; the 3 x 3 holds every jitter's 2 x 2.)"""
     z = np.where(depth > 0, depth, np.inf)
     best = np.full(z.shape, np.inf)
     out = velocity[..., :2].copy()

@@ -53,12 +53,13 @@ def orbit_errors(renderer, scene, poses, mode: str, motion: list | None = None, 
     out = []
     for k, (cam, ref, edges) in enumerate(poses):
         frame = renderer.render(scene, cam, s)
-        d = np.abs(frame.image() / 255.0 - ref).mean(axis=-1)[edges]
+        image = frame.image() / 255.0
+        d = np.abs(image - ref).mean(axis=-1)[edges]
         out.append((float(np.sum(d * d)), int(edges.sum())))
         if motion is not None:
             motion.append((frame.target("velocity") if k > 0 else None, frame.target("vdepth")))
         if images is not None:
-            images.append(frame.image() / 255.0)
+            images.append(image)
     return out
 
 

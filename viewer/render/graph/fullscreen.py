@@ -127,8 +127,8 @@ def draw_fullscreen(frame, shader: str | moderngl.Program, *, defines: dict | No
 
 class FullscreenPass(Pass):
     """A pass that is one full-screen draw. Subclasses set `shader` (a file in shaders/) and
-    `output` (a target name), and override `inputs`, `uniforms`, `defines`, `blend` or `mask`
-    where they need to. `source` may hold the shader's GLSL inline instead of a file."""
+    `output` (a target name), and override `inputs`, `uniforms`, `defines`, `blend`, `mask` or
+    `outputs` (more targets than `output`, drawn at once) where they need to. `source` may hold the shader's GLSL inline instead of a file."""
 
     shader = ""
     output = ""
@@ -150,8 +150,11 @@ class FullscreenPass(Pass):
     def mask(self, frame) -> DepthMask | None:
         return None
 
+    def outputs(self, frame) -> tuple[str, ...]:
+        return (self.output,)
+
     def execute(self, frame) -> None:
         if self.source is not None:
             frame.shaders.register(self.shader, self.source)
-        draw_fullscreen(frame, self.shader, defines=self.defines(frame), inputs=self.inputs(frame), outputs=(self.output,),
+        draw_fullscreen(frame, self.shader, defines=self.defines(frame), inputs=self.inputs(frame), outputs=self.outputs(frame),
                         uniforms=self.uniforms(frame), blend=self.blend(frame), mask=self.mask(frame))

@@ -7,7 +7,7 @@ from __future__ import annotations
 from viewer.render.gpu.bindings import linear
 from viewer.render.graph.framegraph import Stage
 from viewer.render.passes.bloom import composite_uniforms
-from viewer.render.graph.fullscreen import FullscreenPass, draw_fullscreen
+from viewer.render.graph.fullscreen import FullscreenPass
 from viewer.render.graph.registry import register_pass
 from viewer.render.graph.targets import TargetDesc
 
@@ -67,7 +67,5 @@ class TonemapPass(FullscreenPass):
         glow = frame.alias("bloom")
         return {"u_exposure": float(r.exposure), **(composite_uniforms(frame, glow) if glow else {})}
 
-    def execute(self, frame) -> None:
-        copy = display_copy(frame.settings, frame.plan.traits)
-        draw_fullscreen(frame, self.shader, defines=self.defines(frame), inputs=self.inputs(frame),
-                        outputs=(self.output, DISPLAY_COPY) if copy else (self.output,), uniforms=self.uniforms(frame))
+    def outputs(self, frame):
+        return (self.output, DISPLAY_COPY) if display_copy(frame.settings, frame.plan.traits) else (self.output,)
